@@ -1,0 +1,397 @@
+//! Granular chains (Sec. II and V of the paper): radii, kinds, masses, contact stiffnesses.
+//!
+//! All quantities are in the paper's rescaled units (`eq:motion_rescaled`): the first granule has
+//! radius `R_1 = 1`, masses are `m_k = R_k^3` and the contact between granules `k` and `k+1` has
+//! the stiffness `r_k` of `r-prime`. Granules are numbered from 1 in the paper; this module
+//! indexes them from 0 (`index 0` is the paper's granule 1) and says so wherever an index is
+//! shown to a user.
+//!
+//! A chain is pure geometry and material: it knows nothing of integration (see
+//! [`crate::integrate`]) or of the effective theory (see [`crate::effective`]).
+
+use serde::Serialize;
+use thiserror::Error;
+
+/// Whether a granule is one of the large granules of a decorated chain or a small one between
+/// them. A granule's kind is structural: the builders set it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Kind {
+    /// A large granule (`R_k` in the paper).
+    Large,
+    /// A small decorating granule (`r` in the paper).
+    Small,
+}
+
+impl Kind {
+    /// The name used in JSON, CSV and on the command line (`large`, `small`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Kind::Large => "large",
+            Kind::Small => "small",
+        }
+    }
+}
+
+/// How a chain was built; kept so outputs can say what was simulated.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+pub enum Recipe {
+    /// `monodisperse(N)`: N equal granules of radius 1.
+    Monodisperse { large: usize },
+    /// `three_grain(r)`: large, small, large.
+    ThreeGrain { small_radius: f64 },
+    /// `decorated(N, r)`: N large granules with one small granule between each pair.
+    Decorated { large: usize, small_radius: f64 },
+    /// `tapered_decorated(N, r, S)`: large radii `R_k = 1 - S (k - 1)`.
+    Tapered {
+        large: usize,
+        small_radius: f64,
+        taper: f64,
+    },
+    /// `custom(radii, kinds)`.
+    Custom,
+}
+
+/// Invalid chain parameters. Each variant names the field and the allowed range.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum ChainError {
+    #[error("large: {value} large granules given, allowed: at least {min}")]
+    TooFewLarge { value: usize, min: usize },
+    #[error("radius of granule {index} (counting from 1) is {value}, allowed: finite and > 0")]
+    InvalidRadius { index: usize, value: f64 },
+    #[error("small-radius: {value}, allowed: finite and > 0")]
+    InvalidSmallRadius { value: f64 },
+    #[error(
+        "taper: S = {value} makes the last large radius 1 - S (N - 1) = {last} for N = {large}, \
+         allowed: 0 <= S < 1/(N - 1) = {max}"
+    )]
+    TaperTooLarge {
+        value: f64,
+        large: usize,
+        last: f64,
+        max: f64,
+    },
+    #[error("exponent: n = {value}, allowed: finite and > 1")]
+    InvalidExponent { value: f64 },
+    #[error("radii: {count} radii given, allowed: at least 2")]
+    TooFewRadii { count: usize },
+    #[error("kinds: {kinds} kinds given for {radii} radii, allowed: exactly one kind per radius")]
+    KindsLength { kinds: usize, radii: usize },
+}
+
+/// A one-dimensional chain of granules in rescaled units.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Chain {
+    recipe: Recipe,
+    radii: Vec<f64>,
+    kinds: Vec<Kind>,
+    masses: Vec<f64>,
+    stiffnesses: Vec<f64>,
+    exponent: f64,
+}
+
+/// The contact stiffness `r_k` between granules of radii `a` and `b`.
+///
+/// Paper label `r-prime` (Sec. II):
+/// $$ r_k = \left(\frac{2 R_k R_{k+1}}{R_k + R_{k+1}}\right)^{1/2} $$
+/// Domain: `a, b > 0`.
+pub fn contact_stiffness(a: f64, b: f64) -> f64 {
+    (2.0 * a * b / (a + b)).sqrt()
+}
+
+fn check_exponent(exponent: f64) -> Result<(), ChainError> {
+    if exponent.is_finite() && exponent > 1.0 {
+        Ok(())
+    } else {
+        Err(ChainError::InvalidExponent { value: exponent })
+    }
+}
+
+fn check_small_radius(r: f64) -> Result<(), ChainError> {
+    if r.is_finite() && r > 0.0 {
+        Ok(())
+    } else {
+        Err(ChainError::InvalidSmallRadius { value: r })
+    }
+}
+
+fn check_large(large: usize, min: usize) -> Result<(), ChainError> {
+    if large >= min {
+        Ok(())
+    } else {
+        Err(ChainError::TooFewLarge { value: large, min })
+    }
+}
+
+impl Chain {
+    fn from_radii(
+        recipe: Recipe,
+        radii: Vec<f64>,
+        kinds: Vec<Kind>,
+        exponent: f64,
+    ) -> Result<Self, ChainError> {
+        check_exponent(exponent)?;
+        if radii.len() < 2 && !matches!(recipe, Recipe::Monodisperse { .. }) {
+            return Err(ChainError::TooFewRadii { count: radii.len() });
+        }
+        if kinds.len() != radii.len() {
+            return Err(ChainError::KindsLength {
+                kinds: kinds.len(),
+                radii: radii.len(),
+            });
+        }
+        if let Some((index, &value)) = radii
+            .iter()
+            .enumerate()
+            .find(|(_, r)| !(r.is_finite() && **r > 0.0))
+        {
+            return Err(ChainError::InvalidRadius {
+                index: index + 1,
+                value,
+            });
+        }
+        let masses = radii.iter().map(|r| r * r * r).collect();
+        let stiffnesses = radii
+            .windows(2)
+            .map(|w| contact_stiffness(w[0], w[1]))
+            .collect();
+        Ok(Chain {
+            recipe,
+            radii,
+            kinds,
+            masses,
+            stiffnesses,
+            exponent,
+        })
+    }
+
+    /// `N` equal granules of radius 1 (an undecorated chain). Requires `N >= 1`.
+    pub fn monodisperse(large: usize, exponent: f64) -> Result<Self, ChainError> {
+        check_large(large, 1)?;
+        Self::from_radii(
+            Recipe::Monodisperse { large },
+            vec![1.0; large],
+            vec![Kind::Large; large],
+            exponent,
+        )
+    }
+
+    /// The three-grain chain of Sec. III A: large (radius 1), small (radius `r`), large.
+    pub fn three_grain(small_radius: f64, exponent: f64) -> Result<Self, ChainError> {
+        check_small_radius(small_radius)?;
+        Self::from_radii(
+            Recipe::ThreeGrain { small_radius },
+            vec![1.0, small_radius, 1.0],
+            vec![Kind::Large, Kind::Small, Kind::Large],
+            exponent,
+        )
+    }
+
+    /// The simple decorated chain of Sec. V A: `N` large granules of radius 1 with one small
+    /// granule of radius `r` between each pair (`2N - 1` granules, first and last large).
+    pub fn decorated(large: usize, small_radius: f64, exponent: f64) -> Result<Self, ChainError> {
+        let mut chain = Self::tapered_decorated(large, small_radius, 0.0, exponent)?;
+        chain.recipe = Recipe::Decorated {
+            large,
+            small_radius,
+        };
+        Ok(chain)
+    }
+
+    /// The linearly tapered decorated chain of Sec. V B: large radii `R_k = 1 - S (k - 1)`
+    /// (k = 1..N), one small granule of radius `r` between each pair.
+    pub fn tapered_decorated(
+        large: usize,
+        small_radius: f64,
+        taper: f64,
+        exponent: f64,
+    ) -> Result<Self, ChainError> {
+        check_large(large, 2)?;
+        check_small_radius(small_radius)?;
+        let last = 1.0 - taper * (large as f64 - 1.0);
+        if !(taper.is_finite() && taper >= 0.0 && last > 0.0) {
+            return Err(ChainError::TaperTooLarge {
+                value: taper,
+                large,
+                last,
+                max: 1.0 / (large as f64 - 1.0),
+            });
+        }
+        let mut radii = Vec::with_capacity(2 * large - 1);
+        let mut kinds = Vec::with_capacity(2 * large - 1);
+        for k in 0..large {
+            if k > 0 {
+                radii.push(small_radius);
+                kinds.push(Kind::Small);
+            }
+            radii.push(1.0 - taper * k as f64);
+            kinds.push(Kind::Large);
+        }
+        Self::from_radii(
+            Recipe::Tapered {
+                large,
+                small_radius,
+                taper,
+            },
+            radii,
+            kinds,
+            exponent,
+        )
+    }
+
+    /// A chain of arbitrary radii. Without `kinds`, a granule is called small when it is
+    /// smaller than both of its neighbours (end granules are large).
+    pub fn custom(
+        radii: Vec<f64>,
+        kinds: Option<Vec<Kind>>,
+        exponent: f64,
+    ) -> Result<Self, ChainError> {
+        let kinds = kinds.unwrap_or_else(|| infer_kinds(&radii));
+        Self::from_radii(Recipe::Custom, radii, kinds, exponent)
+    }
+
+    /// How the chain was built.
+    pub fn recipe(&self) -> &Recipe {
+        &self.recipe
+    }
+    /// Radii `R_k`, in chain order.
+    pub fn radii(&self) -> &[f64] {
+        &self.radii
+    }
+    /// Kinds, in chain order.
+    pub fn kinds(&self) -> &[Kind] {
+        &self.kinds
+    }
+    /// Masses `m_k = R_k^3`.
+    pub fn masses(&self) -> &[f64] {
+        &self.masses
+    }
+    /// Contact stiffnesses `r_k` (`r-prime`), one per contact (length `len() - 1`).
+    pub fn stiffnesses(&self) -> &[f64] {
+        &self.stiffnesses
+    }
+    /// The exponent `n` of the contact potential (5/2 for Hertz).
+    pub fn exponent(&self) -> f64 {
+        self.exponent
+    }
+    /// Number of granules.
+    pub fn len(&self) -> usize {
+        self.radii.len()
+    }
+    /// True for a chain without granules (never produced by the builders).
+    pub fn is_empty(&self) -> bool {
+        self.radii.is_empty()
+    }
+    /// Indices (from 0) of the large granules, in chain order.
+    pub fn large_indices(&self) -> Vec<usize> {
+        (0..self.len())
+            .filter(|&i| self.kinds[i] == Kind::Large)
+            .collect()
+    }
+    /// Whether the chain has at least one small granule.
+    pub fn has_small(&self) -> bool {
+        self.kinds.contains(&Kind::Small)
+    }
+    /// The reason the effective theory does not apply, if a small granule is not smaller than
+    /// both neighbours (the chain is still valid to simulate).
+    pub fn theory_invalid_reason(&self) -> Option<String> {
+        (1..self.len().saturating_sub(1))
+            .filter(|&i| self.kinds[i] == Kind::Small)
+            .find(|&i| self.radii[i] >= self.radii[i - 1] || self.radii[i] >= self.radii[i + 1])
+            .map(|i| {
+                format!(
+                    "small granule {} (radius {}) is not smaller than both neighbours",
+                    i + 1,
+                    self.radii[i]
+                )
+            })
+    }
+}
+
+fn infer_kinds(radii: &[f64]) -> Vec<Kind> {
+    (0..radii.len())
+        .map(|i| {
+            let interior = i > 0 && i + 1 < radii.len();
+            if interior && radii[i] < radii[i - 1] && radii[i] < radii[i + 1] {
+                Kind::Small
+            } else {
+                Kind::Large
+            }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn decorated_chain_layout() {
+        let c = Chain::decorated(3, 0.5, 2.5).unwrap();
+        assert_eq!(c.len(), 5);
+        assert_eq!(
+            c.kinds(),
+            &[Kind::Large, Kind::Small, Kind::Large, Kind::Small, Kind::Large]
+        );
+        // m = r^3 = 0.125; stiffness sqrt(2 * 1 * 0.5 / 1.5) = sqrt(2/3).
+        assert_eq!(c.masses()[1], 0.125);
+        assert!((c.stiffnesses()[0] - (2.0f64 / 3.0).sqrt()).abs() < 1e-15);
+    }
+
+    #[test]
+    fn tapered_radii_decrease_linearly() {
+        let c = Chain::tapered_decorated(4, 0.3, 0.1, 2.5).unwrap();
+        let large: Vec<f64> = c.large_indices().iter().map(|&i| c.radii()[i]).collect();
+        assert_eq!(large.len(), 4);
+        for (k, r) in large.iter().enumerate() {
+            assert!((r - (1.0 - 0.1 * k as f64)).abs() < 1e-15);
+        }
+    }
+
+    #[test]
+    fn equal_radii_stiffness_is_sqrt_radius() {
+        // r-prime with R_k = R_{k+1} = 1: sqrt(2 * 1 / 2) = 1.
+        assert_eq!(contact_stiffness(1.0, 1.0), 1.0);
+    }
+
+    #[test]
+    fn validation_names_the_field() {
+        assert!(matches!(
+            Chain::decorated(1, 0.3, 2.5),
+            Err(ChainError::TooFewLarge { .. })
+        ));
+        assert!(matches!(
+            Chain::decorated(50, 0.3, 1.0),
+            Err(ChainError::InvalidExponent { .. })
+        ));
+        assert!(matches!(
+            Chain::tapered_decorated(50, 0.3, 0.03, 2.5),
+            Err(ChainError::TaperTooLarge { .. })
+        ));
+        assert!(matches!(
+            Chain::custom(vec![1.0, f64::NAN], None, 2.5),
+            Err(ChainError::InvalidRadius { index: 2, .. })
+        ));
+        assert!(matches!(
+            Chain::custom(vec![1.0, 0.2, 1.0], Some(vec![Kind::Large]), 2.5),
+            Err(ChainError::KindsLength { .. })
+        ));
+        assert!(matches!(
+            Chain::monodisperse(0, 2.5),
+            Err(ChainError::TooFewLarge { .. })
+        ));
+    }
+
+    #[test]
+    fn custom_infers_small_granules() {
+        let c = Chain::custom(vec![1.0, 0.2, 0.9, 0.3, 0.8], None, 2.5).unwrap();
+        assert_eq!(c.kinds()[1], Kind::Small);
+        assert_eq!(c.kinds()[2], Kind::Large);
+        assert_eq!(c.kinds()[3], Kind::Small);
+        assert!(c.theory_invalid_reason().is_none());
+        let bad = Chain::custom(vec![1.0, 0.2, 0.1], Some(vec![Kind::Large, Kind::Small, Kind::Large]), 2.5)
+            .unwrap();
+        assert!(bad.theory_invalid_reason().is_some());
+    }
+}

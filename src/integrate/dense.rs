@@ -1,0 +1,258 @@
+//! Dense output of one accepted step: positions, velocities and accelerations of every grain
+//! at any point of the step.
+//!
+//! A step is parametrized by `theta` in [0, 1], the fraction of the step in its independent
+//! variable. For ordinary steps that is time; at contact onsets and releases the stepper uses
+//! the overlap or its square root as independent variable (see [`super::stepper`]), and time is
+//! then one of the interpolated components. [`Segment::time`] gives `t(theta)` and
+//! [`Segment::theta_at`] inverts it.
+
+use super::system::System;
+use serde::Serialize;
+
+/// The kind of a contact event.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum EventKind {
+    /// The overlap became positive: the contact closed.
+    Onset,
+    /// The overlap returned to zero after being positive: the contact opened.
+    Release,
+}
+
+/// A contact event at the end of a step.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ContactEvent {
+    /// The contact (between grains `contact` and `contact + 1`, from 0).
+    pub contact: usize,
+    /// Onset or release.
+    pub kind: EventKind,
+    /// The time of the event (the step's end).
+    pub t: f64,
+}
+
+/// Free flight of grains that are not integrated in a step: `x = x_ref + v (t - t_ref)`.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct FreeFlight<'a> {
+    pub x_ref: &'a [f64],
+    pub v: &'a [f64],
+    pub t_ref: &'a [f64],
+}
+
+/// Interpolant of the integrated grains.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Interpolant<'a> {
+    /// DOP853's 7th-order continuous extension. Components: `[x_0.., v_0.., t]` over the
+    /// integrated grains (slots); `coeffs` holds 7 rows of `ncomp`.
+    Rk {
+        y0: &'a [f64],
+        coeffs: &'a [f64],
+        ncomp: usize,
+    },
+    /// Cubic Hermite interpolation of x (from x, v) and of v (from v, a) at both ends, for
+    /// fixed-step methods. All grains are slots.
+    Hermite {
+        x0: &'a [f64],
+        v0: &'a [f64],
+        a0: &'a [f64],
+        x1: &'a [f64],
+        v1: &'a [f64],
+        a1: &'a [f64],
+    },
+}
+
+/// The dense output of one accepted step.
+#[derive(Debug, Clone, Copy)]
+pub struct Segment<'a> {
+    pub(crate) system: &'a System,
+    pub(crate) t0: f64,
+    pub(crate) t1: f64,
+    /// True when the step's independent variable is time (then `t` is linear in theta).
+    pub(crate) time_linear: bool,
+    pub(crate) interp: Interpolant<'a>,
+    /// Grain -> slot in the interpolant, `NO_SLOT` for grains in free flight.
+    pub(crate) slot: &'a [u32],
+    pub(crate) free: FreeFlight<'a>,
+    pub(crate) events: &'a [ContactEvent],
+}
+
+/// Marks a grain in free flight during a step.
+pub(crate) const NO_SLOT: u32 = u32::MAX;
+
+#[inline(always)]
+fn horner7(c: &[f64], ncomp: usize, k: usize, th: f64) -> f64 {
+    // y = th (F0 + (1-th)(F1 + th (F2 + (1-th)(F3 + th (F4 + (1-th)(F5 + th F6))))))
+    let u = 1.0 - th;
+    let f = |r: usize| c[r * ncomp + k];
+    th * (f(0) + u * (f(1) + th * (f(2) + u * (f(3) + th * (f(4) + u * (f(5) + th * f(6)))))))
+}
+
+impl<'a> Segment<'a> {
+    /// The system integrated.
+    pub fn system(&self) -> &System {
+        self.system
+    }
+    /// Number of grains.
+    pub fn len(&self) -> usize {
+        self.system.len()
+    }
+    /// Always false.
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+    /// Time at the start of the step.
+    pub fn t0(&self) -> f64 {
+        self.t0
+    }
+    /// Time at the end of the step.
+    pub fn t1(&self) -> f64 {
+        self.t1
+    }
+    /// Contact events at the end of this step.
+    pub fn events(&self) -> &[ContactEvent] {
+        self.events
+    }
+    /// Whether grain `i` was integrated in this step (false: free flight or at rest).
+    pub fn is_integrated(&self, i: usize) -> bool {
+        self.slot[i] != NO_SLOT
+    }
+
+    fn rk_component(&self, k: usize, th: f64) -> f64 {
+        match self.interp {
+            Interpolant::Rk { y0, coeffs, ncomp } => y0[k] + horner7(coeffs, ncomp, k, th),
+            Interpolant::Hermite { .. } => unreachable!("Hermite segments have no components"),
+        }
+    }
+
+    /// Time at `theta`.
+    pub fn time(&self, theta: f64) -> f64 {
+        if theta <= 0.0 {
+            return self.t0;
+        }
+        if theta >= 1.0 {
+            return self.t1;
+        }
+        if self.time_linear {
+            return self.t0 + theta * (self.t1 - self.t0);
+        }
+        match self.interp {
+            Interpolant::Rk { ncomp, .. } => self.rk_component(ncomp - 1, theta),
+            Interpolant::Hermite { .. } => self.t0 + theta * (self.t1 - self.t0),
+        }
+    }
+
+    /// The theta at which `time(theta) = t` (t clamped to the step). Time is monotone over a
+    /// step; the inverse is found by safeguarded Newton iteration on the interpolant.
+    pub fn theta_at(&self, t: f64) -> f64 {
+        let h = self.t1 - self.t0;
+        if t <= self.t0 || h <= 0.0 {
+            return 0.0;
+        }
+        if t >= self.t1 {
+            return 1.0;
+        }
+        let lin = (t - self.t0) / h;
+        if self.time_linear {
+            return lin;
+        }
+        crate::integrate::dense::invert_monotone(|th| self.time(th) - t, lin)
+    }
+
+    /// Position of grain `i` at `theta`.
+    pub fn position(&self, i: usize, theta: f64) -> f64 {
+        let s = self.slot[i];
+        if s == NO_SLOT {
+            return self.free.x_ref[i] + self.free.v[i] * (self.time(theta) - self.free.t_ref[i]);
+        }
+        let s = s as usize;
+        match self.interp {
+            Interpolant::Rk { .. } => self.rk_component(s, theta),
+            Interpolant::Hermite {
+                x0, v0, x1, v1, ..
+            } => hermite(x0[s], v0[s], x1[s], v1[s], self.t1 - self.t0, theta),
+        }
+    }
+
+    /// Velocity of grain `i` at `theta`.
+    pub fn velocity(&self, i: usize, theta: f64) -> f64 {
+        let s = self.slot[i];
+        if s == NO_SLOT {
+            return self.free.v[i];
+        }
+        let s = s as usize;
+        match self.interp {
+            Interpolant::Rk { ncomp, .. } => self.rk_component((ncomp - 1) / 2 + s, theta),
+            Interpolant::Hermite {
+                v0, a0, v1, a1, ..
+            } => hermite(v0[s], a0[s], v1[s], a1[s], self.t1 - self.t0, theta),
+        }
+    }
+
+    /// Overlap `x_j - x_{j+1}` of contact `j` at `theta`.
+    pub fn overlap(&self, j: usize, theta: f64) -> f64 {
+        self.position(j, theta) - self.position(j + 1, theta)
+    }
+
+    /// Acceleration of grain `i` at `theta`, from the force law at interpolated positions.
+    pub fn acceleration(&self, i: usize, theta: f64) -> f64 {
+        let sys = self.system;
+        let xi = self.position(i, theta);
+        let left = if i > 0 {
+            sys.contact_force(i - 1, self.position(i - 1, theta) - xi)
+        } else {
+            0.0
+        };
+        let right = if i + 1 < sys.len() {
+            sys.contact_force(i, xi - self.position(i + 1, theta))
+        } else {
+            0.0
+        };
+        (left - right) * sys.inv_masses()[i]
+    }
+}
+
+/// Cubic Hermite interpolation of `y` on a step of length `h` from values and derivatives.
+fn hermite(y0: f64, d0: f64, y1: f64, d1: f64, h: f64, th: f64) -> f64 {
+    let th2 = th * th;
+    let th3 = th2 * th;
+    let h00 = 2.0 * th3 - 3.0 * th2 + 1.0;
+    let h10 = th3 - 2.0 * th2 + th;
+    let h01 = -2.0 * th3 + 3.0 * th2;
+    let h11 = th3 - th2;
+    h00 * y0 + h10 * h * d0 + h01 * y1 + h11 * h * d1
+}
+
+/// Root of an increasing function `g` on [0, 1] with g(0) <= 0 <= g(1), from a first guess:
+/// bisection safeguarding secant steps, to the resolution of theta.
+pub(crate) fn invert_monotone(g: impl Fn(f64) -> f64, guess: f64) -> f64 {
+    let (mut lo, mut hi) = (0.0f64, 1.0f64);
+    let (mut glo, mut ghi) = (g(0.0), g(1.0));
+    let mut x = guess.clamp(0.0, 1.0);
+    for _ in 0..200 {
+        let gx = g(x);
+        if gx == 0.0 {
+            return x;
+        }
+        if gx < 0.0 {
+            lo = x;
+            glo = gx;
+        } else {
+            hi = x;
+            ghi = gx;
+        }
+        if hi - lo <= 4.0 * f64::EPSILON {
+            break;
+        }
+        let secant = lo - glo * (hi - lo) / (ghi - glo);
+        let mid = 0.5 * (lo + hi);
+        x = if secant.is_finite() && secant > lo && secant < hi && (hi - lo) < 0.5 {
+            secant
+        } else {
+            mid
+        };
+        if x == lo || x == hi {
+            x = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}

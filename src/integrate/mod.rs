@@ -1,0 +1,353 @@
+//! The exact integrator of a chain of granules with one-sided power-law contacts.
+//!
+//! It integrates, for `i = 0..N-1` (grains in chain order),
+//!
+//! $$ m_i \ddot x_i = c_{i-1} (x_{i-1}-x_i)^{n-1} \theta(x_{i-1}-x_i)
+//!                   - c_i (x_i-x_{i+1})^{n-1} \theta(x_i-x_{i+1}) $$
+//!
+//! which is the paper's `eq:motion_rescaled` (and, with other coefficients, `hertz-1`/`EOM-1`
+//! in physical units, the three-grain system `eqa`-`eqc`, the five-grain system `lg-1`, and the
+//! effective chains `eq-4`/`eq-5`/`eom-11`). The integrator sees only masses `m_i`, contact
+//! stiffnesses `c_i` and the exponent `n` ([`System`]); it knows nothing of the paper.
+//!
+//! Two methods sit behind one interface ([`integrate`]):
+//! - [`Method::Dop853`]: the explicit Runge-Kutta pair of Dormand and Prince, order 8 with a
+//!   7th-order dense output (Hairer, Nørsett, Wanner, *Solving Ordinary Differential Equations
+//!   I*, 2nd ed., Sec. II.5 and II.6), with the plain 5th-order error estimate in the max norm,
+//!   contact events located on the dense output and steps ending there, a change of independent
+//!   variable at contact onset and release that restores the method's order (see
+//!   [`stepper`]), and an exact active window;
+//! - [`Method::Verlet`]: velocity Verlet with a fixed step, the DEM baseline.
+//!
+//! Tolerance convention: `rtol = atol = X` unless `atol` is given; the error norm is
+//! `max_i |err_i| / (atol + rtol max(|y_i|, |y_i,new|))` over positions and velocities of the
+//! integrated grains.
+
+mod dense;
+mod dop853;
+pub mod stepper;
+mod system;
+mod verlet;
+
+pub use dense::{ContactEvent, EventKind, Segment};
+pub use system::{System, SystemError};
+
+use serde::Serialize;
+use thiserror::Error;
+
+/// A state of the whole chain at time `t`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct State {
+    /// Time.
+    pub t: f64,
+    /// Displacements `x_i` from the initial (touching) positions.
+    pub x: Vec<f64>,
+    /// Velocities.
+    pub v: Vec<f64>,
+}
+
+impl State {
+    /// The paper's initial condition: all grains touching at rest (`x = 0`), the first with
+    /// velocity `v0` (1 in rescaled units).
+    pub fn impact(grains: usize, v0: f64) -> State {
+        let mut v = vec![0.0; grains];
+        if let Some(first) = v.first_mut() {
+            *first = v0;
+        }
+        State {
+            t: 0.0,
+            x: vec![0.0; grains],
+            v,
+        }
+    }
+}
+
+/// The integration method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Method {
+    /// Adaptive Dormand-Prince 8(5,3) with dense output.
+    Dop853,
+    /// Velocity Verlet with a fixed step `dt`.
+    Verlet,
+}
+
+impl Method {
+    /// The name used on the command line and in JSON.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Dop853 => "dop853",
+            Method::Verlet => "verlet",
+        }
+    }
+}
+
+/// When a run ends (besides an observer saying it knows what it needs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Until {
+    /// At this time.
+    Time(f64),
+    /// When the contact between the last two grains opens (after having been closed).
+    LastContactOpened,
+    /// When all contacts are open and velocities are non-decreasing along the chain.
+    Disintegrated,
+}
+
+/// Why a run stopped. The first four are physical stops; the last three are failures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StopReason {
+    /// The requested end time was reached.
+    TimeReached,
+    /// The last grain's contact with its neighbour opened.
+    LastContactOpened,
+    /// All contacts open and velocities non-decreasing along the chain: no collision can follow.
+    Disintegrated,
+    /// The observer knows everything it asked for.
+    ObservableKnown,
+    /// The step size fell below 4 ulp(t).
+    StepUnderflow,
+    /// The step budget ([`Settings::max_steps`]) was exhausted.
+    StepBudget,
+    /// Contact events stopped the time from advancing.
+    EventStall,
+}
+
+impl StopReason {
+    /// True for `step_underflow`, `step_budget` and `event_stall`.
+    pub fn is_failure(self) -> bool {
+        matches!(
+            self,
+            StopReason::StepUnderflow | StopReason::StepBudget | StopReason::EventStall
+        )
+    }
+    /// The name used in JSON (`time_reached`, ...).
+    pub fn name(self) -> &'static str {
+        match self {
+            StopReason::TimeReached => "time_reached",
+            StopReason::LastContactOpened => "last_contact_opened",
+            StopReason::Disintegrated => "disintegrated",
+            StopReason::ObservableKnown => "observable_known",
+            StopReason::StepUnderflow => "step_underflow",
+            StopReason::StepBudget => "step_budget",
+            StopReason::EventStall => "event_stall",
+        }
+    }
+}
+
+/// What the integrator is asked to do.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Settings {
+    /// The method.
+    pub method: Method,
+    /// Relative tolerance (DOP853), in (0, 1).
+    pub rtol: f64,
+    /// Absolute tolerance (DOP853), in (0, 1); equal to `rtol` unless given.
+    pub atol: f64,
+    /// Fixed step (Verlet only), > 0.
+    pub dt: Option<f64>,
+    /// When to stop.
+    pub until: Until,
+    /// A safety horizon for `Until::LastContactOpened` and `Until::Disintegrated`.
+    pub t_max: f64,
+    /// Locate contact events on the dense output and end steps there (default true).
+    pub events: bool,
+    /// Change the independent variable at contact onset and release (default true; needs
+    /// `events`).
+    pub onset_treatment: bool,
+    /// Integrate only grains that touch or are about to (default true). With `false` every
+    /// grain is integrated in every step (a debug option for the exactness test).
+    pub active_window: bool,
+    /// Maximum number of step attempts before `step_budget`.
+    pub max_steps: u64,
+    /// Maximum step size in time (default infinity).
+    pub max_step: f64,
+}
+
+impl Settings {
+    /// DOP853 with `rtol = atol = tol`, to the given end.
+    pub fn dop853(tol: f64, until: Until) -> Settings {
+        Settings {
+            method: Method::Dop853,
+            rtol: tol,
+            atol: tol,
+            dt: None,
+            until,
+            t_max: 1e7,
+            events: true,
+            onset_treatment: true,
+            active_window: true,
+            max_steps: 50_000_000,
+            max_step: f64::INFINITY,
+        }
+    }
+
+    /// Velocity Verlet with step `dt`, to the given end.
+    pub fn verlet(dt: f64, until: Until) -> Settings {
+        Settings {
+            method: Method::Verlet,
+            dt: Some(dt),
+            ..Settings::dop853(1e-10, until)
+        }
+    }
+
+    /// Checks every field's range.
+    pub fn validate(&self) -> Result<(), IntegrateError> {
+        let in_unit = |x: f64| x.is_finite() && x > 0.0 && x < 1.0;
+        if !in_unit(self.rtol) {
+            return Err(IntegrateError::Rtol { value: self.rtol });
+        }
+        if !in_unit(self.atol) {
+            return Err(IntegrateError::Atol { value: self.atol });
+        }
+        match (self.method, self.dt) {
+            (Method::Verlet, None) => return Err(IntegrateError::VerletWithoutDt),
+            (Method::Verlet, Some(dt)) if !(dt.is_finite() && dt > 0.0) => {
+                return Err(IntegrateError::Dt { value: dt })
+            }
+            (Method::Dop853, Some(_)) => return Err(IntegrateError::DtWithDop853),
+            _ => {}
+        }
+        if let Until::Time(t) = self.until {
+            if !(t.is_finite() && t > 0.0) {
+                return Err(IntegrateError::TEnd { value: t });
+            }
+        }
+        if !(self.max_step > 0.0) {
+            return Err(IntegrateError::MaxStep {
+                value: self.max_step,
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Public work counters, pinned in tests.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct Counters {
+    /// Accepted steps.
+    pub steps: u64,
+    /// Rejected step attempts (error too large, or cut back at a contact event).
+    pub rejected_steps: u64,
+    /// Right-hand-side evaluations (each over the integrated grains only).
+    pub rhs_evals: u64,
+    /// Contact events (onsets and releases) handled.
+    pub events: u64,
+    /// Integrated grains summed over all right-hand-side evaluations.
+    pub grain_stage_updates: u64,
+}
+
+/// What an observer tells the integrator after each step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Flow {
+    /// Go on.
+    Continue,
+    /// Everything observed is known: stop with `observable_known`.
+    Stop,
+}
+
+/// Receives the dense output of every accepted step.
+pub trait Observer {
+    /// Called once per accepted step, in order.
+    fn observe(&mut self, segment: &Segment<'_>) -> Flow;
+}
+
+/// An observer that observes nothing.
+impl Observer for () {
+    fn observe(&mut self, _: &Segment<'_>) -> Flow {
+        Flow::Continue
+    }
+}
+
+/// The result of a run (also of a failed one: `stop` says which).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Run {
+    /// The state reached.
+    pub state: State,
+    /// Why the run stopped.
+    pub stop: StopReason,
+    /// Work counters.
+    pub counters: Counters,
+    /// Relative total-energy error `|E(t) - E(0)| / E(0)` at the end.
+    pub energy_error: f64,
+    /// Total-momentum error `|P(t) - P(0)| / max(|P(0)|, sum m|v|(0))` at the end.
+    pub momentum_error: f64,
+}
+
+/// Invalid integrator input. Each variant names the field and the allowed range.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum IntegrateError {
+    #[error("rtol: {value}, allowed: 0 < rtol < 1")]
+    Rtol { value: f64 },
+    #[error("atol: {value}, allowed: 0 < atol < 1")]
+    Atol { value: f64 },
+    #[error("dt: {value}, allowed: finite and > 0")]
+    Dt { value: f64 },
+    #[error("dt: --method verlet needs --dt (allowed: finite and > 0)")]
+    VerletWithoutDt,
+    #[error("dt: only --method verlet takes --dt (allowed: absent with dop853)")]
+    DtWithDop853,
+    #[error("t-end: {value}, allowed: finite and > 0")]
+    TEnd { value: f64 },
+    #[error("max-step: {value}, allowed: > 0")]
+    MaxStep { value: f64 },
+    #[error("initial state: {what} has {len} entries, allowed: exactly {grains} (one per grain)")]
+    StateLength {
+        what: &'static str,
+        len: usize,
+        grains: usize,
+    },
+    #[error("initial state: grain {index} has a non-finite position or velocity")]
+    StateNotFinite { index: usize },
+}
+
+/// Integrates `system` from `initial` as `settings` say, handing the dense output of every
+/// accepted step to `observer`.
+///
+/// A physical stop or a failure is an `Ok(Run)` whose `stop` says which; `Err` means the input
+/// was invalid.
+pub fn integrate(
+    system: &System,
+    initial: &State,
+    settings: &Settings,
+    observer: &mut dyn Observer,
+) -> Result<Run, IntegrateError> {
+    settings.validate()?;
+    check_state(system, initial)?;
+    let run = match settings.method {
+        Method::Dop853 => stepper::Stepper::new(system, initial, settings).run(observer),
+        Method::Verlet => verlet::run(system, initial, settings, observer),
+    };
+    Ok(run)
+}
+
+fn check_state(system: &System, s: &State) -> Result<(), IntegrateError> {
+    let grains = system.len();
+    for (what, len) in [("x", s.x.len()), ("v", s.v.len())] {
+        if len != grains {
+            return Err(IntegrateError::StateLength { what, len, grains });
+        }
+    }
+    if let Some(index) = (0..grains).find(|&i| !(s.x[i].is_finite() && s.v[i].is_finite())) {
+        return Err(IntegrateError::StateNotFinite { index });
+    }
+    Ok(())
+}
+
+/// Energy and momentum errors of `state` against `initial`.
+pub(crate) fn conservation_errors(system: &System, initial: &State, state: &State) -> (f64, f64) {
+    let e0 = system.energy(&initial.x, &initial.v);
+    let e = system.energy(&state.x, &state.v);
+    let p0 = system.momentum(&initial.v);
+    let p = system.momentum(&state.v);
+    let scale: f64 = initial
+        .v
+        .iter()
+        .zip(system.masses())
+        .map(|(v, m)| (m * v).abs())
+        .sum::<f64>()
+        .max(p0.abs());
+    let energy_error = if e0 > 0.0 { (e - e0).abs() / e0 } else { (e - e0).abs() };
+    let momentum_error = if scale > 0.0 { (p - p0).abs() / scale } else { (p - p0).abs() };
+    (energy_error, momentum_error)
+}

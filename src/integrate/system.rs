@@ -1,0 +1,211 @@
+//! The force law: masses, contact stiffnesses, exponent.
+
+use thiserror::Error;
+
+/// Invalid system parameters.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum SystemError {
+    #[error("masses: {count} grains given, allowed: at least 1")]
+    Empty { count: usize },
+    #[error("mass of grain {index}: {value}, allowed: finite and > 0")]
+    Mass { index: usize, value: f64 },
+    #[error("stiffness of contact {index}: {value}, allowed: finite and > 0")]
+    Stiffness { index: usize, value: f64 },
+    #[error("stiffnesses: {count} given for {grains} grains, allowed: exactly grains - 1")]
+    StiffnessCount { count: usize, grains: usize },
+    #[error("exponent: n = {value}, allowed: finite and > 1")]
+    Exponent { value: f64 },
+}
+
+/// What the integrator integrates: `m_i x_i'' = F_{i-1} - F_i`, `F_i = c_i d_i^{n-1} θ(d_i)`,
+/// `d_i = x_i - x_{i+1}` the overlap of contact `i` (between grains `i` and `i+1`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct System {
+    masses: Vec<f64>,
+    inv_masses: Vec<f64>,
+    stiffnesses: Vec<f64>,
+    exponent: f64,
+    power: Power,
+}
+
+/// `d^{n-1}` evaluated the cheapest exact way for the exponent.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Power {
+    /// n = 5/2: d sqrt(d).
+    ThreeHalves,
+    /// n = 2: d.
+    One,
+    /// n = 3: d^2.
+    Two,
+    /// Any other n: powf.
+    General(f64),
+}
+
+impl System {
+    /// Validates and builds a system.
+    pub fn new(
+        masses: Vec<f64>,
+        stiffnesses: Vec<f64>,
+        exponent: f64,
+    ) -> Result<System, SystemError> {
+        if masses.is_empty() {
+            return Err(SystemError::Empty { count: 0 });
+        }
+        if let Some((index, &value)) = masses
+            .iter()
+            .enumerate()
+            .find(|(_, m)| !(m.is_finite() && **m > 0.0))
+        {
+            return Err(SystemError::Mass { index, value });
+        }
+        if stiffnesses.len() + 1 != masses.len() {
+            return Err(SystemError::StiffnessCount {
+                count: stiffnesses.len(),
+                grains: masses.len(),
+            });
+        }
+        if let Some((index, &value)) = stiffnesses
+            .iter()
+            .enumerate()
+            .find(|(_, c)| !(c.is_finite() && **c > 0.0))
+        {
+            return Err(SystemError::Stiffness { index, value });
+        }
+        if !(exponent.is_finite() && exponent > 1.0) {
+            return Err(SystemError::Exponent { value: exponent });
+        }
+        let power = match exponent {
+            e if e == 2.5 => Power::ThreeHalves,
+            e if e == 2.0 => Power::One,
+            e if e == 3.0 => Power::Two,
+            e => Power::General(e - 1.0),
+        };
+        let inv_masses = masses.iter().map(|m| 1.0 / m).collect();
+        Ok(System {
+            masses,
+            inv_masses,
+            stiffnesses,
+            exponent,
+            power,
+        })
+    }
+
+    /// The system of a chain (`m_k = R_k^3`, `c_k = r_k`).
+    pub fn of_chain(chain: &crate::chain::Chain) -> Result<System, SystemError> {
+        System::new(
+            chain.masses().to_vec(),
+            chain.stiffnesses().to_vec(),
+            chain.exponent(),
+        )
+    }
+
+    /// Number of grains.
+    pub fn len(&self) -> usize {
+        self.masses.len()
+    }
+    /// Always false: a system has at least one grain.
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+    /// Masses.
+    pub fn masses(&self) -> &[f64] {
+        &self.masses
+    }
+    /// Inverse masses.
+    pub(crate) fn inv_masses(&self) -> &[f64] {
+        &self.inv_masses
+    }
+    /// Contact stiffnesses.
+    pub fn stiffnesses(&self) -> &[f64] {
+        &self.stiffnesses
+    }
+    /// The exponent `n`.
+    pub fn exponent(&self) -> f64 {
+        self.exponent
+    }
+
+    /// `d^{n-1}` for an overlap `d > 0`.
+    #[inline(always)]
+    pub(crate) fn pow(&self, d: f64) -> f64 {
+        match self.power {
+            Power::ThreeHalves => d * d.sqrt(),
+            Power::One => d,
+            Power::Two => d * d,
+            Power::General(p) => d.powf(p),
+        }
+    }
+
+    /// The force `F_j = c_j d^{n-1} θ(d)` of contact `j` at overlap `d`.
+    #[inline(always)]
+    pub fn contact_force(&self, j: usize, d: f64) -> f64 {
+        if d > 0.0 {
+            self.stiffnesses[j] * self.pow(d)
+        } else {
+            0.0
+        }
+    }
+
+    /// `sigma^{2(n-1)}`: the force law written in `sigma = sqrt(d)`, smooth in sigma.
+    #[inline(always)]
+    pub(crate) fn pow_sigma(&self, sigma: f64) -> f64 {
+        match self.power {
+            Power::ThreeHalves => {
+                let s2 = sigma * sigma;
+                s2 * sigma
+            }
+            Power::One => sigma * sigma,
+            Power::Two => {
+                let s2 = sigma * sigma;
+                s2 * s2
+            }
+            Power::General(p) => sigma.abs().powf(2.0 * p),
+        }
+    }
+
+    /// Acceleration of grain `i` given all positions.
+    pub fn acceleration(&self, x: &[f64], i: usize) -> f64 {
+        let left = if i > 0 {
+            self.contact_force(i - 1, x[i - 1] - x[i])
+        } else {
+            0.0
+        };
+        let right = if i + 1 < self.len() {
+            self.contact_force(i, x[i] - x[i + 1])
+        } else {
+            0.0
+        };
+        (left - right) * self.inv_masses[i]
+    }
+
+    /// Total energy: kinetic plus `sum_j c_j d_j^n / n`.
+    pub fn energy(&self, x: &[f64], v: &[f64]) -> f64 {
+        let kinetic: f64 = self
+            .masses
+            .iter()
+            .zip(v)
+            .map(|(m, v)| 0.5 * m * v * v)
+            .sum();
+        kinetic + self.potential(x)
+    }
+
+    /// Potential energy `sum_j c_j d_j^n / n`.
+    pub fn potential(&self, x: &[f64]) -> f64 {
+        (0..self.stiffnesses.len())
+            .map(|j| self.contact_potential(j, x[j] - x[j + 1]))
+            .sum()
+    }
+
+    /// Potential energy of contact `j` at overlap `d`.
+    pub fn contact_potential(&self, j: usize, d: f64) -> f64 {
+        if d > 0.0 {
+            self.stiffnesses[j] * self.pow(d) * d / self.exponent
+        } else {
+            0.0
+        }
+    }
+
+    /// Total momentum.
+    pub fn momentum(&self, v: &[f64]) -> f64 {
+        self.masses.iter().zip(v).map(|(m, v)| m * v).sum()
+    }
+}

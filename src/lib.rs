@@ -1,0 +1,29 @@
+//! # decochain
+//!
+//! A verification harness for *Pulse propagation in decorated granular chains: An analytical
+//! approach* (U. Harbola, A. Rosas, A. H. Romero, M. Esposito, K. Lindenberg). The paper maps a
+//! chain of large granules decorated with small ones onto an effective undecorated chain
+//! (renormalized masses, weakened interaction) and applies a binary collision approximation
+//! (BCA). decochain checks each of its claims against an exact integrator of the Hertzian
+//! equations of motion.
+//!
+//! ## Where each part lives
+//! - [`chain`]: the chains of Sec. II and V (radii, kinds, masses `R^3`, stiffnesses `r-prime`).
+//! - [`effective`]: the effective undecorated chain of Sec. III (renormalized masses, `zeta_k`).
+//! - [`bca`]: the binary collision approximation of Sec. IV (velocities, `T_k`, forces, `f`).
+//! - [`quadrature`]: independent numerical evaluation of the `TK-eq` integral.
+//! - [`identities`]: checks where one formula of the paper checks another.
+//! - [`integrate`]: the exact integrator (adaptive DOP853 with contact events and an exact
+//!   active window, and velocity Verlet); it knows nothing of the paper.
+//! - [`observe`]: observables located on the integrator's dense output.
+//!
+//! Physics (`chain`, `effective`, `bca`) knows nothing of integration; the integrator knows
+//! nothing of the paper.
+
+pub mod bca;
+pub mod chain;
+pub mod effective;
+pub mod identities;
+pub mod integrate;
+pub mod observe;
+pub mod quadrature;

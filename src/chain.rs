@@ -332,7 +332,13 @@ mod tests {
         assert_eq!(c.len(), 5);
         assert_eq!(
             c.kinds(),
-            &[Kind::Large, Kind::Small, Kind::Large, Kind::Small, Kind::Large]
+            &[
+                Kind::Large,
+                Kind::Small,
+                Kind::Large,
+                Kind::Small,
+                Kind::Large
+            ]
         );
         // m = r^3 = 0.125; stiffness sqrt(2 * 1 * 0.5 / 1.5) = sqrt(2/3).
         assert_eq!(c.masses()[1], 0.125);
@@ -390,8 +396,12 @@ mod tests {
         assert_eq!(c.kinds()[2], Kind::Large);
         assert_eq!(c.kinds()[3], Kind::Small);
         assert!(c.theory_invalid_reason().is_none());
-        let bad = Chain::custom(vec![1.0, 0.2, 0.1], Some(vec![Kind::Large, Kind::Small, Kind::Large]), 2.5)
-            .unwrap();
+        let bad = Chain::custom(
+            vec![1.0, 0.2, 0.1],
+            Some(vec![Kind::Large, Kind::Small, Kind::Large]),
+            2.5,
+        )
+        .unwrap();
         assert!(bad.theory_invalid_reason().is_some());
     }
 }

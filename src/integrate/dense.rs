@@ -167,9 +167,9 @@ impl<'a> Segment<'a> {
         let s = s as usize;
         match self.interp {
             Interpolant::Rk { .. } => self.rk_component(s, theta),
-            Interpolant::Hermite {
-                x0, v0, x1, v1, ..
-            } => hermite(x0[s], v0[s], x1[s], v1[s], self.t1 - self.t0, theta),
+            Interpolant::Hermite { x0, v0, x1, v1, .. } => {
+                hermite(x0[s], v0[s], x1[s], v1[s], self.t1 - self.t0, theta)
+            }
         }
     }
 
@@ -182,9 +182,9 @@ impl<'a> Segment<'a> {
         let s = s as usize;
         match self.interp {
             Interpolant::Rk { ncomp, .. } => self.rk_component((ncomp - 1) / 2 + s, theta),
-            Interpolant::Hermite {
-                v0, a0, v1, a1, ..
-            } => hermite(v0[s], a0[s], v1[s], a1[s], self.t1 - self.t0, theta),
+            Interpolant::Hermite { v0, a0, v1, a1, .. } => {
+                hermite(v0[s], a0[s], v1[s], a1[s], self.t1 - self.t0, theta)
+            }
         }
     }
 

@@ -213,7 +213,7 @@ impl Settings {
                 return Err(IntegrateError::TEnd { value: t });
             }
         }
-        if !(self.max_step > 0.0) {
+        if self.max_step.is_nan() || self.max_step <= 0.0 {
             return Err(IntegrateError::MaxStep {
                 value: self.max_step,
             });
@@ -347,7 +347,15 @@ pub(crate) fn conservation_errors(system: &System, initial: &State, state: &Stat
         .map(|(v, m)| (m * v).abs())
         .sum::<f64>()
         .max(p0.abs());
-    let energy_error = if e0 > 0.0 { (e - e0).abs() / e0 } else { (e - e0).abs() };
-    let momentum_error = if scale > 0.0 { (p - p0).abs() / scale } else { (p - p0).abs() };
+    let energy_error = if e0 > 0.0 {
+        (e - e0).abs() / e0
+    } else {
+        (e - e0).abs()
+    };
+    let momentum_error = if scale > 0.0 {
+        (p - p0).abs() / scale
+    } else {
+        (p - p0).abs()
+    };
     (energy_error, momentum_error)
 }

@@ -75,9 +75,9 @@ impl System {
             return Err(SystemError::Exponent { value: exponent });
         }
         let power = match exponent {
-            e if e == 2.5 => Power::ThreeHalves,
-            e if e == 2.0 => Power::One,
-            e if e == 3.0 => Power::Two,
+            2.5 => Power::ThreeHalves,
+            2.0 => Power::One,
+            3.0 => Power::Two,
             e => Power::General(e - 1.0),
         };
         let inv_masses = masses.iter().map(|m| 1.0 / m).collect();

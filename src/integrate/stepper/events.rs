@@ -1,0 +1,114 @@
+//! Locating contact events on the dense output of a step.
+
+use crate::integrate::dense::{EventKind, Interpolant, Segment, NO_SLOT};
+use crate::integrate::dop853 as tab;
+
+/// Samples per step for the event search (interior points plus the ends).
+pub(super) const EVENT_SAMPLES: usize = 8;
+
+/// The first crossing of contact `j`'s overlap in the direction of `kind` before `bound`.
+///
+/// First an exact bound of the interpolant's variation over the step rules most contacts out;
+/// then the overlap is sampled, and between samples where the relative velocity changes sign
+/// (an extremum of the overlap) the extremum is located, so that a grazing contact that closes
+/// and reopens between two samples is not missed.
+pub(super) fn find_crossing(
+    seg: &Segment<'_>,
+    coeffs: &[f64],
+    j: usize,
+    kind: EventKind,
+    bound: f64,
+) -> Option<f64> {
+    let sign = match kind {
+        EventKind::Onset => 1.0,
+        EventKind::Release => -1.0,
+    };
+    // g > 0 means "past the event".
+    let g = |th: f64| sign * seg.overlap(j, th);
+    let g0 = g(0.0);
+    if g0 + overlap_variation_bound(seg, coeffs, j) <= 0.0 {
+        return None;
+    }
+    let gd = |th: f64| sign * (seg.velocity(j, th) - seg.velocity(j + 1, th));
+    let (mut prev_th, mut prev_g, mut prev_d) = (0.0, g0, gd(0.0));
+    for i in 1..=EVENT_SAMPLES {
+        if prev_th >= bound {
+            return None;
+        }
+        let th = i as f64 / EVENT_SAMPLES as f64;
+        let (gi, di) = (g(th), gd(th));
+        if prev_g <= 0.0 && gi > 0.0 {
+            return Some(root(&g, prev_th, th, seg));
+        }
+        if prev_g <= 0.0 && gi <= 0.0 && prev_d > 0.0 && di < 0.0 {
+            let peak = root(&|x| -gd(x), prev_th, th, seg);
+            if g(peak) > 0.0 {
+                return Some(root(&g, prev_th, peak, seg));
+            }
+        }
+        (prev_th, prev_g, prev_d) = (th, gi, di);
+    }
+    None
+}
+
+/// An upper bound of `|d(theta) - d(0)|` over the step from the interpolant's coefficients:
+/// in the nested form `theta (F0 + (1-theta)(F1 + theta (...)))` every factor is in [0, 1].
+fn overlap_variation_bound(seg: &Segment<'_>, coeffs: &[f64], j: usize) -> f64 {
+    let Interpolant::Rk { ncomp, .. } = seg.interp else {
+        return f64::INFINITY;
+    };
+    let tcomp = ncomp - 1;
+    let row = |g: usize, r: usize| -> f64 {
+        let sl = seg.slot[g];
+        if sl == NO_SLOT {
+            seg.free.v[g] * coeffs[r * ncomp + tcomp]
+        } else {
+            coeffs[r * ncomp + sl as usize]
+        }
+    };
+    let sum: f64 = (0..tab::DENSE_ROWS)
+        .map(|r| (row(j, r) - row(j + 1, r)).abs())
+        .sum();
+    sum * (1.0 + 1e-12)
+}
+
+/// Root of `g` in [a, b] with g(a) <= 0 < g(b), by the Illinois variant of regula falsi
+/// (Dowell and Jarratt, BIT 11 (1971) 168), to the time resolution max(1e-12, 4 ulp(t)).
+/// Returns the right end of the final bracket (a point past the event).
+pub(super) fn root(g: &dyn Fn(f64) -> f64, a: f64, b: f64, seg: &Segment<'_>) -> f64 {
+    let span = (seg.t1() - seg.t0()).abs().max(f64::MIN_POSITIVE);
+    let tol = (1e-12f64.max(4.0 * ulp(seg.t1())) / span).max(4.0 * f64::EPSILON);
+    let (mut a, mut b) = (a, b);
+    let (mut ga, mut gb) = (g(a), g(b));
+    let mut side = 0i8;
+    for _ in 0..200 {
+        if b - a <= tol {
+            break;
+        }
+        let mut x = b - gb * (b - a) / (gb - ga);
+        if !(x > a && x < b) {
+            x = 0.5 * (a + b);
+        }
+        let gx = g(x);
+        if gx > 0.0 {
+            (b, gb) = (x, gx);
+            if side == 1 {
+                ga *= 0.5;
+            }
+            side = 1;
+        } else {
+            (a, ga) = (x, gx);
+            if side == -1 {
+                gb *= 0.5;
+            }
+            side = -1;
+        }
+    }
+    b
+}
+
+/// The spacing of doubles at `t`.
+pub(crate) fn ulp(t: f64) -> f64 {
+    let t = t.abs().max(f64::MIN_POSITIVE);
+    f64::from_bits(t.to_bits() + 1) - t
+}

@@ -1,0 +1,796 @@
+//! The adaptive DOP853 stepper with contact events and an exact active window.
+//!
+//! # Contact events
+//! The force `c d^{n-1} θ(d)` is only C^1 where a contact opens or closes. After every accepted
+//! step the overlap of each contact next to an integrated grain is searched for a sign change
+//! on the dense output (an exact bound on the interpolant first, then samples, then the extrema
+//! of the overlap between samples, so that grazing contacts are not missed), and the step is
+//! cut back to end at the earliest one ([`events`]).
+//!
+//! # Restoring the order at onset and release
+//! Ending a step at an event is not enough: from an onset the force grows like `s^{n-1}` (s the
+//! time since onset), which caps the order of any Runge-Kutta method near 4.5. With
+//! `onset_treatment`, the step before an onset is taken with the overlap `d` of that contact as
+//! independent variable (Hénon's trick: the step lands exactly on `d = 0`), the steps after it
+//! and the last steps before a release with `sigma = sqrt(d)` as independent variable, in which
+//! that contact's force `c sigma^{2(n-1)}` is computed from the variable itself: the equations
+//! are then smooth in the independent variable ([`rk::rhs`]). Time becomes one of the
+//! integrated components. Events met during such a step, and events whose geometry does not
+//! allow the change of variable (an overlap that is not monotone up to the event), fall back to
+//! plain location in time.
+//!
+//! # Active window, exact
+//! A grain is integrated only while one of its contacts is closed or it takes part in an onset
+//! or release step ([`window`]). Grains ahead of the pulse are exactly at rest and join when the
+//! grain behind them starts to move; a grain whose contacts are all open moves in exact free
+//! flight `x = x_ref + v (t - t_ref)`, and the closing time of every gap between two free
+//! grains is computed exactly and scheduled. No grain is frozen or dropped by a threshold.
+
+mod events;
+mod rk;
+mod window;
+
+use super::dense::{ContactEvent, EventKind, FreeFlight, Interpolant, Segment, NO_SLOT};
+use super::dop853 as tab;
+use super::{conservation_errors, Counters, Flow, Observer, Run, Settings, State, StopReason};
+use super::{System, Until};
+use events::{find_crossing, ulp, EVENT_SAMPLES};
+use rk::{combine, rhs, Ctx};
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+use window::Closing;
+
+/// The state of one contact.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Contact {
+    /// Not touching (or just released): no force unless the overlap becomes positive.
+    Open,
+    /// Compressed.
+    Closed,
+    /// Touching with both grains exactly at rest, ahead of the pulse.
+    Dormant,
+}
+
+/// The independent variable of a step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Mode {
+    /// Time.
+    Time,
+    /// The overlap `d_j` (negative, rising to 0): the steps before an onset.
+    Gap(usize),
+    /// `sigma = sqrt(d_j)`: the steps after an onset (`release = false`, while the relative
+    /// velocity stays above half its value `dv_ref` at the onset) or the steps before a release
+    /// (`release = true`, down to `sigma = 0`).
+    Root {
+        contact: usize,
+        release: bool,
+        dv_ref: f64,
+    },
+}
+
+impl Mode {
+    fn special_contact(self) -> Option<usize> {
+        match self {
+            Mode::Time => None,
+            Mode::Gap(j) => Some(j),
+            Mode::Root { contact, .. } => Some(contact),
+        }
+    }
+}
+
+/// An event found in an attempted step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Found {
+    contact: usize,
+    kind: EventKind,
+    theta: f64,
+}
+
+/// Safety factor of the step-size controller.
+const SAFETY: f64 = 0.9;
+/// Exponent of the controller: the estimate is of 5th order, so the local error is O(h^6).
+const CONTROL_EXPONENT: f64 = 1.0 / 6.0;
+/// Bounds of one step-size change.
+const FAC_MIN: f64 = 0.2;
+const FAC_MAX: f64 = 5.0;
+/// A contact event is weak when its force over a step changes no velocity by more than this
+/// fraction of the absolute tolerance (see `Stepper::is_weak`).
+const WEAK_FRACTION: f64 = 1e-3;
+/// After an onset, sigma steps continue while their error norm stays below this.
+const ROOT_LEAVE_ERROR: f64 = 0.1;
+/// Zero-length event applications in a row before `event_stall`.
+const STALL_LIMIT: u32 = 64;
+
+/// The adaptive stepper. Construct with [`Stepper::new`], run with [`Stepper::run`].
+pub struct Stepper<'a> {
+    sys: &'a System,
+    settings: &'a Settings,
+    initial: State,
+    n: usize,
+    window: bool,
+    treat: bool,
+    // Grain state: integrated grains have t_ref = t.
+    x_ref: Vec<f64>,
+    t_ref: Vec<f64>,
+    v: Vec<f64>,
+    t: f64,
+    contacts: Vec<Contact>,
+    closed: usize,
+    front: usize,
+    act: Vec<usize>,
+    slot: Vec<u32>,
+    pinned: Option<usize>,
+    treat_blocked: Option<usize>,
+    gen: Vec<u64>,
+    closings: BinaryHeap<Reverse<Closing>>,
+    // Workspace, sized for all grains.
+    y0: Vec<f64>,
+    ys: Vec<f64>,
+    y1: Vec<f64>,
+    k: Vec<f64>,
+    coeffs: Vec<f64>,
+    events: Vec<ContactEvent>,
+    counters: Counters,
+    h: f64,
+    hs_special: f64,
+    mode: Mode,
+}
+
+impl<'a> Stepper<'a> {
+    /// Prepares a run of `system` from `initial`.
+    pub fn new(system: &'a System, initial: &State, settings: &'a Settings) -> Self {
+        let n = system.len();
+        let cap = 2 * n + 1;
+        let mut s = Stepper {
+            sys: system,
+            settings,
+            initial: initial.clone(),
+            n,
+            window: settings.active_window && settings.events,
+            treat: settings.onset_treatment && settings.events,
+            x_ref: initial.x.clone(),
+            t_ref: vec![initial.t; n],
+            v: initial.v.clone(),
+            t: initial.t,
+            contacts: vec![Contact::Open; n.saturating_sub(1)],
+            closed: 0,
+            front: 0,
+            act: Vec::with_capacity(n),
+            slot: vec![NO_SLOT; n],
+            pinned: None,
+            treat_blocked: None,
+            gen: vec![0; n],
+            closings: BinaryHeap::with_capacity(n),
+            y0: vec![0.0; cap],
+            ys: vec![0.0; cap],
+            y1: vec![0.0; cap],
+            k: vec![0.0; tab::STAGES_DENSE * cap],
+            coeffs: vec![0.0; tab::DENSE_ROWS * cap],
+            events: Vec::with_capacity(4),
+            counters: Counters::default(),
+            h: (1e-2 * settings.rtol.powf(CONTROL_EXPONENT)).min(settings.max_step),
+            hs_special: 0.0,
+            mode: Mode::Time,
+        };
+        if let (true, Some(j)) = (s.treat, s.classify_contacts()) {
+            s.enter_root_after_onset(j);
+        }
+        s
+    }
+
+    /// Runs to the end and returns what was reached.
+    pub fn run(mut self, observer: &mut dyn Observer) -> Run {
+        let stop = self.main_loop(observer);
+        let state = self.full_state();
+        let (energy_error, momentum_error) = conservation_errors(self.sys, &self.initial, &state);
+        Run {
+            state,
+            stop,
+            counters: self.counters,
+            energy_error,
+            momentum_error,
+        }
+    }
+
+    fn full_state(&self) -> State {
+        State {
+            t: self.t,
+            x: (0..self.n).map(|g| self.position_now(g)).collect(),
+            v: self.v.clone(),
+        }
+    }
+
+    fn position_now(&self, g: usize) -> f64 {
+        self.x_ref[g] + self.v[g] * (self.t - self.t_ref[g])
+    }
+
+    fn t_stop(&self) -> f64 {
+        match self.settings.until {
+            Until::Time(t) => t,
+            _ => self.settings.t_max,
+        }
+    }
+
+    fn main_loop(&mut self, observer: &mut dyn Observer) -> StopReason {
+        let mut forced: Option<(f64, Found)> = None;
+        let mut stalls = 0u32;
+        loop {
+            if self.t >= self.t_stop() {
+                return StopReason::TimeReached;
+            }
+            if self.counters.steps + self.counters.rejected_steps >= self.settings.max_steps {
+                return StopReason::StepBudget;
+            }
+            self.promote_front();
+            let limit = self.limit();
+            if let (Some(j), true) = (limit.1, limit.0 <= self.t) {
+                // A gap closes now: no step is needed.
+                self.apply_flip(j, EventKind::Onset);
+                self.enter_root_after_onset(j);
+                continue;
+            }
+            if self.act.is_empty() {
+                if let Some(r) = self.coast_step(limit, observer) {
+                    return r;
+                }
+                continue;
+            }
+            let s0 = self.independent_start();
+            let hs = match forced {
+                Some((hs, _)) => hs,
+                None => match self.next_step_size(s0, limit.0) {
+                    Some(h) => h,
+                    None => return StopReason::StepUnderflow,
+                },
+            };
+            self.gather();
+            let err = self.attempt(s0, hs);
+            let m = self.act.len();
+            if self.mode == Mode::Time && hs == limit.0 - self.t {
+                self.y1[2 * m] = limit.0;
+            }
+            if err.is_nan() || err > 1.0 {
+                self.counters.rejected_steps += 1;
+                forced = None;
+                self.shrink(err);
+                // The attempt failed, but its dense output still predicts the events it
+                // crossed: handle them now instead of discovering them step by step.
+                if self.mode == Mode::Time && err.is_finite() && self.settings.events {
+                    self.dense(s0, hs);
+                    let t1 = self.y1[2 * m];
+                    if let Some(f) = self.earliest_event(None, t1, limit) {
+                        if f.theta * hs < self.h && !self.try_treatment(f) {
+                            forced = Some((f.theta * hs, f));
+                        }
+                    }
+                }
+                continue;
+            }
+            if !self.mode_guard_ok() {
+                // The change of variable turned singular: give it up for this contact until
+                // the next accepted step.
+                self.counters.rejected_steps += 1;
+                forced = None;
+                self.treat_blocked = self.mode.special_contact();
+                self.leave_special_mode();
+                continue;
+            }
+            self.dense(s0, hs);
+            let t1 = self.y1[2 * m];
+            let pending = forced.map(|(_, f)| f);
+            if let Some(f) = self.earliest_event(pending.map(|f| f.contact), t1, limit) {
+                self.counters.rejected_steps += 1;
+                if f.theta * (t1 - self.t) <= 4.0 * ulp(self.t) {
+                    // The event is at the current time: apply it without a step.
+                    self.apply_flip(f.contact, f.kind);
+                    self.leave_special_mode();
+                    forced = None;
+                    stalls += 1;
+                    if stalls > STALL_LIMIT {
+                        return StopReason::EventStall;
+                    }
+                    continue;
+                }
+                if !(self.mode == Mode::Time && self.try_treatment(f)) {
+                    forced = Some((f.theta * hs, f));
+                }
+                continue;
+            }
+            stalls = 0;
+            forced = None;
+            if let Some(r) = self.accept(err, s0, hs, t1, pending, limit, observer) {
+                return r;
+            }
+        }
+    }
+
+    /// The value of the independent variable at the current state.
+    fn independent_start(&self) -> f64 {
+        match self.mode {
+            Mode::Time => self.t,
+            Mode::Gap(j) => self.position_now(j) - self.position_now(j + 1),
+            Mode::Root { contact: j, .. } => (self.position_now(j) - self.position_now(j + 1))
+                .max(0.0)
+                .sqrt(),
+        }
+    }
+
+    /// The remaining distance of a special mode to its target (onset or release), if any.
+    fn remaining(&self, s0: f64) -> Option<f64> {
+        match self.mode {
+            Mode::Gap(_) | Mode::Root { release: true, .. } => Some(-s0),
+            _ => None,
+        }
+    }
+
+    /// Step size for the next attempt in the current mode's independent variable.
+    fn next_step_size(&mut self, s0: f64, t_lim: f64) -> Option<f64> {
+        if let Some(rem) = self.remaining(s0) {
+            // Go the whole way if the controller allows it, never a negligible fraction.
+            let h = self.hs_special;
+            let h = if h.abs() >= rem.abs() { rem } else { h };
+            return Some(if h.abs() < 1e-3 * rem.abs() {
+                1e-3 * rem
+            } else {
+                h
+            });
+        }
+        if self.mode != Mode::Time {
+            return Some(self.hs_special);
+        }
+        let room = t_lim - self.t;
+        let h = self.h.min(self.settings.max_step);
+        if h < 4.0 * ulp(self.t) && h < room {
+            return None;
+        }
+        Some(h.min(room))
+    }
+
+    /// The earliest of: the end time and the next scheduled gap closing.
+    fn limit(&mut self) -> (f64, Option<usize>) {
+        let t_end = self.t_stop();
+        match self.next_closing() {
+            Some(c) if c.t < t_end => (c.t, Some(c.contact)),
+            _ => (t_end, None),
+        }
+    }
+
+    fn shrink(&mut self, err: f64) {
+        let fac = if err.is_finite() {
+            (SAFETY * err.powf(-CONTROL_EXPONENT)).clamp(FAC_MIN, 1.0)
+        } else {
+            FAC_MIN
+        };
+        match self.mode {
+            Mode::Time => self.h *= fac,
+            _ => self.hs_special *= fac,
+        }
+    }
+
+    fn grow_factor(err: f64) -> f64 {
+        if err == 0.0 {
+            FAC_MAX
+        } else {
+            (SAFETY * err.powf(-CONTROL_EXPONENT)).clamp(FAC_MIN, FAC_MAX)
+        }
+    }
+
+    /// Gathers the integrated grains into `y0 = [x.., v.., t]`.
+    fn gather(&mut self) {
+        let m = self.act.len();
+        for (s, &g) in self.act.iter().enumerate() {
+            self.y0[s] = self.x_ref[g];
+            self.y0[m + s] = self.v[g];
+        }
+        self.y0[2 * m] = self.t;
+    }
+
+    /// One step attempt of size `hs` in the current mode; returns the error norm.
+    fn attempt(&mut self, s0: f64, hs: f64) -> f64 {
+        let m = self.act.len();
+        let nc = 2 * m + 1;
+        let ctx = Ctx {
+            sys: self.sys,
+            act: &self.act,
+            slot: &self.slot,
+            x_ref: &self.x_ref,
+            t_ref: &self.t_ref,
+            v: &self.v,
+            mode: self.mode,
+        };
+        let (y0, ys, k) = (&self.y0[..nc], &mut self.ys[..nc], &mut self.k);
+        rhs(ctx, s0, y0, &mut k[..nc]);
+        for s in 1..=tab::STAGES {
+            let (done, rest) = k.split_at_mut(s * nc);
+            combine(y0, hs, tab::A[s], done, nc, ys);
+            rhs(ctx, s0 + tab::C[s] * hs, ys, &mut rest[..nc]);
+        }
+        // Row STAGES of the tableau is the 8th-order solution (first same as last).
+        self.y1[..nc].copy_from_slice(ys);
+        if self.mode == Mode::Time {
+            self.y1[2 * m] = s0 + hs;
+        }
+        self.counters.rhs_evals += (tab::STAGES + 1) as u64;
+        self.counters.grain_stage_updates += ((tab::STAGES + 1) * m) as u64;
+        self.error_norm(hs, nc)
+    }
+
+    /// Max norm of the plain 5th-order estimate over positions and velocities (and time, when
+    /// time is integrated).
+    fn error_norm(&self, hs: f64, nc: usize) -> f64 {
+        let (rtol, atol) = (self.settings.rtol, self.settings.atol);
+        let last = if self.mode == Mode::Time { nc - 1 } else { nc };
+        let mut worst = 0.0f64;
+        for i in 0..last {
+            let e: f64 = tab::E5.iter().map(|&(j, w)| w * self.k[j * nc + i]).sum();
+            let scale = atol + rtol * self.y0[i].abs().max(self.y1[i].abs());
+            let r = (hs * e).abs() / scale;
+            if r.is_nan() || r > worst {
+                worst = r;
+            }
+        }
+        worst
+    }
+
+    /// The change of variable stays regular: the relative velocity of the special contact keeps
+    /// its sign and stays away from zero during the step.
+    fn mode_guard_ok(&self) -> bool {
+        let Some(j) = self.mode.special_contact() else {
+            return true;
+        };
+        let m = self.act.len();
+        let (a, b) = (self.slot[j] as usize, self.slot[j + 1] as usize);
+        let dv0 = self.y0[m + a] - self.y0[m + b];
+        let dv1 = self.y1[m + a] - self.y1[m + b];
+        match self.mode {
+            Mode::Gap(_) => dv0 > 0.0 && dv1 > 0.25 * dv0,
+            Mode::Root {
+                release: false,
+                dv_ref,
+                ..
+            } => dv0 > 0.0 && dv1 > 0.25 * dv_ref,
+            _ => dv0 < 0.0 && dv1 < 0.0,
+        }
+    }
+
+    /// The continuous extension: three more stages and the seven coefficient rows.
+    fn dense(&mut self, s0: f64, hs: f64) {
+        let m = self.act.len();
+        let nc = 2 * m + 1;
+        let ctx = Ctx {
+            sys: self.sys,
+            act: &self.act,
+            slot: &self.slot,
+            x_ref: &self.x_ref,
+            t_ref: &self.t_ref,
+            v: &self.v,
+            mode: self.mode,
+        };
+        let (y0, ys, k) = (&self.y0[..nc], &mut self.ys[..nc], &mut self.k);
+        for s in tab::STAGES + 1..tab::STAGES_DENSE {
+            let (done, rest) = k.split_at_mut(s * nc);
+            combine(y0, hs, tab::A[s], done, nc, ys);
+            rhs(ctx, s0 + tab::C[s] * hs, ys, &mut rest[..nc]);
+        }
+        let extra = tab::STAGES_DENSE - tab::STAGES - 1;
+        self.counters.rhs_evals += extra as u64;
+        self.counters.grain_stage_updates += (extra * m) as u64;
+        let k = &self.k;
+        for i in 0..nc {
+            let f0 = self.y1[i] - self.y0[i];
+            let (k0, k12) = (k[i], k[tab::STAGES * nc + i]);
+            self.coeffs[i] = f0;
+            self.coeffs[nc + i] = hs * k0 - f0;
+            self.coeffs[2 * nc + i] = 2.0 * f0 - hs * (k12 + k0);
+            for (r, row) in tab::D.iter().enumerate() {
+                let sum: f64 = row.iter().map(|&(j, w)| w * k[j * nc + i]).sum();
+                self.coeffs[(3 + r) * nc + i] = hs * sum;
+            }
+        }
+    }
+
+    fn segment(&self, t1: f64, ncomp: usize) -> Segment<'_> {
+        Segment {
+            system: self.sys,
+            t0: self.t,
+            t1,
+            time_linear: self.mode == Mode::Time,
+            interp: Interpolant::Rk {
+                y0: &self.y0[..ncomp],
+                coeffs: &self.coeffs[..tab::DENSE_ROWS * ncomp],
+                ncomp,
+            },
+            slot: &self.slot,
+            free: FreeFlight {
+                x_ref: &self.x_ref,
+                v: &self.v,
+                t_ref: &self.t_ref,
+            },
+            events: &self.events,
+        }
+    }
+
+    fn step_segment(&self, t1: f64) -> Segment<'_> {
+        self.segment(t1, 2 * self.act.len() + 1)
+    }
+
+    /// The earliest contact event inside the attempted step, if any. Events at its very end
+    /// belong to it and are applied on acceptance; `pending` is the contact the step was cut
+    /// back to. A step whose independent variable is not time and whose end passed the next
+    /// scheduled closing is cut back to it.
+    fn earliest_event(
+        &self,
+        pending: Option<usize>,
+        t1: f64,
+        limit: (f64, Option<usize>),
+    ) -> Option<Found> {
+        if !self.settings.events {
+            return None;
+        }
+        let seg = self.step_segment(t1);
+        let h = t1 - self.t;
+        let special = self.mode.special_contact();
+        let mut best: Option<Found> = None;
+        let mut consider = |j: usize| {
+            if Some(j) == special || Some(j) == pending {
+                return;
+            }
+            let kind = match self.contacts[j] {
+                Contact::Closed => EventKind::Release,
+                Contact::Open => EventKind::Onset,
+                Contact::Dormant => return,
+            };
+            let bound = best.map_or(1.0, |b| b.theta);
+            if let Some(theta) = find_crossing(&seg, &self.coeffs, j, kind, bound) {
+                // A weak crossing (see `is_weak`) between two integrated grains, or a weak
+                // release, needs no step to end there: the force law stays exact through
+                // θ(d) while both grains are integrated, and its kink is below the tolerance.
+                let dv = seg.velocity(j, theta) - seg.velocity(j + 1, theta);
+                let both = seg.is_integrated(j) && seg.is_integrated(j + 1);
+                let skip = (kind == EventKind::Release || both) && self.is_weak(j, dv, h);
+                if !skip && theta < 1.0 - 1e-12 && best.is_none_or(|b| theta < b.theta) {
+                    best = Some(Found {
+                        contact: j,
+                        kind,
+                        theta,
+                    });
+                }
+            }
+        };
+        for (s, &g) in self.act.iter().enumerate() {
+            if g > 0 && (s == 0 || self.act[s - 1] != g - 1) {
+                consider(g - 1);
+            }
+            if g + 1 < self.n {
+                consider(g);
+            }
+        }
+        if let (Mode::Gap(_) | Mode::Root { .. }, Some(contact)) = (self.mode, limit.1) {
+            if t1 > limit.0 && Some(contact) != pending {
+                let theta = seg.theta_at(limit.0);
+                if best.is_none_or(|b| theta < b.theta) {
+                    best = Some(Found {
+                        contact,
+                        kind: EventKind::Onset,
+                        theta,
+                    });
+                }
+            }
+        }
+        best
+    }
+
+    /// Switches to a change of variable for the event `f` found in a time step; false when the
+    /// geometry does not allow it (then the step is cut back in time).
+    fn try_treatment(&mut self, f: Found) -> bool {
+        if !self.treat || self.treat_blocked == Some(f.contact) {
+            return false;
+        }
+        let (j, d0, ok) = {
+            let seg = self.step_segment(self.y1[2 * self.act.len()]);
+            let j = f.contact;
+            let rel = |th: f64| seg.velocity(j, th) - seg.velocity(j + 1, th);
+            let sign = if f.kind == EventKind::Onset {
+                1.0
+            } else {
+                -1.0
+            };
+            let monotone = (0..=EVENT_SAMPLES)
+                .map(|i| f.theta * i as f64 / EVENT_SAMPLES as f64)
+                .all(|th| sign * rel(th) > 0.0);
+            let h = seg.t1() - seg.t0();
+            (
+                j,
+                seg.overlap(j, 0.0),
+                monotone && !self.is_weak(j, rel(f.theta), h),
+            )
+        };
+        match f.kind {
+            EventKind::Onset if ok && d0 < 0.0 => {
+                self.mode = Mode::Gap(j);
+                self.hs_special = -d0;
+            }
+            EventKind::Release if ok && d0 > 0.0 => {
+                self.mode = Mode::Root {
+                    contact: j,
+                    release: true,
+                    dv_ref: 0.0,
+                };
+                self.hs_special = -d0.sqrt();
+            }
+            _ => return false,
+        }
+        self.pin(j);
+        true
+    }
+
+    /// A contact whose force over a step of the current size changes no velocity by more than
+    /// the absolute tolerance gains nothing from a change of variable (its non-smoothness is
+    /// below the error being controlled): its events are located plainly in time.
+    fn is_weak(&self, j: usize, dv: f64, h: f64) -> bool {
+        let d = dv.abs() * h;
+        let m = self.sys.masses()[j].min(self.sys.masses()[j + 1]);
+        self.sys.contact_force(j, d) * h / m < WEAK_FRACTION * self.settings.atol
+    }
+
+    fn enter_root_after_onset(&mut self, j: usize) {
+        let dv = self.v[j] - self.v[j + 1];
+        if !self.treat || dv <= 0.0 || self.is_weak(j, dv, self.h) {
+            return;
+        }
+        self.mode = Mode::Root {
+            contact: j,
+            release: false,
+            dv_ref: dv,
+        };
+        self.hs_special = (dv * self.h).sqrt();
+        self.pin(j);
+    }
+
+    fn pin(&mut self, j: usize) {
+        self.unpin();
+        self.pinned = Some(j);
+        self.refresh(j);
+        self.refresh(j + 1);
+    }
+
+    fn unpin(&mut self) {
+        if let Some(j) = self.pinned.take() {
+            self.refresh(j);
+            self.refresh(j + 1);
+        }
+    }
+
+    fn leave_special_mode(&mut self) {
+        self.mode = Mode::Time;
+        self.unpin();
+    }
+
+    /// Accepts the attempted step: the events that end it, the observer, the state update and
+    /// the next mode.
+    #[allow(clippy::too_many_arguments)]
+    fn accept(
+        &mut self,
+        err: f64,
+        s0: f64,
+        hs: f64,
+        t1: f64,
+        pending: Option<Found>,
+        limit: (f64, Option<usize>),
+        observer: &mut dyn Observer,
+    ) -> Option<StopReason> {
+        self.counters.steps += 1;
+        self.treat_blocked = None;
+        let m = self.act.len();
+        let t0 = self.t;
+        let reached = self.remaining(s0).is_some_and(|r| hs == r);
+        self.events.clear();
+        let mut flips: [Option<(usize, EventKind)>; 3] = [None; 3];
+        flips[0] = pending.map(|f| (f.contact, f.kind));
+        if reached {
+            flips[1] = match self.mode {
+                Mode::Gap(j) => Some((j, EventKind::Onset)),
+                Mode::Root { contact, .. } => Some((contact, EventKind::Release)),
+                Mode::Time => None,
+            };
+        }
+        if let (Mode::Time, Some(j)) = (self.mode, limit.1) {
+            if t1 == limit.0 {
+                flips[2] = Some((j, EventKind::Onset));
+            }
+        }
+        for &(contact, kind) in flips.iter().flatten() {
+            self.events.push(ContactEvent {
+                contact,
+                kind,
+                t: t1,
+            });
+        }
+        let flow = observer.observe(&self.step_segment(t1));
+        for (s, &g) in self.act.iter().enumerate() {
+            self.x_ref[g] = self.y1[s];
+            self.v[g] = self.y1[m + s];
+            self.t_ref[g] = t1;
+        }
+        self.t = t1;
+        let fac = Self::grow_factor(err);
+        let leave = match self.mode {
+            Mode::Time => {
+                // A step shortened to an event or a limit says nothing against the step size
+                // the controller had proposed.
+                self.h = if hs < self.h {
+                    self.h.max(hs * fac)
+                } else {
+                    hs * fac
+                };
+                false
+            }
+            Mode::Root {
+                release: false,
+                contact,
+                dv_ref,
+            } => {
+                // Leave sigma once the step has grown to what the controller accepts (the
+                // onset's singularity is then resolved) or the approach slows down.
+                self.hs_special = hs * fac;
+                self.h = (t1 - t0) * fac;
+                pending.is_some()
+                    || err >= ROOT_LEAVE_ERROR
+                    || self.v[contact] - self.v[contact + 1] < 0.5 * dv_ref
+            }
+            _ => {
+                self.hs_special = hs * fac;
+                self.h = (t1 - t0) * fac;
+                reached || pending.is_some()
+            }
+        };
+        if leave {
+            self.leave_special_mode();
+        }
+        let mut stop = None;
+        for &(j, kind) in flips.iter().flatten() {
+            if self.apply_flip(j, kind) {
+                stop = Some(StopReason::LastContactOpened);
+            }
+        }
+        let onset = flips
+            .iter()
+            .flatten()
+            .find(|(_, kind)| *kind == EventKind::Onset);
+        if let (Some(&(j, _)), true, Mode::Time) = (onset, self.treat, self.mode) {
+            self.enter_root_after_onset(j);
+        }
+        if stop.is_some() {
+            return stop;
+        }
+        if self.disintegrated() {
+            return Some(StopReason::Disintegrated);
+        }
+        (flow == Flow::Stop).then_some(StopReason::ObservableKnown)
+    }
+
+    /// No grain is integrated: advance in exact free flight to the next closing or the end.
+    fn coast_step(
+        &mut self,
+        limit: (f64, Option<usize>),
+        observer: &mut dyn Observer,
+    ) -> Option<StopReason> {
+        let (t1, closing) = self.coast(limit);
+        self.y0[0] = self.t;
+        self.coeffs[..tab::DENSE_ROWS].fill(0.0);
+        self.coeffs[0] = t1 - self.t;
+        let flow = observer.observe(&self.segment(t1, 1));
+        self.counters.steps += 1;
+        self.t = t1;
+        if let Some(j) = closing {
+            self.apply_flip(j, EventKind::Onset);
+            if self.treat {
+                self.enter_root_after_onset(j);
+            }
+        }
+        if self.disintegrated() {
+            return Some(StopReason::Disintegrated);
+        }
+        (flow == Flow::Stop).then_some(StopReason::ObservableKnown)
+    }
+}

@@ -1,0 +1,238 @@
+//! The exact active window: contact states, the integrated set, free flight and the schedule of
+//! gap closings between grains in free flight.
+
+use super::{Contact, Stepper};
+use crate::integrate::dense::{ContactEvent, EventKind, NO_SLOT};
+use crate::integrate::Until;
+use std::cmp::Reverse;
+
+/// A scheduled closing of a gap between two grains in free flight.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Closing {
+    pub t: f64,
+    pub contact: usize,
+    /// The grains' activity generations when scheduled (stale entries are skipped).
+    pub gen: (u64, u64),
+}
+impl Eq for Closing {}
+impl PartialOrd for Closing {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+impl Ord for Closing {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.t
+            .total_cmp(&other.t)
+            .then(self.contact.cmp(&other.contact))
+    }
+}
+
+impl Stepper<'_> {
+    /// Initial contact states: compressed (or touching and approaching) contacts are closed; the
+    /// trailing block of touching contacts between grains at rest is dormant (ahead of the
+    /// pulse); everything else is open.
+    pub(super) fn classify_contacts(&mut self) -> Option<usize> {
+        let nc = self.contacts.len();
+        let at_rest_touching =
+            |s: &Self, j: usize| s.x_ref[j] == s.x_ref[j + 1] && s.v[j] == 0.0 && s.v[j + 1] == 0.0;
+        let mut front = nc;
+        while front > 0 && at_rest_touching(self, front - 1) {
+            front -= 1;
+        }
+        self.front = front;
+        let mut first_onset = None;
+        for j in 0..nc {
+            let d = self.x_ref[j] - self.x_ref[j + 1];
+            let dv = self.v[j] - self.v[j + 1];
+            let c = if j >= front {
+                Contact::Dormant
+            } else if d > 0.0 || (d == 0.0 && dv > 0.0) {
+                if d == 0.0 && first_onset.is_none() {
+                    first_onset = Some(j);
+                }
+                Contact::Closed
+            } else {
+                Contact::Open
+            };
+            if c == Contact::Closed {
+                self.closed += 1;
+            }
+            self.contacts[j] = c;
+        }
+        for g in 0..self.n {
+            self.refresh(g);
+        }
+        for j in 0..nc {
+            self.schedule(j);
+        }
+        first_onset
+    }
+
+    /// The first dormant contact wakes when its grains are no longer both at rest and touching:
+    /// ahead of the pulse, a grain joins the integrated set when the grain behind it moves.
+    pub(super) fn promote_front(&mut self) {
+        let j = self.front;
+        if j >= self.contacts.len() {
+            return;
+        }
+        let d = self.position_now(j) - self.position_now(j + 1);
+        let dv = self.v[j] - self.v[j + 1];
+        let woke = if d > 0.0 || (d == 0.0 && dv > 0.0) {
+            self.contacts[j] = Contact::Closed;
+            self.closed += 1;
+            true
+        } else if d < 0.0 || dv < 0.0 {
+            self.contacts[j] = Contact::Open;
+            true
+        } else {
+            false
+        };
+        if woke {
+            self.front += 1;
+            self.refresh(j);
+            self.refresh(j + 1);
+            self.schedule(j);
+        }
+    }
+
+    fn wants_active(&self, g: usize) -> bool {
+        if !self.window {
+            return true;
+        }
+        let closed = |j: usize| self.contacts.get(j) == Some(&Contact::Closed);
+        let pinned = self.pinned.is_some_and(|j| g == j || g == j + 1);
+        pinned || (g > 0 && closed(g - 1)) || closed(g)
+    }
+
+    /// Puts grain `g` into or out of the integrated set as its contacts require.
+    pub(super) fn refresh(&mut self, g: usize) {
+        let want = self.wants_active(g);
+        let active = self.slot[g] != NO_SLOT;
+        if want == active {
+            return;
+        }
+        self.gen[g] += 1;
+        let at = self.act.partition_point(|&a| a < g);
+        if want {
+            self.x_ref[g] = self.position_now(g);
+            self.t_ref[g] = self.t;
+            self.act.insert(at, g);
+        } else {
+            self.act.remove(at);
+            self.slot[g] = NO_SLOT;
+        }
+        for s in at..self.act.len() {
+            self.slot[self.act[s]] = s as u32;
+        }
+        if !want {
+            if g > 0 {
+                self.schedule(g - 1);
+            }
+            if g + 1 < self.n {
+                self.schedule(g);
+            }
+        }
+    }
+
+    /// Schedules the exact closing time of the gap of contact `j` if both grains are free and
+    /// approach each other.
+    pub(super) fn schedule(&mut self, j: usize) {
+        if !self.window || self.contacts[j] != Contact::Open {
+            return;
+        }
+        let (a, b) = (j, j + 1);
+        if self.slot[a] != NO_SLOT || self.slot[b] != NO_SLOT || self.v[a] <= self.v[b] {
+            return;
+        }
+        // x_a(t) - x_b(t) = 0 with x = x_ref + v (t - t_ref).
+        let ca = self.x_ref[a] - self.v[a] * self.t_ref[a];
+        let cb = self.x_ref[b] - self.v[b] * self.t_ref[b];
+        let t = ((cb - ca) / (self.v[a] - self.v[b])).max(self.t);
+        self.closings.push(Reverse(Closing {
+            t,
+            contact: j,
+            gen: (self.gen[a], self.gen[b]),
+        }));
+    }
+
+    /// The next valid scheduled closing (stale entries are dropped).
+    pub(super) fn next_closing(&mut self) -> Option<Closing> {
+        while let Some(&Reverse(c)) = self.closings.peek() {
+            let (a, b) = (c.contact, c.contact + 1);
+            let valid = self.contacts[c.contact] == Contact::Open
+                && self.gen[a] == c.gen.0
+                && self.gen[b] == c.gen.1
+                && self.slot[a] == NO_SLOT
+                && self.slot[b] == NO_SLOT;
+            if valid {
+                return Some(c);
+            }
+            self.closings.pop();
+        }
+        None
+    }
+
+    /// Flips contact `j` and updates the window; true when this is the stop
+    /// `last_contact_opened`.
+    pub(super) fn apply_flip(&mut self, j: usize, kind: EventKind) -> bool {
+        self.counters.events += 1;
+        let before = self.contacts[j];
+        let after = match kind {
+            EventKind::Onset => Contact::Closed,
+            EventKind::Release => Contact::Open,
+        };
+        if before == after {
+            return false;
+        }
+        if before == Contact::Closed {
+            self.closed -= 1;
+        }
+        if after == Contact::Closed {
+            self.closed += 1;
+        }
+        self.contacts[j] = after;
+        if after == Contact::Open {
+            // A weak onset skipped earlier left a neighbouring contact open while it overlaps:
+            // close it now, so that no grain goes into free flight while it touches another.
+            for k in [j.wrapping_sub(1), j + 1] {
+                if k < self.contacts.len() && self.overlapping_open(k) {
+                    self.contacts[k] = Contact::Closed;
+                    self.closed += 1;
+                    self.counters.events += 1;
+                }
+            }
+        }
+        self.refresh(j);
+        self.refresh(j + 1);
+        self.schedule(j);
+        kind == EventKind::Release
+            && j + 2 == self.n
+            && self.settings.until == Until::LastContactOpened
+    }
+
+    fn overlapping_open(&self, k: usize) -> bool {
+        self.contacts[k] == Contact::Open && self.position_now(k) > self.position_now(k + 1)
+    }
+
+    /// All contacts open and velocities non-decreasing along the chain: no collision can follow.
+    pub(super) fn disintegrated(&self) -> bool {
+        self.settings.until == Until::Disintegrated
+            && self.closed == 0
+            && self.front >= self.contacts.len()
+            && self.v.windows(2).all(|w| w[0] <= w[1])
+    }
+
+    /// No grain is integrated: advance in exact free flight to the next closing or the end.
+    pub(super) fn coast(&mut self, limit: (f64, Option<usize>)) -> (f64, Option<usize>) {
+        self.events.clear();
+        if let Some(j) = limit.1 {
+            self.events.push(ContactEvent {
+                contact: j,
+                kind: EventKind::Onset,
+                t: limit.0,
+            });
+        }
+        limit
+    }
+}

@@ -16,14 +16,23 @@
 //! - [`integrate`]: the exact integrator (adaptive DOP853 with contact events and an exact
 //!   active window, and velocity Verlet); it knows nothing of the paper.
 //! - [`observe`]: observables located on the integrator's dense output.
+//! - [`scene`]: scenes (chain + integrator + what to observe), TOML in, results out; the
+//!   embedded `verification/scenes/*.toml`.
+//! - [`units`]: physical units <-> rescaled units (Sec. II).
+//! - [`output`]: the run JSON, the granules and trajectory CSV, atomic writes.
+//! - [`cli`]: the command-line tool `decochain`.
 //!
 //! Physics (`chain`, `effective`, `bca`) knows nothing of integration; the integrator knows
 //! nothing of the paper.
 
 pub mod bca;
 pub mod chain;
+pub mod cli;
 pub mod effective;
 pub mod identities;
 pub mod integrate;
 pub mod observe;
+pub mod output;
 pub mod quadrature;
+pub mod scene;
+pub mod units;

@@ -30,6 +30,9 @@ mod system;
 mod verlet;
 
 pub use dense::{ContactEvent, EventKind, Segment};
+/// For the observers' unit tests, which build segments from analytic motions.
+#[cfg(test)]
+pub(crate) use dense::{FreeFlight, Interpolant, NO_SLOT};
 pub use system::{System, SystemError};
 
 use serde::Serialize;

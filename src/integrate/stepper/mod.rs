@@ -5,7 +5,7 @@
 //! step the overlap of each contact next to an integrated grain is searched for a sign change
 //! on the dense output (an exact bound on the interpolant first, then samples, then the extrema
 //! of the overlap between samples, so that grazing contacts are not missed), and the step is
-//! cut back to end at the earliest one ([`events`]).
+//! cut back to end at the earliest one (`events`).
 //!
 //! # Restoring the order at onset and release
 //! Ending a step at an event is not enough: from an onset the force grows like `s^{n-1}` (s the
@@ -14,14 +14,14 @@
 //! independent variable (Hénon's trick: the step lands exactly on `d = 0`), the steps after it
 //! and the last steps before a release with `sigma = sqrt(d)` as independent variable, in which
 //! that contact's force `c sigma^{2(n-1)}` is computed from the variable itself: the equations
-//! are then smooth in the independent variable ([`rk::rhs`]). Time becomes one of the
+//! are then smooth in the independent variable (`rk::rhs`). Time becomes one of the
 //! integrated components. Events met during such a step, and events whose geometry does not
 //! allow the change of variable (an overlap that is not monotone up to the event), fall back to
 //! plain location in time.
 //!
 //! # Active window, exact
 //! A grain is integrated only while one of its contacts is closed or it takes part in an onset
-//! or release step ([`window`]). Grains ahead of the pulse are exactly at rest and join when the
+//! or release step (`window`). Grains ahead of the pulse are exactly at rest and join when the
 //! grain behind them starts to move; a grain whose contacts are all open moves in exact free
 //! flight `x = x_ref + v (t - t_ref)`, and the closing time of every gap between two free
 //! grains is computed exactly and scheduled. No grain is frozen or dropped by a threshold.
@@ -760,13 +760,15 @@ impl<'a> Stepper<'a> {
         if let (Some(&(j, _)), true, Mode::Time) = (onset, self.treat, self.mode) {
             self.enter_root_after_onset(j);
         }
+        // The observer asked to stop: that is the reason even when a physical stop falls in
+        // the same step.
+        if flow == Flow::Stop {
+            return Some(StopReason::ObservableKnown);
+        }
         if stop.is_some() {
             return stop;
         }
-        if self.disintegrated() {
-            return Some(StopReason::Disintegrated);
-        }
-        (flow == Flow::Stop).then_some(StopReason::ObservableKnown)
+        self.disintegrated().then_some(StopReason::Disintegrated)
     }
 
     /// No grain is integrated: advance in exact free flight to the next closing or the end.

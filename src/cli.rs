@@ -1,0 +1,485 @@
+//! The command-line tool `decochain` (DESIGN.md section 6).
+//!
+//! Exit status: 0 success, 1 a run (or check) failed, 2 bad input. Bad input is reported as
+//! one line on stderr naming the field and the allowed range, before any output is written.
+
+use crate::integrate::{Flow, Observer, Segment, Until};
+use crate::output::{self, OutputError, RunJson};
+use crate::scene::{Outcome, Overrides, Scene, SceneError, SceneFile};
+use clap::error::{ContextKind, ContextValue, ErrorKind};
+use clap::{Args, CommandFactory, Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::ffi::OsString;
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+use thiserror::Error;
+
+/// The command line.
+#[derive(Debug, Parser)]
+#[command(
+    name = "decochain",
+    version,
+    about = "Verification harness for 'Pulse propagation in decorated granular chains: An \
+             analytical approach'"
+)]
+pub struct Cli {
+    /// The command.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The commands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Integrate one scene and report what it observes.
+    Run(Box<RunArgs>),
+    /// Check every claim of the paper (not implemented yet).
+    Verify(VerifyArgs),
+    /// Write reports/REPORT.md and its figures (not implemented yet).
+    Report(ReportArgs),
+    /// Time the integrator against its peers (not implemented yet).
+    Bench(BenchArgs),
+}
+
+/// `decochain run`.
+#[derive(Debug, Args)]
+#[command(after_long_help = RUN_AFTER_HELP)]
+pub struct RunArgs {
+    /// Scene file (TOML), or the name of an embedded scene (canonical, three-grain,
+    /// figure6-r0.3, ...). Without it: the canonical scene when --chain is absent, otherwise a
+    /// scene made of the flags and the defaults below. Flags override the scene's values.
+    #[arg(value_name = "SCENE.toml")]
+    pub scene: Option<PathBuf>,
+    /// Scene fields given as flags.
+    #[command(flatten)]
+    pub overrides: Overrides,
+    /// Write the run JSON (DESIGN.md section 6) to FILE ('-': standard output).
+    #[arg(long, value_name = "FILE", help_heading = "Output")]
+    pub json: Option<PathBuf>,
+    /// Write the granules table as CSV (the JSON field names as header) to FILE.
+    #[arg(long, value_name = "FILE", help_heading = "Output")]
+    pub csv: Option<PathBuf>,
+    /// Write t, x_1..x_N, v_1..v_N every --sample-dt (on the dense output) as CSV to FILE.
+    #[arg(long, value_name = "FILE", help_heading = "Output")]
+    pub trajectory: Option<PathBuf>,
+}
+
+const RUN_AFTER_HELP: &str = "\
+Scene files have the tables [chain], [integrator], [observe] and [units] (physical units,
+TOML only: radius, density, youngs_modulus, poisson_ratio, impact_velocity); their keys are
+the flags above with '_' for '-' (--chain is [chain] kind). Unknown keys are errors. Where a
+flag changes the chain kind (or the method), the scene's values that do not apply to the new
+kind are dropped; a flag that does not apply is an error.
+
+Exit status: 0 success, 1 the run failed (step_underflow, step_budget, event_stall; the JSON
+is still written, with completed = false), 2 bad input (one line on stderr).";
+
+/// `decochain verify`.
+#[derive(Debug, Args)]
+pub struct VerifyArgs {
+    /// Fewer points on curves no verdict depends on.
+    #[arg(long)]
+    pub quick: bool,
+    /// Write the claims JSON to FILE.
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<PathBuf>,
+}
+
+/// `decochain report`.
+#[derive(Debug, Args)]
+pub struct ReportArgs {
+    /// Fewer points on curves no verdict depends on.
+    #[arg(long)]
+    pub quick: bool,
+    /// Output directory.
+    #[arg(long, value_name = "DIR", default_value = "reports")]
+    pub out: PathBuf,
+}
+
+/// `decochain bench`.
+#[derive(Debug, Args)]
+pub struct BenchArgs {
+    /// Fewer repetitions.
+    #[arg(long)]
+    pub quick: bool,
+    /// Write the rows as JSON to FILE.
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<PathBuf>,
+    /// Output directory for reports/performance.md.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+}
+
+/// Why a command did not succeed, with its exit status.
+#[derive(Debug, Error)]
+pub enum CliError {
+    #[error("{0}")]
+    Usage(String),
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    #[error("{what}: {path}: {reason}, allowed: a file in an existing directory")]
+    OutputPath {
+        what: &'static str,
+        path: PathBuf,
+        reason: &'static str,
+    },
+    #[error("sample-dt: --trajectory needs --sample-dt (or sample_dt in the scene), allowed: finite and > 0")]
+    TrajectoryWithoutSampleDt,
+    #[error("{0} (written: what was reached)")]
+    RunFailed(String),
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    #[error("{command}: not implemented yet")]
+    NotImplemented { command: &'static str },
+}
+
+impl CliError {
+    /// The exit status: 1 for a failed run or a failed write after it, 2 for bad input.
+    pub fn status(&self) -> u8 {
+        match self {
+            CliError::RunFailed(_) | CliError::Output(_) => 1,
+            _ => 2,
+        }
+    }
+}
+
+/// Runs the command line `args` (the program name first) and returns the exit status.
+pub fn main_with(args: impl IntoIterator<Item = OsString>) -> ExitCode {
+    let cli = match Cli::try_parse_from(args) {
+        Ok(cli) => cli,
+        Err(e) => return clap_exit(e),
+    };
+    let result = match cli.command {
+        Command::Run(args) => run(&args),
+        Command::Verify(_) => Err(CliError::NotImplemented { command: "verify" }),
+        Command::Report(_) => Err(CliError::NotImplemented { command: "report" }),
+        Command::Bench(_) => Err(CliError::NotImplemented { command: "bench" }),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("decochain: {e}");
+            ExitCode::from(e.status())
+        }
+    }
+}
+
+/// Help and version go to stdout with status 0; every other clap error becomes one line.
+fn clap_exit(e: clap::Error) -> ExitCode {
+    match e.kind() {
+        ErrorKind::DisplayHelp | ErrorKind::DisplayVersion => {
+            let _ = e.print();
+            ExitCode::SUCCESS
+        }
+        ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+            let _ = e.print();
+            ExitCode::from(2)
+        }
+        _ => {
+            eprintln!("decochain: {}", one_line(&e));
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn context(e: &clap::Error, kind: ContextKind) -> Option<String> {
+    match e.get(kind)? {
+        ContextValue::String(s) => Some(s.clone()),
+        ContextValue::Strings(v) => Some(v.join(", ")),
+        _ => None,
+    }
+}
+
+/// The flag name of a clap argument display (`--rtol <X>` -> `rtol`).
+fn flag_name(arg: &str) -> String {
+    let first = arg.split_whitespace().next().unwrap_or(arg);
+    first.trim_start_matches('-').to_string()
+}
+
+/// The "Allowed: ..." sentence of a flag's doc comment.
+fn allowed_of(flag: &str) -> Option<String> {
+    let cmd = Cli::command();
+    let run = cmd.find_subcommand("run")?;
+    let arg = run.get_arguments().find(|a| a.get_long() == Some(flag))?;
+    let help = arg.get_help()?.to_string();
+    let (_, allowed) = help.split_once("Allowed:")?;
+    Some(allowed.trim().trim_end_matches('.').to_string())
+}
+
+/// A clap error as one line naming the flag and its allowed values.
+fn one_line(e: &clap::Error) -> String {
+    let invalid = context(e, ContextKind::InvalidArg);
+    let value = context(e, ContextKind::InvalidValue);
+    match (e.kind(), invalid, value) {
+        (ErrorKind::InvalidValue | ErrorKind::ValueValidation, Some(arg), Some(value)) => {
+            let flag = flag_name(&arg);
+            let allowed = context(e, ContextKind::ValidValue)
+                .or_else(|| allowed_of(&flag))
+                .unwrap_or_else(|| "see decochain run --help".to_string());
+            format!("{flag}: invalid value '{value}', allowed: {allowed}")
+        }
+        (ErrorKind::UnknownArgument, Some(arg), _) => {
+            let hint = context(e, ContextKind::SuggestedArg)
+                .map(|s| format!(" (did you mean {s}?)"))
+                .unwrap_or_default();
+            format!("{arg}: unknown argument{hint}, allowed: the flags of --help")
+        }
+        _ => {
+            let text = e.render().to_string();
+            let first = text.lines().next().unwrap_or("invalid command line");
+            format!(
+                "{}, allowed: see --help",
+                first.trim_start_matches("error: ")
+            )
+        }
+    }
+}
+
+/// Reads the scene `args` name (or the default one) and applies the flags.
+pub fn scene_of(args: &RunArgs) -> Result<Scene, CliError> {
+    let (name, file) = match &args.scene {
+        Some(path) => {
+            // The file name without `.toml` (a scene name may contain dots: figure6-r0.3).
+            let file_name = path
+                .file_name()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| path.display().to_string());
+            let name = file_name
+                .strip_suffix(".toml")
+                .unwrap_or(&file_name)
+                .to_string();
+            (name, SceneFile::load(path)?)
+        }
+        None if args.overrides.chain.kind.is_none() => {
+            ("canonical".to_string(), SceneFile::embedded("canonical")?)
+        }
+        None => ("flags".to_string(), SceneFile::default()),
+    };
+    Ok(file.overridden_by(&args.overrides).resolve(&name)?)
+}
+
+/// Checks an output target before the run: its directory exists and it is not a directory.
+fn check_target(what: &'static str, path: &Path) -> Result<(), CliError> {
+    if path == Path::new("-") && what == "json" {
+        return Ok(());
+    }
+    let bad = |reason| CliError::OutputPath {
+        what,
+        path: path.to_path_buf(),
+        reason,
+    };
+    if path.is_dir() {
+        return Err(bad("is a directory"));
+    }
+    let parent = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    if !parent.is_dir() {
+        return Err(bad("its directory does not exist"));
+    }
+    Ok(())
+}
+
+fn check_outputs(args: &RunArgs, scene: &Scene) -> Result<(), CliError> {
+    let targets = [
+        ("json", &args.json),
+        ("csv", &args.csv),
+        ("trajectory", &args.trajectory),
+    ];
+    for (i, (what, path)) in targets.iter().enumerate() {
+        if let Some(path) = path {
+            check_target(what, path)?;
+            let same = targets[..i].iter().any(|(_, p)| p.as_ref() == Some(path));
+            if same {
+                return Err(CliError::OutputPath {
+                    what,
+                    path: path.clone(),
+                    reason: "is also another output",
+                });
+            }
+        }
+    }
+    if args.trajectory.is_some() && scene.observation.sample_dt.is_none() {
+        return Err(CliError::TrajectoryWithoutSampleDt);
+    }
+    Ok(())
+}
+
+/// `decochain run`.
+fn run(args: &RunArgs) -> Result<(), CliError> {
+    let mut scene = scene_of(args)?;
+    check_outputs(args, &scene)?;
+    if args.trajectory.is_none() {
+        scene.observation.sample_dt = None;
+    }
+    let outcome = {
+        let mut progress = Progress::new(&scene);
+        scene.run_observed(&mut progress)?
+    };
+    write_outputs(args, &scene, &outcome)?;
+    if args.json.as_deref() != Some(Path::new("-")) {
+        print_summary(&scene, &outcome);
+    }
+    if outcome.completed() {
+        Ok(())
+    } else {
+        Err(CliError::RunFailed(format!(
+            "run failed: {} at t = {}",
+            outcome.run.stop.name(),
+            outcome.run.state.t
+        )))
+    }
+}
+
+fn write_outputs(args: &RunArgs, scene: &Scene, outcome: &Outcome) -> Result<(), CliError> {
+    if let Some(path) = &args.json {
+        let text = RunJson::new(scene, outcome).to_text()?;
+        if path == Path::new("-") {
+            let mut out = std::io::stdout().lock();
+            out.write_all(text.as_bytes())
+                .map_err(|source| OutputError::Write {
+                    what: "json",
+                    path: path.clone(),
+                    source,
+                })?;
+        } else {
+            output::write_atomic("json", path, &text)?;
+        }
+    }
+    if let Some(path) = &args.csv {
+        output::write_atomic("csv", path, &output::granules_csv(&outcome.granules))?;
+    }
+    if let (Some(path), Some(sampler)) = (&args.trajectory, &outcome.trajectory) {
+        let mut text = Vec::new();
+        // Writing into memory cannot fail.
+        let _ = sampler.write_csv(&mut text);
+        output::write_atomic("trajectory", path, &String::from_utf8_lossy(&text))?;
+    }
+    Ok(())
+}
+
+fn print_summary(scene: &Scene, outcome: &Outcome) {
+    let run = &outcome.run;
+    let c = run.counters;
+    let what = if scene.effective.is_some() {
+        "effective chain of a"
+    } else {
+        "exact"
+    };
+    println!(
+        "scene {}: {what} {} chain, {} granules, n = {}",
+        scene.name,
+        scene.kind.name(),
+        scene.chain.len(),
+        scene.chain.exponent()
+    );
+    println!(
+        "stopped at t = {} ({}){}",
+        run.state.t,
+        run.stop.name(),
+        if outcome.completed() { "" } else { ": FAILED" }
+    );
+    println!(
+        "energy error {:.3e}, momentum error {:.3e}; {} steps ({} rejected), {} RHS evaluations, \
+         {} events, {:.3} s",
+        run.energy_error,
+        run.momentum_error,
+        c.steps,
+        c.rejected_steps,
+        c.rhs_evals,
+        c.events,
+        outcome.wall_seconds
+    );
+}
+
+/// A progress bar on stderr, shown only on a terminal and only once a run has lasted a second:
+/// simulated time against t_end, or the pulse front (the furthest granule set moving) against N.
+struct Progress {
+    bar: Option<ProgressBar>,
+    start: Instant,
+    shown: bool,
+    t_end: Option<f64>,
+    front: usize,
+    steps: u64,
+}
+
+const PROGRESS_DELAY: Duration = Duration::from_secs(1);
+
+impl Progress {
+    fn new(scene: &Scene) -> Progress {
+        let grains = scene.kinds().len();
+        let t_end = match scene.settings.until {
+            Until::Time(t) => Some(t),
+            _ => None,
+        };
+        let bar = std::io::stderr().is_terminal().then(|| {
+            let (len, template) = match t_end {
+                Some(_) => (1000, "{bar:40} t = {msg} [{elapsed_precise}]"),
+                None => (
+                    grains as u64,
+                    "{bar:40} pulse at granule {pos}/{len} [{elapsed_precise}]",
+                ),
+            };
+            let bar = ProgressBar::with_draw_target(Some(len), ProgressDrawTarget::hidden());
+            if let Ok(style) = ProgressStyle::with_template(template) {
+                bar.set_style(style);
+            }
+            bar
+        });
+        Progress {
+            bar,
+            start: Instant::now(),
+            shown: false,
+            t_end,
+            front: 0,
+            steps: 0,
+        }
+    }
+
+    fn advance_front(&mut self, segment: &Segment<'_>) {
+        while self.front + 1 < segment.len()
+            && (segment.is_integrated(self.front + 1)
+                || segment.velocity(self.front + 1, 1.0) != 0.0)
+        {
+            self.front += 1;
+        }
+    }
+}
+
+impl Observer for Progress {
+    fn observe(&mut self, segment: &Segment<'_>) -> Flow {
+        let Some(bar) = self.bar.clone() else {
+            return Flow::Continue;
+        };
+        self.steps += 1;
+        if self.t_end.is_none() {
+            self.advance_front(segment);
+        }
+        if self.steps % 64 != 0 {
+            return Flow::Continue;
+        }
+        if !self.shown && self.start.elapsed() >= PROGRESS_DELAY {
+            bar.set_draw_target(ProgressDrawTarget::stderr());
+            self.shown = true;
+        }
+        match self.t_end {
+            Some(t_end) => {
+                bar.set_position((segment.t1() / t_end * 1000.0).clamp(0.0, 1000.0) as u64);
+                bar.set_message(format!("{:.3} / {t_end}", segment.t1()));
+            }
+            None => bar.set_position(self.front as u64 + 1),
+        }
+        Flow::Continue
+    }
+}
+
+impl Drop for Progress {
+    fn drop(&mut self) {
+        if let Some(bar) = &self.bar {
+            bar.finish_and_clear();
+        }
+    }
+}

@@ -1,0 +1,88 @@
+//! `arrival_time` of one large granule.
+//!
+//! # Definition
+//! For large index `k >= 2` (large granules counted from 1), with
+//! $$ g_k(t) = v_{L_k}(t) - v_{L_{k-1}}(t), $$
+//! the arrival time is the first `t > 0` at which `g_k` crosses from `g_k <= 0` to `g_k > 0`
+//! with `v_{L_k}(t) > 10^{-6}` ([`ARRIVAL_GUARD`]) at the crossing. The guard is checked at
+//! each crossing: a crossing below it (round-off ahead of the pulse) is skipped and the search
+//! goes on. None for `k = 1`, and None while no such crossing has happened.
+//!
+//! # Method
+//! `g_k` is sampled at theta = j/8 of every step in which either granule is integrated; a
+//! sample pair with `g <= 0` then `g > 0` is refined by [`roots::sign_boundary`], and the
+//! arrival is the final bracket's `after` end (the first time known to have `g > 0`). A sign
+//! change between the end of one step and the start of the next (two interpolants that differ
+//! by round-off at the shared point) counts as a crossing at the step start.
+
+use super::peaks::sample_theta;
+use super::roots;
+use super::{ARRIVAL_GUARD, SAMPLES_PER_STEP};
+use crate::integrate::Segment;
+
+/// The arrival of one large granule.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Arrival {
+    /// The previous large granule (from 0).
+    pub previous: usize,
+    /// The arriving large granule (from 0).
+    pub grain: usize,
+    /// The arrival time, once known.
+    pub time: Option<f64>,
+    /// `g` at the end of the last step (NaN before the first).
+    last_g: f64,
+}
+
+impl Arrival {
+    pub fn new(previous: usize, grain: usize) -> Self {
+        Arrival {
+            previous,
+            grain,
+            time: None,
+            last_g: f64::NAN,
+        }
+    }
+
+    fn g(&self, segment: &Segment<'_>, theta: f64) -> f64 {
+        segment.velocity(self.grain, theta) - segment.velocity(self.previous, theta)
+    }
+
+    fn guard_passed(&self, segment: &Segment<'_>, theta: f64) -> bool {
+        segment.velocity(self.grain, theta) > ARRIVAL_GUARD
+    }
+
+    /// Takes one step into account (nothing once the arrival is known).
+    pub fn update(&mut self, segment: &Segment<'_>) {
+        if self.time.is_some() || self.grain.max(self.previous) >= segment.len() {
+            return;
+        }
+        let g0 = self.g(segment, 0.0);
+        if self.last_g <= 0.0 && g0 > 0.0 && self.guard_passed(segment, 0.0) {
+            self.time = Some(segment.t0());
+            return;
+        }
+        if segment.is_integrated(self.grain) || segment.is_integrated(self.previous) {
+            let mut g_prev = g0;
+            for j in 1..=SAMPLES_PER_STEP {
+                let g = self.g(segment, sample_theta(j));
+                if g_prev <= 0.0 && g > 0.0 {
+                    let (lo, hi) = (sample_theta(j - 1), sample_theta(j));
+                    let b = roots::sign_boundary(
+                        |th| segment.time(th),
+                        |th| self.g(segment, th),
+                        lo,
+                        hi,
+                        g_prev,
+                        g,
+                    );
+                    if self.guard_passed(segment, b.after) {
+                        self.time = Some(segment.time(b.after));
+                        return;
+                    }
+                }
+                g_prev = g;
+            }
+        }
+        self.last_g = self.g(segment, 1.0);
+    }
+}

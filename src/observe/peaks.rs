@@ -1,0 +1,189 @@
+//! `peak_velocity` and `peak_time` of one granule.
+//!
+//! # Definition
+//! The maximum of the granule's velocity over `[0, t_end]` and the first time it is reached:
+//! $$ v_\mathrm{peak} = \max\big(0, \max_{0 \le t \le t_\mathrm{end}} v(t)\big), \qquad
+//!    t_\mathrm{peak} = \min\{ t : v(t) = v_\mathrm{peak} \} $$
+//! A maximum reached as a contact opens counts (the velocity is then maximal at the release,
+//! where the acceleration falls to zero). A granule whose velocity never exceeds 0 (one that
+//! never moved) has `peak_velocity = 0` and `peak_time = None`. A small granule's peak is its
+//! highest oscillation maximum.
+//!
+//! # Method
+//! Per step the candidates are, in time order: the velocity at the step start, the velocity at
+//! every interior maximum, and the velocity at the step end. An interior maximum is where the
+//! acceleration (the force law at the interpolated positions, [`Segment::acceleration`])
+//! changes from `a > 0` to `a <= 0` between two of the samples theta = j/8; it is located by
+//! [`roots::sign_boundary`] to [`roots::time_tolerance`], and the larger velocity of the final
+//! bracket's two ends is the candidate. A candidate replaces the running peak only if strictly
+//! larger, so the first time is kept. A grain not integrated in a step (at rest or in free
+//! flight) has a constant velocity there and is checked at the step start only.
+
+use super::roots;
+use super::SAMPLES_PER_STEP;
+use crate::integrate::Segment;
+
+/// The sample points theta = j / 8, j = 0..=8.
+pub(crate) fn sample_theta(j: usize) -> f64 {
+    j as f64 / SAMPLES_PER_STEP as f64
+}
+
+/// Positions of the grains around the integrated ones at the sample points of one step,
+/// preallocated once: row `j` holds `x_i(theta_j)` for every grain (stale outside the range
+/// filled for the current step).
+#[derive(Debug, Clone)]
+pub(crate) struct StepPositions {
+    grains: usize,
+    x: Vec<f64>,
+}
+
+impl StepPositions {
+    pub fn new(grains: usize) -> Self {
+        StepPositions {
+            grains,
+            x: vec![0.0; (SAMPLES_PER_STEP + 1) * grains],
+        }
+    }
+
+    /// Fills the rows for the integrated grains and their neighbours. Returns false when no
+    /// grain is integrated in this step (nothing to fill).
+    pub fn fill(&mut self, segment: &Segment<'_>) -> bool {
+        let n = self.grains.min(segment.len());
+        let Some(first) = (0..n).find(|&i| segment.is_integrated(i)) else {
+            return false;
+        };
+        let last = (first..n)
+            .rev()
+            .find(|&i| segment.is_integrated(i))
+            .unwrap_or(first);
+        let (lo, hi) = (first.saturating_sub(1), (last + 1).min(n - 1));
+        for j in 0..=SAMPLES_PER_STEP {
+            let theta = sample_theta(j);
+            let row = &mut self.x[j * self.grains..(j + 1) * self.grains];
+            for (i, x) in row.iter_mut().enumerate().take(hi + 1).skip(lo) {
+                *x = segment.position(i, theta);
+            }
+        }
+        true
+    }
+
+    /// The acceleration of integrated grain `i` at sample `j`, from the force law (the same
+    /// value as [`Segment::acceleration`] at `theta_j`).
+    pub fn acceleration(&self, segment: &Segment<'_>, j: usize, i: usize) -> f64 {
+        let row = &self.x[j * self.grains..(j + 1) * self.grains];
+        segment.system().acceleration(row, i)
+    }
+}
+
+/// The running peak of one grain's velocity.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Peak {
+    /// The grain (from 0).
+    pub grain: usize,
+    /// The largest velocity so far (0 until the velocity exceeds 0).
+    pub velocity: f64,
+    /// The first time it was reached (`None` while the velocity never exceeded 0).
+    pub time: Option<f64>,
+}
+
+impl Peak {
+    pub fn new(grain: usize) -> Self {
+        Peak {
+            grain,
+            velocity: 0.0,
+            time: None,
+        }
+    }
+
+    fn offer(&mut self, t: f64, v: f64) {
+        if v > self.velocity {
+            self.velocity = v;
+            self.time = Some(t);
+        }
+    }
+
+    /// Takes one step into account; `positions` must have been filled for this segment when
+    /// the grain is integrated in it.
+    pub fn update(&mut self, segment: &Segment<'_>, positions: &StepPositions) {
+        let i = self.grain;
+        if i >= segment.len() {
+            return;
+        }
+        self.offer(segment.t0(), segment.velocity(i, 0.0));
+        if !segment.is_integrated(i) {
+            return;
+        }
+        let mut a_prev = positions.acceleration(segment, 0, i);
+        for j in 1..=SAMPLES_PER_STEP {
+            let a = positions.acceleration(segment, j, i);
+            if a_prev > 0.0 && a <= 0.0 {
+                self.offer_interior(segment, sample_theta(j - 1), sample_theta(j), a_prev, a);
+            }
+            a_prev = a;
+        }
+        self.offer(segment.t1(), segment.velocity(i, 1.0));
+    }
+
+    fn offer_interior(&mut self, segment: &Segment<'_>, lo: f64, hi: f64, alo: f64, ahi: f64) {
+        let i = self.grain;
+        let b = roots::sign_boundary(
+            |th| segment.time(th),
+            |th| segment.acceleration(i, th),
+            lo,
+            hi,
+            alo,
+            ahi,
+        );
+        let (vb, va) = (segment.velocity(i, b.before), segment.velocity(i, b.after));
+        if vb >= va {
+            self.offer(segment.time(b.before), vb);
+        } else {
+            self.offer(segment.time(b.after), va);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::testkit::{grid, linear_system, linear_three, Analytic};
+    use super::*;
+    use crate::integrate::{Flow, Observer};
+
+    struct Peaks {
+        peaks: Vec<Peak>,
+        positions: StepPositions,
+    }
+
+    impl Observer for Peaks {
+        fn observe(&mut self, segment: &Segment<'_>) -> Flow {
+            self.positions.fill(segment);
+            for p in &mut self.peaks {
+                p.update(segment, &self.positions);
+            }
+            Flow::Continue
+        }
+    }
+
+    #[test]
+    fn interior_maximum_of_the_middle_grain_is_located() {
+        // Linear three-grain chain: v_2(t) = 1/3 - cos(sqrt3 t)/3 has its maximum 2/3 at
+        // t = pi/sqrt3 = 1.8137993642..., where a_2 = d_1 - d_2 changes from + to -.
+        let motion = Analytic::new(linear_system(3), &linear_three);
+        let mut obs = Peaks {
+            peaks: (0..3).map(Peak::new).collect(),
+            positions: StepPositions::new(3),
+        };
+        motion.feed(&mut obs, &grid(0.0, 2.5, 1e-3, &[]), &[]);
+        let p = obs.peaks[1];
+        let t_star = std::f64::consts::PI / 3f64.sqrt();
+        assert!((p.velocity - 2.0 / 3.0).abs() < 1e-12, "{p:?}");
+        assert!((p.time.unwrap_or(f64::NAN) - t_star).abs() < 1e-9, "{p:?}");
+        // The first grain is fastest at t = 0 (v = 1 up to the round-off of 1/3 + 1/2 + 1/6),
+        // then decelerates.
+        assert_eq!(obs.peaks[0].velocity, linear_three(0, 0.0)[1]);
+        assert_eq!(obs.peaks[0].time, Some(0.0));
+        // The third grain accelerates throughout (a_3 = d_2 > 0): its peak is at the end.
+        assert_eq!(obs.peaks[2].time, Some(2.5));
+        assert!((obs.peaks[2].velocity - linear_three(2, 2.5)[1]).abs() < 1e-12);
+    }
+}

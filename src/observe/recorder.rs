@@ -1,0 +1,247 @@
+//! The per-granule observables of a run: peaks, arrivals, residence times, final velocities.
+
+use super::arrivals::Arrival;
+use super::peaks::{Peak, StepPositions};
+use super::ObserveError;
+use crate::chain::Kind;
+use crate::integrate::{Flow, Observer, Segment, State};
+use serde::Serialize;
+
+/// Which granules a [`Recorder`] reports.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Selection {
+    /// Every granule.
+    All,
+    /// The large granules.
+    Large,
+    /// These granules (indices from 0, in any order; duplicates are ignored).
+    List(Vec<usize>),
+}
+
+/// What a [`Recorder`] observes.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ObserveSpec {
+    /// The granules reported by [`Recorder::granules`].
+    pub grains: Selection,
+    /// Track `peak_velocity` and `peak_time`.
+    pub peaks: bool,
+    /// Track `arrival_time` (hence `residence_time`) of the large granules.
+    pub arrivals: bool,
+    /// Say [`Flow::Stop`] once every arrival the selection needs is known (needs `arrivals`).
+    pub stop_when_arrived: bool,
+}
+
+impl Default for ObserveSpec {
+    /// Every granule, peaks and arrivals, no stop.
+    fn default() -> Self {
+        ObserveSpec {
+            grains: Selection::All,
+            peaks: true,
+            arrivals: true,
+            stop_when_arrived: false,
+        }
+    }
+}
+
+/// One granule's observables, as in the `granules` rows of `run --json` (radius and mass are
+/// added by the caller).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Granule {
+    /// Position in the chain, from 1.
+    pub index: usize,
+    /// Large or small.
+    pub kind: Kind,
+    /// Position among the large granules, from 1 (`None` for small granules).
+    pub large_index: Option<usize>,
+    /// `max(0, max v)` over the observed time (see [`Recorder`]); NaN (JSON null) when peaks
+    /// were not asked for.
+    pub peak_velocity: f64,
+    /// The first time the peak was reached; `None` when the velocity never exceeded 0.
+    pub peak_time: Option<f64>,
+    /// The arrival time (large index >= 2 only).
+    pub arrival_time: Option<f64>,
+    /// `T_k = arrival_{k+1} - arrival_k` with `arrival_1 = 0` (large granules with both known).
+    pub residence_time: Option<f64>,
+    /// The velocity in the final state (at `t_end`, not necessarily the asymptotic one).
+    pub final_velocity: f64,
+}
+
+/// Records, for each selected granule, the observables of DESIGN.md section 3.
+///
+/// - `peak_velocity`, `peak_time`: the maximum of the velocity over the observed time
+///   `[0, t_end]` and the first time it is reached; a maximum reached as a contact opens
+///   counts; a granule whose velocity never exceeds 0 (one that never moved) has peak 0 and
+///   peak time `None`. Details: the `peaks` module.
+/// - `arrival_time` (large index `k >= 2`; `None` for `k = 1`): the first `t > 0` at which
+///   `v(large k) - v(large k-1)` crosses from `<= 0` to `> 0` with `v(large k) > 1e-6` at the
+///   crossing. Details: the `arrivals` module.
+/// - `residence_time`: `T_k = arrival_{k+1} - arrival_k` with `arrival_1 := 0`; `None` unless
+///   both are known (so always `None` for the last large granule and for small granules).
+/// - `final_velocity`: the velocity in the state handed to [`Recorder::granules`].
+///
+/// Arrivals are tracked for every large granule, whatever the selection. With
+/// `stop_when_arrived`, [`Observer::observe`] says [`Flow::Stop`] once the arrival of every
+/// selected large granule with `k >= 2` and of the successor `k + 1` of every selected large
+/// granule is known (so the selected residence times are final too). Peaks are only final at
+/// `t_end`: after such a stop a granule's velocity may still have grown. A selection needing no
+/// arrival (only large granule 1, or small granules only) never stops the run.
+///
+/// All storage is allocated in [`Recorder::new`]; [`Observer::observe`] allocates nothing.
+#[derive(Debug, Clone)]
+pub struct Recorder {
+    kinds: Vec<Kind>,
+    large_index: Vec<Option<usize>>,
+    selected: Vec<usize>,
+    peaks: Option<Vec<Peak>>,
+    arrivals: Option<Vec<Arrival>>,
+    wait_for: Vec<bool>,
+    stop_when_arrived: bool,
+    positions: StepPositions,
+}
+
+impl Recorder {
+    /// A recorder for a chain of granules of `kinds` (in chain order).
+    ///
+    /// # Errors
+    /// [`ObserveError::GrainOutOfRange`] for a listed index outside the chain,
+    /// [`ObserveError::StopWithoutArrivals`] for `stop_when_arrived` without `arrivals`.
+    pub fn new(kinds: &[Kind], spec: ObserveSpec) -> Result<Recorder, ObserveError> {
+        if spec.stop_when_arrived && !spec.arrivals {
+            return Err(ObserveError::StopWithoutArrivals);
+        }
+        let selected = select(kinds, &spec.grains)?;
+        let large: Vec<usize> = (0..kinds.len())
+            .filter(|&i| kinds[i] == Kind::Large)
+            .collect();
+        let mut large_index = vec![None; kinds.len()];
+        for (k, &i) in large.iter().enumerate() {
+            large_index[i] = Some(k + 1);
+        }
+        let arrivals: Vec<Arrival> = large.windows(2).map(|w| Arrival::new(w[0], w[1])).collect();
+        let mut wait_for = vec![false; arrivals.len()];
+        for k in selected.iter().filter_map(|&i| large_index[i]) {
+            // Arrival of large k is entry k - 2; its successor's is entry k - 1.
+            for entry in [k.checked_sub(2), Some(k - 1)].into_iter().flatten() {
+                if let Some(w) = wait_for.get_mut(entry) {
+                    *w = true;
+                }
+            }
+        }
+        Ok(Recorder {
+            kinds: kinds.to_vec(),
+            large_index,
+            peaks: spec
+                .peaks
+                .then(|| selected.iter().map(|&i| Peak::new(i)).collect()),
+            selected,
+            arrivals: spec.arrivals.then_some(arrivals),
+            wait_for,
+            stop_when_arrived: spec.stop_when_arrived,
+            positions: StepPositions::new(kinds.len()),
+        })
+    }
+
+    /// Whether every arrival that `stop_when_arrived` waits for is known (false when it waits
+    /// for none).
+    pub fn arrivals_known(&self) -> bool {
+        let Some(arrivals) = &self.arrivals else {
+            return false;
+        };
+        let mut waited = arrivals
+            .iter()
+            .zip(&self.wait_for)
+            .filter(|(_, w)| **w)
+            .peekable();
+        waited.peek().is_some() && waited.all(|(a, _)| a.time.is_some())
+    }
+
+    /// The arrival time of large granule `k` (from 1): `None` for `k = 1`, unknown, or not
+    /// tracked.
+    fn arrival(&self, k: usize) -> Option<f64> {
+        let arrivals = self.arrivals.as_ref()?;
+        arrivals.get(k.checked_sub(2)?)?.time
+    }
+
+    /// `T_k = arrival_{k+1} - arrival_k`, `arrival_1 = 0`.
+    fn residence(&self, k: usize) -> Option<f64> {
+        let this = if k == 1 { Some(0.0) } else { self.arrival(k) };
+        Some(self.arrival(k + 1)? - this?)
+    }
+
+    /// The selected granules' observables, in chain order. `final_state` supplies the final
+    /// velocities (NaN for a granule it does not contain).
+    pub fn granules(&self, final_state: &State) -> Vec<Granule> {
+        self.selected
+            .iter()
+            .enumerate()
+            .map(|(pos, &i)| {
+                let large_index = self.large_index[i];
+                let peak = self.peaks.as_ref().map(|p| p[pos]);
+                Granule {
+                    index: i + 1,
+                    kind: self.kinds[i],
+                    large_index,
+                    peak_velocity: peak.map_or(f64::NAN, |p| p.velocity),
+                    peak_time: peak.and_then(|p| p.time),
+                    arrival_time: large_index.and_then(|k| self.arrival(k)),
+                    residence_time: large_index.and_then(|k| self.residence(k)),
+                    final_velocity: final_state.v.get(i).copied().unwrap_or(f64::NAN),
+                }
+            })
+            .collect()
+    }
+}
+
+/// The selected indices, sorted, without duplicates.
+fn select(kinds: &[Kind], selection: &Selection) -> Result<Vec<usize>, ObserveError> {
+    let grains = kinds.len();
+    match selection {
+        Selection::All => Ok((0..grains).collect()),
+        Selection::Large => Ok((0..grains).filter(|&i| kinds[i] == Kind::Large).collect()),
+        Selection::List(list) => {
+            if let Some(&index) = list.iter().find(|&&i| i >= grains) {
+                return Err(ObserveError::GrainOutOfRange { index, grains });
+            }
+            let mut list = list.clone();
+            list.sort_unstable();
+            list.dedup();
+            Ok(list)
+        }
+    }
+}
+
+impl Observer for Recorder {
+    /// Updates peaks and arrivals from one step. A segment of a chain of another size than the
+    /// recorder's `kinds` is a caller's bug: it is ignored (and asserted against in debug
+    /// builds).
+    fn observe(&mut self, segment: &Segment<'_>) -> Flow {
+        debug_assert_eq!(
+            segment.len(),
+            self.kinds.len(),
+            "recorder built for another chain"
+        );
+        if segment.len() != self.kinds.len() {
+            return Flow::Continue;
+        }
+        if let Some(peaks) = &mut self.peaks {
+            self.positions.fill(segment);
+            for peak in peaks.iter_mut() {
+                peak.update(segment, &self.positions);
+            }
+        }
+        if let Some(arrivals) = &mut self.arrivals {
+            for arrival in arrivals.iter_mut() {
+                arrival.update(segment);
+            }
+        }
+        if self.stop_when_arrived && self.arrivals_known() {
+            Flow::Stop
+        } else {
+            Flow::Continue
+        }
+    }
+}
+
+#[cfg(test)]
+#[path = "recorder_tests.rs"]
+mod tests;

@@ -1,0 +1,240 @@
+//! From a [`SceneFile`] (all fields optional) to a validated [`Scene`] (all fields decided).
+
+use super::file::{
+    applies, ChainKind, ChainSection, GrainsSpec, IntegratorSection, KindName, MethodName,
+    ObserveSection, Quantity, SceneFile, StartName, UnitsSection, UntilName,
+};
+use super::{Observation, Scene, SceneError, Simulated};
+use crate::chain::{Chain, Kind};
+use crate::effective::{EffectiveChain, EffectiveStart};
+use crate::integrate::{IntegrateError, Settings, State, System, Until};
+use crate::units::{PhysicalUnits, HERTZ_EXPONENT};
+
+/// Default number of large granules.
+pub const DEFAULT_LARGE: usize = 50;
+/// Default small radius.
+pub const DEFAULT_SMALL_RADIUS: f64 = 0.3;
+/// Default taper.
+pub const DEFAULT_TAPER: f64 = 0.01;
+/// Default exponent (Hertz).
+pub const DEFAULT_EXPONENT: f64 = 2.5;
+/// Default tolerance of dop853.
+pub const DEFAULT_RTOL: f64 = 1e-10;
+/// Default step budget.
+pub const DEFAULT_MAX_STEPS: u64 = 50_000_000;
+/// Default safety horizon of runs that end on an event.
+pub const DEFAULT_HORIZON: f64 = 1e7;
+
+pub(super) fn resolve(name: &str, file: SceneFile) -> Result<Scene, SceneError> {
+    let kind = file.chain.kind.unwrap_or(ChainKind::Decorated);
+    check_applicable(&file.chain, kind)?;
+    let chain = build_chain(&file.chain, kind)?;
+    let units = file.units.as_ref().map(units).transpose()?;
+    if units.is_some() && chain.exponent() != HERTZ_EXPONENT {
+        return Err(SceneError::UnitsExponent {
+            value: chain.exponent(),
+        });
+    }
+    let effective = effective_start(&file.chain, &chain)?;
+    let simulated = simulate(&chain, effective)?;
+    let observation = observation(&file.observe, &simulated.kinds)?;
+    let settings = settings(&file.integrator, &file.observe, observation.until)?;
+    Ok(Scene {
+        name: name.to_string(),
+        description: file.description,
+        figure: file.figure,
+        kind,
+        chain,
+        effective,
+        settings,
+        observation,
+        units,
+        simulated,
+    })
+}
+
+fn check_applicable(chain: &ChainSection, kind: ChainKind) -> Result<(), SceneError> {
+    match chain.given().into_iter().find(|&f| !applies(f, kind)) {
+        Some(field) => Err(SceneError::NotApplicable {
+            field: field.flag(),
+            to: format!("a {} chain", kind.name()),
+            allowed: format!("with {}", field.allowed_with()),
+        }),
+        None => Ok(()),
+    }
+}
+
+fn build_chain(c: &ChainSection, kind: ChainKind) -> Result<Chain, SceneError> {
+    let n = c.exponent.unwrap_or(DEFAULT_EXPONENT);
+    let large = c.large.unwrap_or(DEFAULT_LARGE);
+    let r = c.small_radius.unwrap_or(DEFAULT_SMALL_RADIUS);
+    let chain = match kind {
+        ChainKind::Monodisperse => Chain::monodisperse(large, n),
+        ChainKind::ThreeGrain => Chain::three_grain(r, n),
+        ChainKind::Decorated => Chain::decorated(large, r, n),
+        ChainKind::Tapered => {
+            Chain::tapered_decorated(large, r, c.taper.unwrap_or(DEFAULT_TAPER), n)
+        }
+        ChainKind::Custom => {
+            let radii = c.radii.clone().ok_or(SceneError::MissingRadii)?;
+            let kinds = c.kinds.as_ref().map(|ks| {
+                ks.iter()
+                    .map(|k| match k {
+                        KindName::L => Kind::Large,
+                        KindName::S => Kind::Small,
+                    })
+                    .collect()
+            });
+            Chain::custom(radii, kinds, n)
+        }
+    };
+    Ok(chain?)
+}
+
+fn units(u: &UnitsSection) -> Result<PhysicalUnits, SceneError> {
+    let field = |value: Option<f64>, name: &'static str| {
+        value.ok_or(SceneError::MissingUnit { field: name })
+    };
+    Ok(PhysicalUnits::new(
+        field(u.radius, "radius")?,
+        field(u.density, "density")?,
+        field(u.youngs_modulus, "youngs_modulus")?,
+        field(u.poisson_ratio, "poisson_ratio")?,
+        field(u.impact_velocity, "impact_velocity")?,
+    )?)
+}
+
+fn effective_start(c: &ChainSection, chain: &Chain) -> Result<Option<EffectiveStart>, SceneError> {
+    let start = match c.effective_start {
+        Some(StartName::MomentumMatched) => EffectiveStart::MomentumMatched,
+        Some(StartName::Paper) | None => EffectiveStart::Paper,
+    };
+    match (c.effective.unwrap_or(false), c.effective_start) {
+        (false, Some(_)) => Err(SceneError::NotApplicable {
+            field: "effective-start",
+            to: "an exact (not effective) run".to_string(),
+            allowed: "with --effective".to_string(),
+        }),
+        (false, None) => Ok(None),
+        (true, _) if !chain.has_small() => Err(SceneError::NotApplicable {
+            field: "effective",
+            to: "a chain without small granules".to_string(),
+            allowed: "with three-grain, decorated, tapered, or custom with small granules"
+                .to_string(),
+        }),
+        (true, _) => Ok(Some(start)),
+    }
+}
+
+fn simulate(chain: &Chain, effective: Option<EffectiveStart>) -> Result<Simulated, SceneError> {
+    match effective {
+        None => Ok(Simulated {
+            system: System::of_chain(chain)?,
+            initial: State::impact(chain.len(), 1.0),
+            kinds: chain.kinds().to_vec(),
+            radii: chain.radii().to_vec(),
+            masses: chain.masses().to_vec(),
+        }),
+        Some(start) => {
+            let eff = EffectiveChain::of(chain, start)?;
+            Ok(Simulated {
+                system: System::new(
+                    eff.masses().to_vec(),
+                    eff.stiffnesses().to_vec(),
+                    eff.exponent(),
+                )?,
+                initial: State::impact(eff.len(), eff.initial_velocity()),
+                kinds: vec![Kind::Large; eff.len()],
+                radii: eff.radii().to_vec(),
+                masses: eff.masses().to_vec(),
+            })
+        }
+    }
+}
+
+fn observation(o: &ObserveSection, kinds: &[Kind]) -> Result<Observation, SceneError> {
+    let grains = o.grains.clone().unwrap_or(GrainsSpec::All);
+    if let GrainsSpec::List(list) = &grains {
+        if let Some(&index) = list.iter().find(|&&i| i == 0 || i > kinds.len()) {
+            return Err(SceneError::NoSuchGranule {
+                index,
+                count: kinds.len(),
+            });
+        }
+    }
+    let mut quantities = o.quantities.clone().unwrap_or(Quantity::ALL.to_vec());
+    quantities.sort();
+    quantities.dedup();
+    let until = o.until.unwrap_or(if o.t_end.is_some() {
+        UntilName::Time
+    } else {
+        UntilName::LastContactOpened
+    });
+    let early = [Quantity::ArrivalTime, Quantity::ResidenceTime];
+    if until == UntilName::ObservableKnown
+        && (quantities.is_empty() || quantities.iter().any(|q| !early.contains(q)))
+    {
+        return Err(SceneError::ObservableNeverKnown);
+    }
+    if let Some(dt) = o.sample_dt {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(SceneError::SampleDt { value: dt });
+        }
+    }
+    Ok(Observation {
+        grains,
+        quantities,
+        until,
+        sample_dt: o.sample_dt,
+    })
+}
+
+fn settings(
+    i: &IntegratorSection,
+    o: &ObserveSection,
+    until: UntilName,
+) -> Result<Settings, SceneError> {
+    let method = i.method.unwrap_or(MethodName::Dop853);
+    let until = match (until, o.t_end) {
+        (UntilName::Time, Some(t)) => Until::Time(t),
+        (UntilName::Time, None) => return Err(SceneError::TimeWithoutTEnd),
+        (UntilName::Disintegrated, _) => Until::Disintegrated,
+        (UntilName::LastContactOpened | UntilName::ObservableKnown, _) => Until::LastContactOpened,
+    };
+    let mut settings = match method {
+        MethodName::Dop853 => {
+            let rtol = i.rtol.unwrap_or(DEFAULT_RTOL);
+            let mut s = Settings::dop853(rtol, until);
+            s.atol = i.atol.unwrap_or(rtol);
+            s.dt = i.dt;
+            s
+        }
+        MethodName::Verlet => {
+            for (given, field) in [(i.rtol.is_some(), "rtol"), (i.atol.is_some(), "atol")] {
+                if given {
+                    return Err(SceneError::NotApplicable {
+                        field,
+                        to: "--method verlet".to_string(),
+                        allowed: "with dop853".to_string(),
+                    });
+                }
+            }
+            let mut s = Settings::verlet(f64::NAN, until);
+            s.dt = i.dt;
+            s
+        }
+    };
+    settings.max_steps = i.max_steps.unwrap_or(DEFAULT_MAX_STEPS);
+    if settings.max_steps == 0 {
+        return Err(SceneError::MaxSteps);
+    }
+    if !matches!(until, Until::Time(_)) {
+        let horizon = o.t_end.unwrap_or(DEFAULT_HORIZON);
+        if !(horizon.is_finite() && horizon > 0.0) {
+            return Err(IntegrateError::TEnd { value: horizon }.into());
+        }
+        settings.t_max = horizon;
+    }
+    settings.validate()?;
+    Ok(settings)
+}

@@ -37,7 +37,7 @@ pub enum Command {
     Run(Box<RunArgs>),
     /// Check every claim of the paper (not implemented yet).
     Verify(VerifyArgs),
-    /// Write reports/REPORT.md and its figures (not implemented yet).
+    /// Regenerate REPORT.md and its figures (SVG + CSV) in --out (default reports/).
     Report(ReportArgs),
     /// Time the integrator against its peers (not implemented yet).
     Bench(BenchArgs),
@@ -131,6 +131,10 @@ pub enum CliError {
     RunFailed(String),
     #[error(transparent)]
     Output(#[from] OutputError),
+    #[error("out: {0}: exists and is not a directory, allowed: a directory (created if missing)")]
+    OutNotDirectory(PathBuf),
+    #[error("report failed: {0}")]
+    Report(#[from] crate::report::ReportError),
     #[error("{command}: not implemented yet")]
     NotImplemented { command: &'static str },
 }
@@ -139,10 +143,29 @@ impl CliError {
     /// The exit status: 1 for a failed run or a failed write after it, 2 for bad input.
     pub fn status(&self) -> u8 {
         match self {
-            CliError::RunFailed(_) | CliError::Output(_) => 1,
+            CliError::RunFailed(_) | CliError::Output(_) | CliError::Report(_) => 1,
             _ => 2,
         }
     }
+}
+
+/// `decochain report`: regenerates the report in `--out`.
+fn report(args: &ReportArgs) -> Result<(), CliError> {
+    if args.out.exists() && !args.out.is_dir() {
+        return Err(CliError::OutNotDirectory(args.out.clone()));
+    }
+    let options = crate::report::ReportOptions {
+        out: args.out.clone(),
+        quick: args.quick,
+    };
+    let summary = crate::report::write(&options)?;
+    println!(
+        "report: {} files written to {} in {:.1} s",
+        summary.files.len(),
+        args.out.display(),
+        summary.wall_seconds
+    );
+    Ok(())
 }
 
 /// Runs the command line `args` (the program name first) and returns the exit status.
@@ -154,7 +177,7 @@ pub fn main_with(args: impl IntoIterator<Item = OsString>) -> ExitCode {
     let result = match cli.command {
         Command::Run(args) => run(&args),
         Command::Verify(_) => Err(CliError::NotImplemented { command: "verify" }),
-        Command::Report(_) => Err(CliError::NotImplemented { command: "report" }),
+        Command::Report(args) => report(&args),
         Command::Bench(_) => Err(CliError::NotImplemented { command: "bench" }),
     };
     match result {

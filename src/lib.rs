@@ -34,5 +34,6 @@ pub mod integrate;
 pub mod observe;
 pub mod output;
 pub mod quadrature;
+pub mod report;
 pub mod scene;
 pub mod units;

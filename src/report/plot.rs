@@ -1,0 +1,349 @@
+//! Figures as data: panels of named series, rendered to SVG with plotters' SVG backend (no
+//! system font library: plotters' naive text layout) and to a CSV of exactly the plotted points.
+//!
+//! A [`Figure`] is pure data, so the report renders what the claims measured and a test can
+//! check a figure's content without parsing SVG.
+
+use plotters::prelude::*;
+use std::fmt::Write as _;
+
+/// How a series is drawn. The paper's convention: exact dynamics solid, theory dashed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Style {
+    /// A solid line (exact dynamics).
+    Solid,
+    /// A dashed line (theory).
+    Dashed,
+    /// Markers only (numerical points).
+    Points,
+    /// A thin horizontal or vertical reference line (a threshold, a marked value).
+    Reference,
+}
+
+/// One named series of points.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Series {
+    /// The legend entry.
+    pub name: String,
+    /// The points, in drawing order.
+    pub points: Vec<(f64, f64)>,
+    /// How it is drawn.
+    pub style: Style,
+    /// Index into the palette: series sharing a colour belong together (exact and theory of
+    /// the same granule, say).
+    pub colour: usize,
+}
+
+impl Series {
+    /// A series named `name` drawn as `style` in palette colour `colour`.
+    pub fn new(
+        name: impl Into<String>,
+        style: Style,
+        colour: usize,
+        points: Vec<(f64, f64)>,
+    ) -> Self {
+        Series {
+            name: name.into(),
+            points,
+            style,
+            colour,
+        }
+    }
+}
+
+/// One panel: axes, their labels, and series.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Panel {
+    /// Panel title (empty for a single-panel figure).
+    pub title: String,
+    /// x-axis label, with the paper's symbol.
+    pub x_label: String,
+    /// y-axis label, with the paper's symbol.
+    pub y_label: String,
+    /// The series.
+    pub series: Vec<Series>,
+    /// Whether the legend is drawn (off for figures with dozens of series).
+    pub legend: bool,
+}
+
+impl Panel {
+    /// An empty panel with axis labels.
+    pub fn new(
+        title: impl Into<String>,
+        x_label: impl Into<String>,
+        y_label: impl Into<String>,
+    ) -> Self {
+        Panel {
+            title: title.into(),
+            x_label: x_label.into(),
+            y_label: y_label.into(),
+            series: Vec::new(),
+            legend: true,
+        }
+    }
+
+    /// Adds a series.
+    pub fn with(mut self, series: Series) -> Self {
+        self.series.push(series);
+        self
+    }
+
+    fn bounds(&self) -> Option<((f64, f64), (f64, f64))> {
+        let mut pts = self
+            .series
+            .iter()
+            .flat_map(|s| s.points.iter())
+            .filter(|(x, y)| x.is_finite() && y.is_finite());
+        let &(x0, y0) = pts.next()?;
+        let (mut xr, mut yr) = ((x0, x0), (y0, y0));
+        for &(x, y) in pts {
+            xr = (xr.0.min(x), xr.1.max(x));
+            yr = (yr.0.min(y), yr.1.max(y));
+        }
+        Some((padded(xr, 0.0), padded(yr, 0.05)))
+    }
+}
+
+fn padded((lo, hi): (f64, f64), fraction: f64) -> (f64, f64) {
+    let span = hi - lo;
+    if span <= 0.0 {
+        let d = if lo == 0.0 { 1.0 } else { lo.abs() * 0.1 };
+        return (lo - d, hi + d);
+    }
+    (lo - fraction * span, hi + fraction * span)
+}
+
+/// A figure of the report: the paper's label and printed number, a caption, its panels.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Figure {
+    /// File stem and the paper's `\label` (`figure6`), or a name for a figure beyond the paper.
+    pub label: String,
+    /// The printed figure number (`Fig. 8`), `None` for figures beyond the paper.
+    pub printed: Option<String>,
+    /// What it shows.
+    pub caption: String,
+    /// Panels, side by side.
+    pub panels: Vec<Panel>,
+}
+
+/// Errors while rendering a figure.
+#[derive(Debug, thiserror::Error)]
+pub enum PlotError {
+    /// A panel has no finite point.
+    #[error("figure {figure}: panel {panel} has no finite point to plot")]
+    Empty { figure: String, panel: usize },
+    /// plotters failed.
+    #[error("figure {figure}: drawing failed: {message}")]
+    Draw { figure: String, message: String },
+}
+
+const PANEL_WIDTH: u32 = 720;
+const HEIGHT: u32 = 480;
+
+/// The palette (colour-blind safe, after Okabe and Ito).
+const PALETTE: [RGBColor; 8] = [
+    RGBColor(0, 114, 178),
+    RGBColor(213, 94, 0),
+    RGBColor(0, 158, 115),
+    RGBColor(204, 121, 167),
+    RGBColor(230, 159, 0),
+    RGBColor(86, 180, 233),
+    RGBColor(0, 0, 0),
+    RGBColor(240, 228, 66),
+];
+
+fn colour(i: usize) -> RGBColor {
+    PALETTE[i % PALETTE.len()]
+}
+
+impl Figure {
+    /// The figure's title line: "Fig. 8 (figure6): caption".
+    pub fn title(&self) -> String {
+        match &self.printed {
+            Some(p) => format!("{p} ({}): {}", self.label, self.caption),
+            None => format!("{}: {}", self.label, self.caption),
+        }
+    }
+
+    /// The CSV of exactly the plotted data: `panel,series,style,x,y`, one row per point.
+    pub fn csv(&self) -> String {
+        let mut out = String::from("panel,series,style,x,y\n");
+        for (p, panel) in self.panels.iter().enumerate() {
+            for s in &panel.series {
+                for (x, y) in &s.points {
+                    let _ = writeln!(
+                        out,
+                        "{},{},{:?},{x:e},{y:e}",
+                        p + 1,
+                        csv_field(&s.name),
+                        s.style
+                    );
+                }
+            }
+        }
+        out
+    }
+
+    /// The SVG document.
+    ///
+    /// # Errors
+    /// [`PlotError`] for a panel without finite points or a drawing failure.
+    pub fn svg(&self) -> Result<String, PlotError> {
+        let mut buffer = String::new();
+        let width = PANEL_WIDTH * self.panels.len().max(1) as u32;
+        {
+            let root = SVGBackend::with_string(&mut buffer, (width, HEIGHT)).into_drawing_area();
+            let draw_err = |e: &dyn std::fmt::Display| PlotError::Draw {
+                figure: self.label.clone(),
+                message: e.to_string(),
+            };
+            root.fill(&WHITE).map_err(|e| draw_err(&e))?;
+            let root = root
+                .titled(&self.title(), ("sans-serif", 16))
+                .map_err(|e| draw_err(&e))?;
+            let areas = root.split_evenly((1, self.panels.len().max(1)));
+            for (i, (panel, area)) in self.panels.iter().zip(areas.iter()).enumerate() {
+                self.draw_panel(i, panel, area).map_err(|e| draw_err(&e))?;
+            }
+            root.present().map_err(|e| draw_err(&e))?;
+        }
+        Ok(buffer)
+    }
+
+    fn draw_panel(
+        &self,
+        index: usize,
+        panel: &Panel,
+        area: &DrawingArea<SVGBackend<'_>, plotters::coord::Shift>,
+    ) -> Result<(), Box<dyn std::error::Error + '_>> {
+        let ((x0, x1), (y0, y1)) = panel.bounds().ok_or_else(|| PlotError::Empty {
+            figure: self.label.clone(),
+            panel: index + 1,
+        })?;
+        let mut chart = ChartBuilder::on(area)
+            .caption(&panel.title, ("sans-serif", 14))
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(64)
+            .build_cartesian_2d(x0..x1, y0..y1)?;
+        chart
+            .configure_mesh()
+            .x_desc(&panel.x_label)
+            .y_desc(&panel.y_label)
+            .light_line_style(WHITE)
+            .draw()?;
+        for s in &panel.series {
+            let c = colour(s.colour);
+            let pts = s
+                .points
+                .iter()
+                .copied()
+                .filter(|(x, y)| x.is_finite() && y.is_finite());
+            let drawn = match s.style {
+                Style::Solid => chart.draw_series(LineSeries::new(pts, c.stroke_width(2)))?,
+                Style::Dashed => {
+                    chart.draw_series(DashedLineSeries::new(pts, 8, 5, c.stroke_width(2)))?
+                }
+                Style::Reference => chart.draw_series(DashedLineSeries::new(
+                    pts,
+                    3,
+                    3,
+                    BLACK.mix(0.6).stroke_width(1),
+                ))?,
+                Style::Points => chart.draw_series(pts.map(|p| Circle::new(p, 3, c.filled())))?,
+            };
+            if panel.legend && !s.name.is_empty() {
+                let style = s.style;
+                drawn
+                    .label(s.name.as_str())
+                    .legend(move |(x, y)| legend_glyph(style, c, x, y));
+            }
+        }
+        if panel.legend && panel.series.iter().any(|s| !s.name.is_empty()) {
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK.mix(0.3))
+                .position(SeriesLabelPosition::UpperRight)
+                .draw()?;
+        }
+        Ok(())
+    }
+}
+
+fn legend_glyph<DB: DrawingBackend>(
+    style: Style,
+    c: RGBColor,
+    x: i32,
+    y: i32,
+) -> DynElement<'static, DB, (i32, i32)> {
+    match style {
+        Style::Points => Circle::new((x + 10, y), 3, c.filled()).into_dyn(),
+        Style::Solid => PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)).into_dyn(),
+        Style::Dashed | Style::Reference => {
+            PathElement::new(vec![(x, y), (x + 6, y)], c.stroke_width(2)).into_dyn()
+        }
+    }
+}
+
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample() -> Figure {
+        Figure {
+            label: "test".into(),
+            printed: Some("Fig. 0".into()),
+            caption: "a sine, exact and theory".into(),
+            panels: vec![Panel::new("", "t", "v")
+                .with(Series::new(
+                    "exact",
+                    Style::Solid,
+                    0,
+                    (0..50)
+                        .map(|i| (i as f64, (i as f64 / 8.0).sin()))
+                        .collect(),
+                ))
+                .with(Series::new(
+                    "theory, dashed",
+                    Style::Dashed,
+                    1,
+                    vec![(0.0, 0.0), (49.0, 1.0)],
+                ))],
+        }
+    }
+
+    #[test]
+    fn csv_holds_exactly_the_plotted_points() {
+        let f = sample();
+        let csv = f.csv();
+        let rows: Vec<&str> = csv.lines().collect();
+        assert_eq!(rows[0], "panel,series,style,x,y");
+        assert_eq!(rows.len(), 1 + 50 + 2);
+        assert!(rows[51].starts_with("1,\"theory, dashed\",Dashed,0e0,0e0"));
+    }
+
+    #[test]
+    fn svg_names_the_figure_and_its_axes() {
+        let svg = sample().svg().unwrap();
+        assert!(svg.starts_with("<svg"));
+        assert!(svg.contains("Fig. 0 (test)"));
+        assert!(svg.contains(">t<") && svg.contains(">v<"));
+        assert!(svg.contains("stroke-dasharray") || svg.matches("<polyline").count() >= 1);
+    }
+
+    #[test]
+    fn an_empty_panel_is_an_error() {
+        let mut f = sample();
+        f.panels[0].series.clear();
+        assert!(matches!(f.svg(), Err(PlotError::Empty { .. })));
+    }
+}

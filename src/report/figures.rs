@@ -115,15 +115,21 @@ pub fn figure1() -> Result<Figure, ReportError> {
     Ok(Figure {
         label: "figure1".into(),
         printed: Some("Fig. 2".into()),
-        caption:
-            "velocities in the three-grain chain, r = 0.3: exact (solid) vs effective eq-5 (dashed)"
-                .into(),
+        caption: "three-grain chain, r = 0.3: exact (solid) vs effective eq-5 (dashed)".into(),
         panels: vec![panel],
     })
 }
 
+/// The sampling interval of a trajectory.
+fn sample_dt(rows: &[TrajectoryRow]) -> f64 {
+    match rows {
+        [a, b, ..] => b.t - a.t,
+        _ => 0.0,
+    }
+}
+
 /// Samples kept per series in Fig. 5, so that 99 series stay well under 2 MB of SVG.
-const FIGURE3_SAMPLES: usize = 400;
+const FIGURE3_SAMPLES: usize = 1200;
 
 /// Fig. 5 (figure3): the velocity of every granule of the simple decorated chain (N = 50,
 /// r = 0.3) against t; large granules in one colour, small in another.
@@ -159,7 +165,8 @@ pub fn figure3() -> Result<Figure, ReportError> {
         label: "figure3".into(),
         printed: Some("Fig. 5".into()),
         caption: format!(
-            "velocity of every granule, decorated chain, N = 50, r = 0.3 (every {stride}th sample)"
+            "every granule's velocity, N = 50, r = 0.3 (sampled every {:.2})",
+            stride as f64 * sample_dt(&rows)
         ),
         panels: vec![panel],
     })
@@ -214,7 +221,8 @@ pub fn figure4() -> Result<Figure, ReportError> {
     Ok(Figure {
         label: "figure4".into(),
         printed: Some("Fig. 6".into()),
-        caption: "large granules k = 8..24, decorated chain (solid) vs effective chain (dashed), N = 50, r = 0.3".into(),
+        caption: "large granules k = 8..24, exact (solid) vs effective chain (dashed), r = 0.3"
+            .into(),
         panels: vec![panel],
     })
 }

@@ -189,6 +189,12 @@ impl Figure {
     /// # Errors
     /// [`PlotError`] for a panel without finite points or a drawing failure.
     pub fn svg(&self) -> Result<String, PlotError> {
+        if let Some(i) = self.panels.iter().position(|p| p.bounds().is_none()) {
+            return Err(PlotError::Empty {
+                figure: self.label.clone(),
+                panel: i + 1,
+            });
+        }
         let mut buffer = String::new();
         let width = PANEL_WIDTH * self.panels.len().max(1) as u32;
         {
@@ -199,7 +205,7 @@ impl Figure {
             };
             root.fill(&WHITE).map_err(|e| draw_err(&e))?;
             let root = root
-                .titled(&self.title(), ("sans-serif", 16))
+                .titled(&self.title(), ("sans-serif", 20))
                 .map_err(|e| draw_err(&e))?;
             let areas = root.split_evenly((1, self.panels.len().max(1)));
             for (i, (panel, area)) in self.panels.iter().zip(areas.iter()).enumerate() {
@@ -221,7 +227,7 @@ impl Figure {
             panel: index + 1,
         })?;
         let mut chart = ChartBuilder::on(area)
-            .caption(&panel.title, ("sans-serif", 14))
+            .caption(&panel.title, ("sans-serif", 17))
             .margin(12)
             .x_label_area_size(40)
             .y_label_area_size(64)
@@ -231,6 +237,8 @@ impl Figure {
             .x_desc(&panel.x_label)
             .y_desc(&panel.y_label)
             .light_line_style(WHITE)
+            .axis_desc_style(("sans-serif", 17))
+            .label_style(("sans-serif", 14))
             .draw()?;
         for s in &panel.series {
             let c = colour(s.colour);
@@ -336,7 +344,7 @@ mod tests {
         let svg = sample().svg().unwrap();
         assert!(svg.starts_with("<svg"));
         assert!(svg.contains("Fig. 0 (test)"));
-        assert!(svg.contains(">t<") && svg.contains(">v<"));
+        assert!(svg.contains(">\nt\n</text>") && svg.contains(">\nv\n</text>"));
         assert!(svg.contains("stroke-dasharray") || svg.matches("<polyline").count() >= 1);
     }
 

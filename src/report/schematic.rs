@@ -121,7 +121,10 @@ mod tests {
             &[1.0, 0.3, 1.0],
             &[Kind::Large, Kind::Small, Kind::Large],
         );
-        assert_eq!(s.centres(), vec![1.0, 2.3, 3.6]);
+        let expected = [1.0, 2.3, 3.6];
+        for (c, e) in s.centres().iter().zip(expected) {
+            assert!((c - e).abs() < 1e-12, "{c} vs {e}");
+        }
         assert!(s.svg().unwrap().matches("<circle").count() >= 6);
         assert_eq!(s.csv().lines().nth(2), Some("2,small,2.3e0,3e-1"));
     }

@@ -36,4 +36,6 @@ pub mod output;
 pub mod quadrature;
 pub mod report;
 pub mod scene;
+pub mod stats;
 pub mod units;
+pub mod work_precision;

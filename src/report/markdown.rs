@@ -46,6 +46,7 @@ pub fn render(
     for (label, printed, caption) in PAPER_FIGURES {
         figure_section(&mut md, contents, label, printed, caption);
     }
+    integrator_section(&mut md, contents);
     performance_link(&mut md, out);
     reproduce(&mut md, options, wall_seconds);
     md
@@ -96,6 +97,53 @@ fn figure_section(md: &mut String, contents: &Contents, label: &str, printed: &s
     } else {
         let _ = writeln!(md, "Not generated yet.\n");
     }
+}
+
+fn integrator_section(md: &mut String, contents: &Contents) {
+    let ev = &contents.integrator;
+    let _ = writeln!(md, "## The exact integrator: work against precision\n");
+    let _ = writeln!(
+        md,
+        "The canonical scene (decorated chain, N = 50, r = 0.3, n = 5/2, to t = 100) against the \
+         independent reference solution of `tests/data` (exact to about 1e-14). Work is counted in \
+         right-hand-side evaluations, which are deterministic; wall times are in `performance.md`.\n"
+    );
+    let _ = writeln!(
+        md,
+        "![{}](figures/{}.svg)\n",
+        ev.work_precision.title(),
+        ev.work_precision.label
+    );
+    let _ = writeln!(md, "| setting | rtol or dt | max velocity error | energy error | steps | rejected | RHS evaluations | events |");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
+    for p in &ev.points {
+        let c = &p.counters;
+        let _ = writeln!(
+            md,
+            "| {} | {:.0e} | {:.2e} | {:.2e} | {} | {} | {} | {} |",
+            p.variant.name(),
+            p.parameter,
+            p.error,
+            p.energy_error,
+            c.steps,
+            c.rejected_steps,
+            c.rhs_evals,
+            c.events
+        );
+    }
+    let _ = writeln!(md, "\nFitted order (minus the slope of log error against log RHS evaluations, rtol 1e-7..1e-12):\n");
+    for (v, order) in &ev.orders {
+        let shown = order.map_or("not measured in this mode".to_string(), |o| {
+            format!("{o:.2}")
+        });
+        let _ = writeln!(md, "- {}: {shown}", v.name());
+    }
+    let _ = writeln!(
+        md,
+        "\n![{}](figures/{}.svg)\n",
+        ev.energy.title(),
+        ev.energy.label
+    );
 }
 
 fn performance_link(md: &mut String, out: &Path) {

@@ -7,6 +7,7 @@
 //! report does not own (`performance.md`, written by `bench`) are left alone.
 
 pub mod figures;
+pub mod integrator_figures;
 pub mod markdown;
 pub mod plot;
 pub mod schematic;
@@ -21,6 +22,9 @@ pub enum ReportError {
     /// A scene could not be loaded or run.
     #[error(transparent)]
     Scene(#[from] crate::scene::SceneError),
+    /// A work-precision measurement failed.
+    #[error(transparent)]
+    WorkPrecision(#[from] crate::work_precision::WorkPrecisionError),
     /// A chain could not be built.
     #[error(transparent)]
     Chain(#[from] crate::chain::ChainError),
@@ -76,13 +80,24 @@ pub struct Contents {
     pub figures: Vec<plot::Figure>,
     /// The schematics.
     pub schematics: Vec<schematic::Schematic>,
+    /// The integrator's work-precision ladder and energy trace.
+    pub integrator: integrator_figures::IntegratorEvidence,
+}
+
+impl Contents {
+    /// Every data figure, the paper's and those beyond it.
+    pub fn all_figures(&self) -> impl Iterator<Item = &plot::Figure> {
+        self.figures
+            .iter()
+            .chain([&self.integrator.work_precision, &self.integrator.energy])
+    }
 }
 
 /// Computes everything the report shows.
 ///
 /// # Errors
 /// [`ReportError`] when a scene or a figure fails.
-pub fn contents(_options: &ReportOptions) -> Result<Contents, ReportError> {
+pub fn contents(options: &ReportOptions) -> Result<Contents, ReportError> {
     let figures = vec![
         figures::figure0()?,
         figures::figure1()?,
@@ -92,6 +107,7 @@ pub fn contents(_options: &ReportOptions) -> Result<Contents, ReportError> {
     Ok(Contents {
         figures,
         schematics: figures::schematics()?,
+        integrator: integrator_figures::integrator_evidence(options.quick)?,
     })
 }
 
@@ -132,7 +148,7 @@ fn stage(
     let figures_dir = staging.join("figures");
     fs::create_dir_all(&figures_dir).map_err(io_err(&figures_dir))?;
     let mut files = Vec::new();
-    for f in &contents.figures {
+    for f in contents.all_figures() {
         write_file(&figures_dir.join(format!("{}.svg", f.label)), &f.svg()?)?;
         write_file(&figures_dir.join(format!("{}.csv", f.label)), &f.csv())?;
         files.push(format!("figures/{}.svg", f.label));

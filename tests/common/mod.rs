@@ -34,12 +34,9 @@ pub fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
 
 /// Least-squares slope of y against x.
 pub fn slope(x: &[f64], y: &[f64]) -> f64 {
-    let n = x.len() as f64;
-    let mx = x.iter().sum::<f64>() / n;
-    let my = y.iter().sum::<f64>() / n;
-    let sxy: f64 = x.iter().zip(y).map(|(a, b)| (a - mx) * (b - my)).sum();
-    let sxx: f64 = x.iter().map(|a| (a - mx) * (a - mx)).sum();
-    sxy / sxx
+    decochain::stats::line_fit(x, y)
+        .expect("a line through at least two distinct x")
+        .slope
 }
 
 /// Records the first time the relative velocity v_a - v_b of two grains falls from > 0 to

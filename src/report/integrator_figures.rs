@@ -1,0 +1,127 @@
+//! Figures about the exact integrator itself, beyond the paper: work against precision on the
+//! canonical scene in RHS evaluations (deterministic), and the relative energy error against t.
+
+use super::plot::{Figure, Panel, Series, Style};
+use super::ReportError;
+use crate::stats::line_fit;
+use crate::work_precision::{measure, measure_ladder, EnergyTrace, Point, Variant};
+
+/// The measured ladder and the figures made from it.
+pub struct IntegratorEvidence {
+    /// Every rung, in ladder order.
+    pub points: Vec<Point>,
+    /// Fitted order per DOP853 variant: minus the slope of log(error) against log(RHS
+    /// evaluations) over rtol 1e-7..1e-12 (`None` when the ladder lacks those rungs).
+    pub orders: Vec<(Variant, Option<f64>)>,
+    /// The work-precision figure.
+    pub work_precision: Figure,
+    /// The energy-error figure.
+    pub energy: Figure,
+}
+
+const VARIANTS: [Variant; 4] = [
+    Variant::Dop853,
+    Variant::Dop853EventsOnly,
+    Variant::Dop853NoEvents,
+    Variant::Verlet,
+];
+
+/// The rtol range over which orders are fitted.
+const ORDER_RTOLS: (f64, f64) = (1e-12, 1e-7);
+
+fn fitted_order(points: &[Point], variant: Variant) -> Option<f64> {
+    let (x, y): (Vec<f64>, Vec<f64>) = points
+        .iter()
+        .filter(|p| p.variant == variant)
+        .filter(|p| p.parameter >= ORDER_RTOLS.0 * 0.999 && p.parameter <= ORDER_RTOLS.1 * 1.001)
+        .map(|p| ((p.counters.rhs_evals as f64).ln(), p.error.ln()))
+        .unzip();
+    (x.len() >= 3)
+        .then(|| line_fit(&x, &y).map(|f| -f.slope))
+        .flatten()
+}
+
+fn log_series(
+    points: &[Point],
+    variant: Variant,
+    colour: usize,
+    y: impl Fn(&Point) -> f64,
+) -> Series {
+    let pts = points
+        .iter()
+        .filter(|p| p.variant == variant)
+        .map(|p| {
+            (
+                (p.counters.rhs_evals as f64).log10(),
+                y(p).max(f64::MIN_POSITIVE).log10(),
+            )
+        })
+        .collect();
+    let style = if variant == Variant::Verlet {
+        Style::Dashed
+    } else {
+        Style::Solid
+    };
+    Series::new(variant.name(), style, colour, pts)
+}
+
+/// Measures the ladder and the energy trace, and draws both figures.
+///
+/// # Errors
+/// [`ReportError`] when a run fails.
+pub fn integrator_evidence(quick: bool) -> Result<IntegratorEvidence, ReportError> {
+    let points = measure_ladder(&crate::work_precision::ladder(quick))?;
+    let mut error_panel = Panel::new(
+        "max |v - v_ref| at t = 100",
+        "log10 RHS evaluations",
+        "log10 max velocity error",
+    );
+    let mut energy_panel = Panel::new(
+        "energy error at t = 100",
+        "log10 RHS evaluations",
+        "log10 |E - E0| / E0",
+    );
+    for (c, v) in VARIANTS.iter().enumerate() {
+        error_panel = error_panel.with(log_series(&points, *v, c, |p| p.error));
+        energy_panel = energy_panel.with(log_series(&points, *v, c, |p| p.energy_error));
+    }
+    let orders = VARIANTS[..3]
+        .iter()
+        .map(|&v| (v, fitted_order(&points, v)))
+        .collect();
+    let work_precision = Figure {
+        label: "work-precision".into(),
+        printed: None,
+        caption: "canonical scene (N = 50, r = 0.3, t = 100): error against work".into(),
+        panels: vec![error_panel, energy_panel],
+    };
+    let mut energy_panel = Panel::new("", "t", "log10 |E(t) - E0| / E0");
+    for (c, rtol) in [1e-10, 1e-12].into_iter().enumerate() {
+        let mut trace = EnergyTrace::default();
+        measure(Variant::Dop853, rtol, &mut trace)?;
+        let pts = trace
+            .points
+            .iter()
+            .filter(|(_, e)| *e > 0.0)
+            .map(|&(t, e)| (t, e.log10()))
+            .collect();
+        energy_panel = energy_panel.with(Series::new(
+            format!("DOP853, rtol {rtol:e}"),
+            Style::Solid,
+            c,
+            pts,
+        ));
+    }
+    let energy = Figure {
+        label: "energy-error".into(),
+        printed: None,
+        caption: "canonical scene: relative energy error at every step end".into(),
+        panels: vec![energy_panel],
+    };
+    Ok(IntegratorEvidence {
+        points,
+        orders,
+        work_precision,
+        energy,
+    })
+}

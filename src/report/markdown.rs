@@ -46,6 +46,7 @@ pub fn render(
     for (label, printed, caption) in PAPER_FIGURES {
         figure_section(&mut md, contents, label, printed, caption);
     }
+    md.push_str(&contents.steel.markdown());
     integrator_section(&mut md, contents);
     performance_link(&mut md, out);
     reproduce(&mut md, options, wall_seconds);

@@ -7,8 +7,10 @@
 //! report does not own (`performance.md`, written by `bench`) are left alone.
 
 pub mod figures;
+pub mod heatmap;
 pub mod integrator_figures;
 pub mod markdown;
+pub mod physical;
 pub mod plot;
 pub mod schematic;
 
@@ -37,6 +39,9 @@ pub enum ReportError {
     /// A run stopped on a failure.
     #[error("scene {scene}: the run failed ({stop})")]
     RunFailed { scene: String, stop: &'static str },
+    /// A scene expected to give physical units gives none.
+    #[error("scene {scene}: no [units] section")]
+    NoUnits { scene: String },
     /// A figure's scene samples no trajectory.
     #[error("scene {scene}: no trajectory sampled (sample_dt missing)")]
     NoTrajectory { scene: String },
@@ -82,6 +87,8 @@ pub struct Contents {
     pub schematics: Vec<schematic::Schematic>,
     /// The integrator's work-precision ladder and energy trace.
     pub integrator: integrator_figures::IntegratorEvidence,
+    /// The pulse in SI units for steel beads.
+    pub steel: physical::SteelPulse,
 }
 
 impl Contents {
@@ -108,6 +115,7 @@ pub fn contents(options: &ReportOptions) -> Result<Contents, ReportError> {
         figures,
         schematics: figures::schematics()?,
         integrator: integrator_figures::integrator_evidence(options.quick)?,
+        steel: physical::steel_pulse()?,
     })
 }
 

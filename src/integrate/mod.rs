@@ -158,8 +158,15 @@ pub struct Settings {
     /// Change the independent variable at contact onset and release (default true; needs
     /// `events`).
     pub onset_treatment: bool,
-    /// Integrate only grains that touch or are about to (default true). With `false` every
-    /// grain is integrated in every step (a debug option for the exactness test).
+    /// Integrate only the grains of the active window, those that touch or are about to
+    /// (default true); the others move in exact free flight. With `false` (a debug switch for
+    /// the exactness test) every grain is integrated in every step, and no grain is ever in
+    /// exact free flight, while every decision of the stepper (which contact events are
+    /// searched or treated as weak, which gap closings are scheduled, when a step ends) is
+    /// still taken from the window exactly as with `true`: the two runs then differ only by
+    /// what the window leaves out, so their agreement measures its exactness rather than the
+    /// integration error of two different step sequences. Without `events` there is no
+    /// window and every grain is integrated either way.
     pub active_window: bool,
     /// Maximum number of step attempts before `step_budget`.
     pub max_steps: u64,

@@ -107,6 +107,8 @@ pub struct Stepper<'a> {
     settings: &'a Settings,
     initial: State,
     n: usize,
+    /// Grains outside the window are left out of the integration (free flight, exact); false
+    /// with the debug switch `Settings::active_window = false`.
     window: bool,
     treat: bool,
     // Grain state: integrated grains have t_ref = t.
@@ -117,8 +119,12 @@ pub struct Stepper<'a> {
     contacts: Vec<Contact>,
     closed: usize,
     front: usize,
+    /// The integrated grains, in chain order (the window's members, or all grains).
     act: Vec<usize>,
     slot: Vec<u32>,
+    /// Membership of the window (see `window::wants_active`); every decision of the stepper
+    /// (events searched, weak events, scheduled closings) depends on it, never on `act`.
+    member: Vec<bool>,
     pinned: Option<usize>,
     treat_blocked: Option<usize>,
     gen: Vec<u64>,
@@ -157,6 +163,7 @@ impl<'a> Stepper<'a> {
             front: 0,
             act: Vec::with_capacity(n),
             slot: vec![NO_SLOT; n],
+            member: vec![false; n],
             pinned: None,
             treat_blocked: None,
             gen: vec![0; n],
@@ -172,6 +179,11 @@ impl<'a> Stepper<'a> {
             hs_special: 0.0,
             mode: Mode::Time,
         };
+        if !s.window {
+            for g in 0..n {
+                s.set_integrated(g, true);
+            }
+        }
         if let (true, Some(j)) = (s.treat, s.classify_contacts()) {
             s.enter_root_after_onset(j);
         }
@@ -542,11 +554,11 @@ impl<'a> Stepper<'a> {
             };
             let bound = best.map_or(1.0, |b| b.theta);
             if let Some(theta) = find_crossing(&seg, &self.coeffs, j, kind, bound) {
-                // A weak crossing (see `is_weak`) between two integrated grains, or a weak
+                // A weak crossing (see `is_weak`) between two grains of the window, or a weak
                 // release, needs no step to end there: the force law stays exact through
                 // θ(d) while both grains are integrated, and its kink is below the tolerance.
                 let dv = seg.velocity(j, theta) - seg.velocity(j + 1, theta);
-                let both = seg.is_integrated(j) && seg.is_integrated(j + 1);
+                let both = self.member[j] && self.member[j + 1];
                 let skip = (kind == EventKind::Release || both) && self.is_weak(j, dv, h);
                 if !skip && theta < 1.0 - 1e-12 && best.is_none_or(|b| theta < b.theta) {
                     best = Some(Found {
@@ -557,8 +569,8 @@ impl<'a> Stepper<'a> {
                 }
             }
         };
-        for (s, &g) in self.act.iter().enumerate() {
-            if g > 0 && (s == 0 || self.act[s - 1] != g - 1) {
+        for &g in self.act.iter().filter(|&&g| self.member[g]) {
+            if g > 0 && !self.member[g - 1] {
                 consider(g - 1);
             }
             if g + 1 < self.n {

@@ -96,8 +96,10 @@ impl Stepper<'_> {
         }
     }
 
+    /// Whether grain `g` belongs to the window: one of its contacts is closed, or it takes part
+    /// in a change of variable. Without event location there is no window: every grain belongs.
     fn wants_active(&self, g: usize) -> bool {
-        if !self.window {
+        if !self.settings.events {
             return true;
         }
         let closed = |j: usize| self.contacts.get(j) == Some(&Contact::Closed);
@@ -105,25 +107,17 @@ impl Stepper<'_> {
         pinned || (g > 0 && closed(g - 1)) || closed(g)
     }
 
-    /// Puts grain `g` into or out of the integrated set as its contacts require.
+    /// Puts grain `g` into or out of the window as its contacts require; with
+    /// [`crate::integrate::Settings::active_window`] also into or out of the integrated set.
     pub(super) fn refresh(&mut self, g: usize) {
         let want = self.wants_active(g);
-        let active = self.slot[g] != NO_SLOT;
-        if want == active {
+        if want == self.member[g] {
             return;
         }
+        self.member[g] = want;
         self.gen[g] += 1;
-        let at = self.act.partition_point(|&a| a < g);
-        if want {
-            self.x_ref[g] = self.position_now(g);
-            self.t_ref[g] = self.t;
-            self.act.insert(at, g);
-        } else {
-            self.act.remove(at);
-            self.slot[g] = NO_SLOT;
-        }
-        for s in at..self.act.len() {
-            self.slot[self.act[s]] = s as u32;
+        if self.window {
+            self.set_integrated(g, want);
         }
         if !want {
             if g > 0 {
@@ -135,14 +129,30 @@ impl Stepper<'_> {
         }
     }
 
-    /// Schedules the exact closing time of the gap of contact `j` if both grains are free and
-    /// approach each other.
+    /// Inserts grain `g` into the integrated set (`true`) or removes it; the slots follow.
+    pub(super) fn set_integrated(&mut self, g: usize, integrated: bool) {
+        let at = self.act.partition_point(|&a| a < g);
+        if integrated {
+            self.x_ref[g] = self.position_now(g);
+            self.t_ref[g] = self.t;
+            self.act.insert(at, g);
+        } else {
+            self.act.remove(at);
+            self.slot[g] = NO_SLOT;
+        }
+        for s in at..self.act.len() {
+            self.slot[self.act[s]] = s as u32;
+        }
+    }
+
+    /// Schedules the exact closing time of the gap of contact `j` if both grains are outside the
+    /// window (in free flight) and approach each other.
     pub(super) fn schedule(&mut self, j: usize) {
-        if !self.window || self.contacts[j] != Contact::Open {
+        if !self.settings.events || self.contacts[j] != Contact::Open {
             return;
         }
         let (a, b) = (j, j + 1);
-        if self.slot[a] != NO_SLOT || self.slot[b] != NO_SLOT || self.v[a] <= self.v[b] {
+        if self.member[a] || self.member[b] || self.v[a] <= self.v[b] {
             return;
         }
         // x_a(t) - x_b(t) = 0 with x = x_ref + v (t - t_ref).
@@ -163,8 +173,8 @@ impl Stepper<'_> {
             let valid = self.contacts[c.contact] == Contact::Open
                 && self.gen[a] == c.gen.0
                 && self.gen[b] == c.gen.1
-                && self.slot[a] == NO_SLOT
-                && self.slot[b] == NO_SLOT;
+                && !self.member[a]
+                && !self.member[b];
             if valid {
                 return Some(c);
             }

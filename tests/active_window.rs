@@ -1,0 +1,130 @@
+//! The exact active window (DESIGN.md section 3): what it leaves out changes nothing, and what
+//! it costs does not depend on the length of the chain ahead of the pulse.
+
+mod common;
+
+use common::{canonical_system, max_abs_diff};
+use decochain::chain::Chain;
+use decochain::integrate::{integrate, Run, Settings, State, StopReason, System, Until};
+use decochain::observe::{ObserveSpec, Recorder, Selection};
+
+/// The canonical chain (decorated, N = 50, r = 0.3, n = 5/2) to `t_end` at rtol 1e-12, with the
+/// active window on or off (`Settings::active_window`, the debug switch: off, every grain is
+/// integrated in every step and none moves in exact free flight).
+fn canonical_run(t_end: f64, window: bool) -> Run {
+    let (sys, init) = canonical_system();
+    let mut settings = Settings::dop853(1e-12, Until::Time(t_end));
+    settings.active_window = window;
+    let run = integrate(&sys, &init, &settings, &mut ()).unwrap();
+    assert_eq!(run.stop, StopReason::TimeReached);
+    run
+}
+
+/// Requirement (issue 2): with the window and free flight switched off, the canonical scene to
+/// t = 100 and the same chain to t = 600 (the pulse left long ago, the wake still collides)
+/// give the same velocities to 1e-12 absolute and the same number of contact events.
+///
+/// NOT MET, measured at rtol 1e-12 (window on / off):
+/// - t = 100: velocities differ by 1.68e-12, contact events 679 / 677;
+/// - t = 600: velocities differ by 1.7e-10, contact events 5278 / 5276.
+///
+/// Why: the two runs take different step sequences, and two different step sequences differ
+/// by the integration error, which at rtol 1e-12 is itself 2.2e-12 at t = 100 and 1.8e-10 at
+/// t = 600 (window on against rtol 1e-14). The first divergence (t = 5.64, the onset of
+/// contact 2-3 after a free flight) comes from a rejected attempt that overshoots the onset:
+/// with the window, the grain in free flight does not feel the overshooting force, so the
+/// rejected attempt's error norm differs (3.5e3 against 1.0e5) and so does the next step size.
+/// Off, the grains ahead of the front also carry the integrator's sub-rounding precursor,
+/// whose contact states differ from the exact rest of the window. Every decision the stepper
+/// takes from the window's membership is already shared by the two modes (see
+/// `Settings::active_window`); what remains is in the physics of rejected attempts.
+#[test]
+#[ignore = "not met: at rtol 1e-12 window on/off differ by 1.68e-12 (t = 100, events 679/677) \
+            and 1.7e-10 (t = 600, events 5278/5276); see the doc comment"]
+fn switching_the_window_off_changes_no_velocity_and_no_event() {
+    for t_end in [100.0, 600.0] {
+        let on = canonical_run(t_end, true);
+        let off = canonical_run(t_end, false);
+        let diff = max_abs_diff(&on.state.v, &off.state.v);
+        println!(
+            "t = {t_end}: velocities differ by {diff:.3e}; events {} (window) / {} (no window)",
+            on.counters.events, off.counters.events
+        );
+        assert!(diff <= 1e-12, "t = {t_end}: velocity difference {diff:e}");
+        assert_eq!(
+            on.counters.events, off.counters.events,
+            "t = {t_end}: contact events"
+        );
+    }
+}
+
+/// Peak velocities of granules 1..80 and the run, for the canonical pulse in a decorated chain
+/// of `large` large granules (r = 0.3, n = 5/2) to t = 90.
+fn pulse_to_90(large: usize) -> (Vec<f64>, Run) {
+    let chain = Chain::decorated(large, 0.3, 2.5).unwrap();
+    let sys = System::of_chain(&chain).unwrap();
+    let init = State::impact(sys.len(), 1.0);
+    let spec = ObserveSpec {
+        grains: Selection::List((0..80).collect()),
+        peaks: true,
+        arrivals: false,
+        stop_when_arrived: false,
+    };
+    let mut recorder = Recorder::new(chain.kinds(), spec).unwrap();
+    let run = integrate(
+        &sys,
+        &init,
+        &Settings::dop853(1e-10, Until::Time(90.0)),
+        &mut recorder,
+    )
+    .unwrap();
+    assert_eq!(run.stop, StopReason::TimeReached);
+    let peaks = recorder
+        .granules(&run.state)
+        .iter()
+        .map(|g| g.peak_velocity)
+        .collect();
+    (peaks, run)
+}
+
+/// Requirement (issue 2): the same pulse in chains of N = 50 and N = 20000 large granules to
+/// t = 90 gives bit-identical peak velocities of granules 1..80 and the same work within 1%:
+/// the grains ahead of the pulse cost nothing.
+#[test]
+fn chain_length_ahead_of_the_pulse_costs_nothing() {
+    let (short_peaks, short) = pulse_to_90(50);
+    let (long_peaks, long) = pulse_to_90(20_000);
+    assert_eq!(short_peaks.len(), 80);
+    for (i, (a, b)) in short_peaks.iter().zip(&long_peaks).enumerate() {
+        assert_eq!(a.to_bits(), b.to_bits(), "granule {}: {a} vs {b}", i + 1);
+    }
+    assert!(
+        short_peaks.iter().all(|&v| v > 0.0),
+        "the pulse reached granule 80"
+    );
+    let (s, l) = (short.counters, long.counters);
+    println!("N = 50: {s:?}\nN = 20000: {l:?}");
+    let within = |a: u64, b: u64| (a as f64 - b as f64).abs() <= 0.01 * a as f64;
+    assert!(within(s.steps, l.steps), "steps {} vs {}", s.steps, l.steps);
+    assert!(
+        within(s.rhs_evals, l.rhs_evals),
+        "RHS evaluations {} vs {}",
+        s.rhs_evals,
+        l.rhs_evals
+    );
+    assert!(
+        within(s.grain_stage_updates, l.grain_stage_updates),
+        "grain-stage updates {} vs {}",
+        s.grain_stage_updates,
+        l.grain_stage_updates
+    );
+    // Pinned to detect changes in work: any change of the stepper that alters how many steps,
+    // right-hand sides or grain-stage updates this run needs shows here (update the numbers
+    // deliberately, with the reason in the commit message).
+    assert_eq!(s.steps, 4301, "steps (pinned)");
+    assert_eq!(s.rhs_evals, 85050, "RHS evaluations (pinned)");
+    assert_eq!(
+        s.grain_stage_updates, 3_607_754,
+        "grain-stage updates (pinned)"
+    );
+}

@@ -21,10 +21,12 @@
 //! - [`units`]: physical units <-> rescaled units (Sec. II).
 //! - [`output`]: the run JSON, the granules and trajectory CSV, atomic writes.
 //! - [`cli`]: the command-line tool `decochain`.
+//! - [`alloc_count`]: a counting global allocator for the tests that pin "allocates nothing".
 //!
 //! Physics (`chain`, `effective`, `bca`) knows nothing of integration; the integrator knows
 //! nothing of the paper.
 
+pub mod alloc_count;
 pub mod bca;
 pub mod chain;
 pub mod cli;

@@ -4,27 +4,16 @@
 
 mod common;
 
-use common::{canonical_reference, canonical_system, max_abs_diff, slope, MaxCompression, Peaks};
+use common::{
+    canonical_chain, canonical_reference, canonical_system, exact_compression_time, max_abs_diff,
+    recorder, slope, MaxCompression,
+};
 use decochain::chain::Chain;
 use decochain::integrate::{integrate, Run, Settings, State, StopReason, System, Until};
-use statrs::function::gamma::gamma;
 
-/// Two grains, the first hitting the second at rest with velocity 1: the force law of the
-/// integrator with stiffness `zeta`.
+/// Two grains, the first hitting the second at rest with velocity 1.
 fn two_body(m1: f64, m2: f64, n: f64, zeta: f64) -> (System, State) {
-    let sys = System::new(vec![m1, m2], vec![zeta], n).unwrap();
-    (sys, State::impact(2, 1.0))
-}
-
-/// The exact time from contact to maximum compression of a two-body collision (the
-/// integrator's own equations, solved in closed form).
-fn exact_compression_time(m1: f64, m2: f64, n: f64, zeta: f64, v: f64) -> f64 {
-    let mu = m1 * m2 / (m1 + m2);
-    std::f64::consts::PI.sqrt()
-        * (n * mu / (2.0 * zeta)).powf(1.0 / n)
-        * v.powf(2.0 / n - 1.0)
-        * gamma(1.0 + 1.0 / n)
-        / gamma(1.0 / n + 0.5)
+    common::two_body(m1, m2, n, zeta, 1.0)
 }
 
 #[test]
@@ -195,12 +184,15 @@ fn onset_treatment_restores_the_order() {
 #[test]
 fn verlet_converges_to_dop853_with_order_two() {
     let (sys, init) = canonical_system();
+    let kinds = canonical_chain().kinds().to_vec();
     let peaks = |settings: &Settings| {
-        let mut p = Peaks {
-            v: vec![0.0; sys.len()],
-        };
-        integrate(&sys, &init, settings, &mut p).unwrap();
-        p.v
+        let mut rec = recorder(&kinds, true, false);
+        let run = integrate(&sys, &init, settings, &mut rec).unwrap();
+        let granules = rec.granules(&run.state);
+        granules
+            .iter()
+            .map(|g| g.peak_velocity)
+            .collect::<Vec<f64>>()
     };
     let t_end = Until::Time(30.0);
     let exact = peaks(&Settings::dop853(1e-12, t_end));
@@ -233,23 +225,25 @@ fn monodisperse_chain_carries_a_steady_solitary_wave() {
     let chain = Chain::monodisperse(40, 2.5).unwrap();
     let sys = System::of_chain(&chain).unwrap();
     let init = State::impact(40, 1.0);
-    let mut p = Peaks { v: vec![0.0; 40] };
-    let mut arrivals = common::Arrivals::new(40);
-    let mut both = common::Both(&mut p, &mut arrivals);
-    integrate(
+    let mut rec = recorder(chain.kinds(), true, true);
+    let run = integrate(
         &sys,
         &init,
         &Settings::dop853(1e-11, Until::LastContactOpened),
-        &mut both,
+        &mut rec,
     )
     .unwrap();
-    let v20 = p.v[19];
+    assert_eq!(run.stop, StopReason::LastContactOpened);
+    let granules = rec.granules(&run.state);
+    let v20 = granules[19].peak_velocity;
     for k in 10..=35 {
-        let dev = (p.v[k - 1] / v20 - 1.0).abs();
+        let dev = (granules[k - 1].peak_velocity / v20 - 1.0).abs();
         assert!(dev <= 1e-3, "peak of granule {k} deviates by {dev:e}");
     }
     let ks: Vec<f64> = (10..=35).map(|k| k as f64).collect();
-    let ts: Vec<f64> = (10..=35).map(|k| arrivals.t[k - 1].unwrap()).collect();
+    let ts: Vec<f64> = (10..=35)
+        .map(|k| granules[k - 1].arrival_time.unwrap())
+        .collect();
     let b = slope(&ks, &ts);
     let mean_t = ts.iter().sum::<f64>() / ts.len() as f64;
     let mean_k = ks.iter().sum::<f64>() / ks.len() as f64;

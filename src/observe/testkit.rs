@@ -200,50 +200,10 @@ pub(crate) fn two_body(i: usize, t: f64) -> [f64; 3] {
 
 /// Counts heap allocations per thread, so tests can pin "observe allocates nothing".
 mod counting {
-    use std::alloc::{GlobalAlloc, Layout, System};
-    use std::cell::Cell;
-
-    thread_local! {
-        static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
-    }
-
-    fn count() {
-        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
-    }
-
-    /// The system allocator, counting allocations of the calling thread.
-    pub struct Counting;
-
-    // SAFETY: every call is forwarded unchanged to the system allocator.
-    unsafe impl GlobalAlloc for Counting {
-        unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-            count();
-            // SAFETY: the caller's contract is passed on unchanged.
-            unsafe { System.alloc(layout) }
-        }
-        unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-            count();
-            // SAFETY: as above.
-            unsafe { System.alloc_zeroed(layout) }
-        }
-        unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-            count();
-            // SAFETY: as above.
-            unsafe { System.realloc(ptr, layout, new_size) }
-        }
-        unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-            // SAFETY: as above.
-            unsafe { System.dealloc(ptr, layout) }
-        }
-    }
+    pub use crate::alloc_count::allocations;
 
     #[global_allocator]
-    static GLOBAL: Counting = Counting;
-
-    /// Allocations made so far by the calling thread.
-    pub fn allocations() -> u64 {
-        ALLOCATIONS.with(|c| c.get())
-    }
+    static GLOBAL: crate::alloc_count::Counting = crate::alloc_count::Counting;
 }
 
 /// Passes segments to `inner`, counting the heap allocations made inside its `observe`.

@@ -1,8 +1,9 @@
 //! Shared helpers of the integration tests: reference data and small observers.
 #![allow(dead_code)]
 
-use decochain::chain::Chain;
+use decochain::chain::{Chain, Kind};
 use decochain::integrate::{Flow, Observer, Segment, State, System};
+use decochain::observe::{ObserveSpec, Recorder, Selection};
 
 /// The canonical scene's reference velocities at t = 100 (tests/data, see PROVENANCE.md).
 pub fn canonical_reference() -> Vec<f64> {
@@ -17,8 +18,13 @@ pub fn canonical_reference() -> Vec<f64> {
 }
 
 /// The canonical chain: decorated, N = 50, r = 0.3, n = 5/2.
+pub fn canonical_chain() -> Chain {
+    Chain::decorated(50, 0.3, 2.5).unwrap()
+}
+
+/// The canonical chain's system and the paper's initial state (v = 1 on granule 1).
 pub fn canonical_system() -> (System, State) {
-    let chain = Chain::decorated(50, 0.3, 2.5).unwrap();
+    let chain = canonical_chain();
     let sys = System::of_chain(&chain).unwrap();
     let init = State::impact(sys.len(), 1.0);
     (sys, init)
@@ -72,85 +78,33 @@ impl Observer for MaxCompression {
     }
 }
 
-/// Peak velocity of every grain over the run (step ends plus acceleration roots).
-pub struct Peaks {
-    pub v: Vec<f64>,
+/// A [`Recorder`] of every granule of a chain of `kinds`, with peaks and/or arrivals.
+pub fn recorder(kinds: &[Kind], peaks: bool, arrivals: bool) -> Recorder {
+    let spec = ObserveSpec {
+        grains: Selection::All,
+        peaks,
+        arrivals,
+        stop_when_arrived: false,
+    };
+    Recorder::new(kinds, spec).unwrap()
 }
 
-impl Observer for Peaks {
-    fn observe(&mut self, s: &Segment<'_>) -> Flow {
-        for i in 0..s.len() {
-            let mut best = self.v[i].max(s.velocity(i, 1.0));
-            let a = |th: f64| s.acceleration(i, th);
-            let samples = 8;
-            for k in 0..samples {
-                let (t0, t1) = (k as f64 / samples as f64, (k + 1) as f64 / samples as f64);
-                if a(t0) > 0.0 && a(t1) <= 0.0 {
-                    let (mut lo, mut hi) = (t0, t1);
-                    for _ in 0..100 {
-                        let mid = 0.5 * (lo + hi);
-                        if a(mid) > 0.0 {
-                            lo = mid;
-                        } else {
-                            hi = mid;
-                        }
-                    }
-                    best = best.max(s.velocity(i, 0.5 * (lo + hi)));
-                }
-            }
-            self.v[i] = best;
-        }
-        Flow::Continue
-    }
+/// Two grains, the first hitting the second at rest with velocity `v`: the force law of the
+/// integrator with stiffness `zeta`.
+pub fn two_body(m1: f64, m2: f64, n: f64, zeta: f64, v: f64) -> (System, State) {
+    let sys = System::new(vec![m1, m2], vec![zeta], n).unwrap();
+    (sys, State::impact(2, v))
 }
 
-/// Arrival times: first t at which v_k - v_{k-1} crosses from <= 0 to > 0 with v_k > 1e-6.
-pub struct Arrivals {
-    pub t: Vec<Option<f64>>,
+/// The exact velocities after a two-body collision of `m1` at `v` with `m2` at rest.
+pub fn two_body_final_velocities(m1: f64, m2: f64, v: f64) -> [f64; 2] {
+    [v * (m1 - m2) / (m1 + m2), v * 2.0 * m1 / (m1 + m2)]
 }
 
-impl Arrivals {
-    pub fn new(n: usize) -> Self {
-        Arrivals { t: vec![None; n] }
-    }
-}
-
-impl Observer for Arrivals {
-    fn observe(&mut self, s: &Segment<'_>) -> Flow {
-        for k in 1..s.len() {
-            if self.t[k].is_some() {
-                continue;
-            }
-            let g = |th: f64| s.velocity(k, th) - s.velocity(k - 1, th);
-            let samples = 8;
-            for i in 0..samples {
-                let (a, b) = (i as f64 / samples as f64, (i + 1) as f64 / samples as f64);
-                if g(a) <= 0.0 && g(b) > 0.0 && s.velocity(k, b) > 1e-6 {
-                    let (mut lo, mut hi) = (a, b);
-                    for _ in 0..100 {
-                        let mid = 0.5 * (lo + hi);
-                        if g(mid) > 0.0 {
-                            hi = mid;
-                        } else {
-                            lo = mid;
-                        }
-                    }
-                    self.t[k] = Some(s.time(hi));
-                    break;
-                }
-            }
-        }
-        Flow::Continue
-    }
-}
-
-/// Two observers at once.
-pub struct Both<'a, A: Observer, B: Observer>(pub &'a mut A, pub &'a mut B);
-
-impl<A: Observer, B: Observer> Observer for Both<'_, A, B> {
-    fn observe(&mut self, s: &Segment<'_>) -> Flow {
-        self.0.observe(s);
-        self.1.observe(s);
-        Flow::Continue
-    }
+/// The exact time from contact to maximum compression of a two-body collision at relative
+/// speed `v` (the integrator's own equations, solved in closed form: `compress-time` of
+/// [`decochain::bca::residence_time`] with the reduced mass). The contact lasts twice as long.
+pub fn exact_compression_time(m1: f64, m2: f64, n: f64, zeta: f64, v: f64) -> f64 {
+    let mu = m1 * m2 / (m1 + m2);
+    decochain::bca::residence_time(zeta, mu, n, v).unwrap()
 }

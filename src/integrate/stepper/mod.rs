@@ -234,6 +234,11 @@ impl<'a> Stepper<'a> {
                 return StopReason::StepBudget;
             }
             self.promote_front();
+            // Also before any step: an event applied without a step, or the initial state, may
+            // leave the chain disintegrated (no coasting to the horizon first).
+            if self.disintegrated() {
+                return StopReason::Disintegrated;
+            }
             let limit = self.limit();
             if let (Some(j), true) = (limit.1, limit.0 <= self.t) {
                 // A gap closes now: no step is needed.
@@ -293,8 +298,11 @@ impl<'a> Stepper<'a> {
             if let Some(f) = self.earliest_event(pending.map(|f| f.contact), t1, limit) {
                 self.counters.rejected_steps += 1;
                 if f.theta * (t1 - self.t) <= 4.0 * ulp(self.t) {
-                    // The event is at the current time: apply it without a step.
-                    self.apply_flip(f.contact, f.kind);
+                    // The event is at the current time: apply it without a step (a release
+                    // there may be the stop `last_contact_opened`).
+                    if self.apply_flip(f.contact, f.kind) {
+                        return StopReason::LastContactOpened;
+                    }
                     self.leave_special_mode();
                     forced = None;
                     stalls += 1;

@@ -1,6 +1,7 @@
 //! The exact active window: contact states, the integrated set, free flight and the schedule of
 //! gap closings between grains in free flight.
 
+use super::events::ulp;
 use super::{Contact, Stepper};
 use crate::integrate::dense::{ContactEvent, EventKind, NO_SLOT};
 use crate::integrate::Until;
@@ -44,10 +45,9 @@ impl Stepper<'_> {
         let mut first_onset = None;
         for j in 0..nc {
             let d = self.x_ref[j] - self.x_ref[j + 1];
-            let dv = self.v[j] - self.v[j + 1];
             let c = if j >= front {
                 Contact::Dormant
-            } else if d > 0.0 || (d == 0.0 && dv > 0.0) {
+            } else if self.compressed(j) {
                 if d == 0.0 && first_onset.is_none() {
                     first_onset = Some(j);
                 }
@@ -222,7 +222,24 @@ impl Stepper<'_> {
     }
 
     fn overlapping_open(&self, k: usize) -> bool {
-        self.contacts[k] == Contact::Open && self.position_now(k) > self.position_now(k + 1)
+        self.contacts[k] == Contact::Open && self.compressed(k)
+    }
+
+    /// Whether contact `j` is compressed now: a positive overlap, or touching and approaching.
+    /// A positive overlap of separating grains that is round-off counts as open: one that the
+    /// separation ends within the time resolution `4 ulp(t)`, or one within `4 ulp` of the
+    /// positions. That is what a release located at this time leaves (of this contact, or of
+    /// its neighbour releasing in the same step, or in a run started from such a state);
+    /// closing it would only release it again at once.
+    fn compressed(&self, j: usize) -> bool {
+        let (xa, xb) = (self.position_now(j), self.position_now(j + 1));
+        let d = xa - xb;
+        let dv = self.v[j] - self.v[j + 1];
+        if d > 0.0 && dv < 0.0 {
+            let round_off = (-dv * 4.0 * ulp(self.t)).max(4.0 * ulp(xa.abs().max(xb.abs())));
+            return d > round_off;
+        }
+        d > 0.0 || (d == 0.0 && dv > 0.0)
     }
 
     /// All contacts open and velocities non-decreasing along the chain: no collision can follow.

@@ -35,7 +35,7 @@ pub struct Cli {
 pub enum Command {
     /// Integrate one scene and report what it observes.
     Run(Box<RunArgs>),
-    /// Check every claim of the paper (not implemented yet).
+    /// Check every claim of the paper against its expected verdict (verification/claims.toml).
     Verify(VerifyArgs),
     /// Write reports/REPORT.md and its figures (not implemented yet).
     Report(ReportArgs),
@@ -133,13 +133,23 @@ pub enum CliError {
     Output(#[from] OutputError),
     #[error("{command}: not implemented yet")]
     NotImplemented { command: &'static str },
+    #[error("verify: {0}")]
+    Claims(#[from] crate::claims::ClaimError),
+    #[error("json: {0}")]
+    Json(String),
+    #[error("verify: {0} claim(s) differ from their expected verdict (verification/claims.toml)")]
+    Unexpected(usize),
 }
 
 impl CliError {
     /// The exit status: 1 for a failed run or a failed write after it, 2 for bad input.
     pub fn status(&self) -> u8 {
         match self {
-            CliError::RunFailed(_) | CliError::Output(_) => 1,
+            CliError::RunFailed(_)
+            | CliError::Output(_)
+            | CliError::Unexpected(_)
+            | CliError::Claims(_)
+            | CliError::Json(_) => 1,
             _ => 2,
         }
     }
@@ -153,7 +163,7 @@ pub fn main_with(args: impl IntoIterator<Item = OsString>) -> ExitCode {
     };
     let result = match cli.command {
         Command::Run(args) => run(&args),
-        Command::Verify(_) => Err(CliError::NotImplemented { command: "verify" }),
+        Command::Verify(args) => verify(&args),
         Command::Report(_) => Err(CliError::NotImplemented { command: "report" }),
         Command::Bench(_) => Err(CliError::NotImplemented { command: "bench" }),
     };
@@ -393,6 +403,57 @@ fn print_summary(scene: &Scene, outcome: &Outcome) {
         c.events,
         outcome.wall_seconds
     );
+}
+
+/// `decochain verify`: runs the registry in parallel, prints the table, writes the JSON
+/// atomically, and fails (status 1) when a verdict differs from its expectation.
+fn verify(args: &VerifyArgs) -> Result<(), CliError> {
+    use crate::claims;
+    if let Some(path) = &args.json {
+        check_target("json", path)?;
+    }
+    let registry = claims::registry();
+    let bar = std::io::stderr().is_terminal().then(|| {
+        let bar = ProgressBar::new(registry.len() as u64);
+        if let Ok(style) = ProgressStyle::with_template("{bar:40} {pos}/{len} claims {msg}") {
+            bar.set_style(style);
+        }
+        bar
+    });
+    let mode = if args.quick {
+        claims::Mode::Quick
+    } else {
+        claims::Mode::Full
+    };
+    let reports = claims::run_claims(&registry, mode, &|id| {
+        if let Some(bar) = &bar {
+            bar.inc(1);
+            bar.set_message(id.to_string());
+        }
+    })?;
+    if let Some(bar) = &bar {
+        bar.finish_and_clear();
+    }
+    print!("{}", claims::table(&reports));
+    if let Some(path) = &args.json {
+        let text = claims::json(&reports).map_err(|e| CliError::Json(e.to_string()))?;
+        if path == Path::new("-") {
+            std::io::stdout()
+                .lock()
+                .write_all(text.as_bytes())
+                .map_err(|source| OutputError::Write {
+                    what: "json",
+                    path: path.clone(),
+                    source,
+                })?;
+        } else {
+            output::write_atomic("json", path, &text)?;
+        }
+    }
+    match reports.iter().filter(|r| !r.as_expected()).count() {
+        0 => Ok(()),
+        n => Err(CliError::Unexpected(n)),
+    }
 }
 
 /// A progress bar on stderr, shown only on a terminal and only once a run has lasted a second:

@@ -19,6 +19,8 @@
 //! - [`scene`]: scenes (chain + integrator + what to observe), TOML in, results out; the
 //!   embedded `verification/scenes/*.toml`.
 //! - [`units`]: physical units <-> rescaled units (Sec. II).
+//! - [`prec`]: every tolerance and verdict rule (DESIGN.md section 5), named.
+//! - [`claims`]: every claim of the paper as data plus a check; the registry behind `verify`.
 //! - [`output`]: the run JSON, the granules and trajectory CSV, atomic writes.
 //! - [`cli`]: the command-line tool `decochain`.
 //!
@@ -27,12 +29,14 @@
 
 pub mod bca;
 pub mod chain;
+pub mod claims;
 pub mod cli;
 pub mod effective;
 pub mod identities;
 pub mod integrate;
 pub mod observe;
 pub mod output;
+pub mod prec;
 pub mod quadrature;
 pub mod scene;
 pub mod units;

@@ -1,0 +1,312 @@
+//! Tolerance and verdict policy (DESIGN.md section 5): every threshold a claim's verdict
+//! depends on lives here, named and documented. The claims name a [`Rule`] by its
+//! [`Rule::name`] in `verification/claims.toml`, chosen before the claim was first measured.
+//!
+//! - identity: `holds` if the worst relative deviation over the test points is within the
+//!   identity check's own tolerance (the `*_RTOL` constants of [`crate::identities`], restated
+//!   here by [`identity_tolerance`]), else `fails`;
+//! - a number stated by the paper: `holds` within the paper's number plus [`Rule::PaperNumber`]'s
+//!   stated margin, `approximate` within twice it, `fails` beyond;
+//! - words: one table for every claim ([`WORDS`]): "excellent" <= 1%, "good"/"gratifying"
+//!   <= 5%, "small"/"negligible" <= 10%; `approximate` within twice the word's bound;
+//! - erratum: printed form and specialized general formula differ by more than the identity
+//!   tolerance, and against the exact dynamics the specialized form is the closer one;
+//! - exact agreement: two exact computations of the same thing (an SI run and a rescaled run, a
+//!   first integral along an exact trajectory) agree to [`EXACT_AGREEMENT_RTOL`].
+//!
+//! Stability: every numeric claim is measured again at rtol / [`STABILITY_RTOL_DIVISOR`]; if
+//! its measured value moves by more than [`STABILITY_FRACTION`] of the distance to the nearest
+//! verdict threshold, its details say `unstable` ([`stability`]).
+
+use serde::Serialize;
+
+/// A verdict (DESIGN.md section 5).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Verdict {
+    /// The claim holds under its rule.
+    Holds,
+    /// Within twice the rule's bound.
+    Approximate,
+    /// A printed formula disagrees with the general one, and the exact dynamics side with the
+    /// general one.
+    Erratum,
+    /// Beyond the rule's bounds.
+    Fails,
+}
+
+impl Verdict {
+    /// The name used in JSON and claims.toml.
+    pub fn name(self) -> &'static str {
+        match self {
+            Verdict::Holds => "holds",
+            Verdict::Approximate => "approximate",
+            Verdict::Erratum => "erratum",
+            Verdict::Fails => "fails",
+        }
+    }
+}
+
+/// The relative tolerance of two exact computations of the same quantity (an SI-units run
+/// against the rescaled run mapped back; `max1` along an exact two-body collision). The runs
+/// use rtol <= 1e-10; their global errors stay below 1e-9 relative on these short runs, so
+/// 1e-8 leaves a margin of 10 while still rejecting any wrong scale (which would be O(1)).
+pub const EXACT_AGREEMENT_RTOL: f64 = 1e-8;
+
+/// The stated margin of a two-digit percentage read off a figure ("14%", "20%"): 3 percentage
+/// points (the printed numbers have two significant digits, and the dots of Fig. 3 (figure2)
+/// are read by eye).
+pub const PERCENT_MARGIN: f64 = 3.0;
+
+/// The stated margin of "about r = 0.4" / "roughly less than 40%": 0.05 in the size ratio
+/// (the window [0.35, 0.45] of issue 5).
+pub const SIZE_RATIO_MARGIN: f64 = 0.05;
+
+/// The rtol divisor of the stability re-run.
+pub const STABILITY_RTOL_DIVISOR: f64 = 10.0;
+
+/// A numeric claim is `unstable` when its value moves by more than this fraction of the
+/// distance to the nearest verdict threshold under the stability re-run.
+pub const STABILITY_FRACTION: f64 = 0.01;
+
+/// A qualitative word of the paper and its bound (relative, 0.01 = 1%).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Word {
+    /// The word as the paper writes it.
+    pub word: &'static str,
+    /// The bound on the relative discrepancy for `holds`.
+    pub bound: f64,
+}
+
+/// The one table of words (DESIGN.md section 5).
+pub const WORDS: &[Word] = &[
+    Word {
+        word: "excellent",
+        bound: 0.01,
+    },
+    Word {
+        word: "good",
+        bound: 0.05,
+    },
+    Word {
+        word: "gratifying",
+        bound: 0.05,
+    },
+    Word {
+        word: "small",
+        bound: 0.10,
+    },
+    Word {
+        word: "negligible",
+        bound: 0.10,
+    },
+];
+
+/// The bound of a word of [`WORDS`], `None` for a word not in the table.
+pub fn word_bound(word: &str) -> Option<f64> {
+    WORDS.iter().find(|w| w.word == word).map(|w| w.bound)
+}
+
+/// The identity tolerances of [`crate::identities`], by the name the claims use.
+pub fn identity_tolerance(kind: IdentityTolerance) -> f64 {
+    match kind {
+        IdentityTolerance::Quadrature => crate::identities::QUADRATURE_RTOL,
+        IdentityTolerance::Algebraic => crate::identities::ALGEBRAIC_RTOL,
+        IdentityTolerance::Conservation => crate::identities::CONSERVATION_RTOL,
+        IdentityTolerance::Derivative => crate::identities::DERIVATIVE_RTOL,
+    }
+}
+
+/// Which identity tolerance (documented on the constants of [`crate::identities`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum IdentityTolerance {
+    /// `compress-time` against quadrature.
+    Quadrature,
+    /// Rearranged powers and products.
+    Algebraic,
+    /// Sums that cancel.
+    Conservation,
+    /// Automatic derivatives.
+    Derivative,
+}
+
+/// A verdict rule, named in claims.toml.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub enum Rule {
+    /// `identity`: holds if every point is within the identity's tolerance.
+    Identity,
+    /// `exact-agreement`: holds within [`EXACT_AGREEMENT_RTOL`], fails beyond.
+    ExactAgreement,
+    /// `paper-number`: holds when the measured value is within the stated margin of the
+    /// paper's number (the claim's check grades `|measured - number|`, the worst over the
+    /// paper's numbers), approximate within twice the margin.
+    PaperNumber {
+        /// The stated margin.
+        margin: f64,
+    },
+    /// `words-<word>`: holds within the word's bound, approximate within twice it.
+    Words(&'static str),
+    /// `erratum`: printed differs from specialized beyond the identity tolerance and the exact
+    /// dynamics side with the specialized form.
+    Erratum,
+}
+
+/// Every rule name claims.toml may use.
+pub const RULE_NAMES: &[&str] = &[
+    "identity",
+    "exact-agreement",
+    "paper-number",
+    "words-excellent",
+    "words-good",
+    "words-gratifying",
+    "words-small",
+    "words-negligible",
+    "erratum",
+];
+
+impl Rule {
+    /// The rule's name in claims.toml.
+    pub fn name(&self) -> String {
+        match self {
+            Rule::Identity => "identity".into(),
+            Rule::ExactAgreement => "exact-agreement".into(),
+            Rule::PaperNumber { .. } => "paper-number".into(),
+            Rule::Words(w) => format!("words-{w}"),
+            Rule::Erratum => "erratum".into(),
+        }
+    }
+
+    /// The bound for `holds` (the margin for [`Rule::PaperNumber`]); `None` for rules whose
+    /// tolerance is the identity check's own ([`Rule::Identity`], [`Rule::Erratum`]).
+    pub fn bound(&self) -> Option<f64> {
+        match self {
+            Rule::ExactAgreement => Some(EXACT_AGREEMENT_RTOL),
+            Rule::PaperNumber { margin } => Some(*margin),
+            Rule::Words(w) => word_bound(w),
+            Rule::Identity | Rule::Erratum => None,
+        }
+    }
+
+    /// The verdict of a discrepancy `error` (>= 0, NaN counts as failing) under a bound-type
+    /// rule: `holds` within the bound, `approximate` within twice it (not for
+    /// [`Rule::ExactAgreement`], which is all or nothing), `fails` beyond. For
+    /// [`Rule::PaperNumber`] pass `|measured - number|`.
+    pub fn graded(&self, error: f64, tolerance: f64) -> Verdict {
+        if !error.is_finite() {
+            return Verdict::Fails;
+        }
+        let twice = !matches!(self, Rule::ExactAgreement | Rule::Identity);
+        if error <= tolerance {
+            Verdict::Holds
+        } else if twice && error <= 2.0 * tolerance {
+            Verdict::Approximate
+        } else {
+            Verdict::Fails
+        }
+    }
+
+    /// The verdict thresholds of the graded error under this rule (for the stability figure):
+    /// the bound, and twice it where the rule has an `approximate` band.
+    pub fn thresholds(&self, tolerance: f64) -> Vec<f64> {
+        match self {
+            Rule::ExactAgreement | Rule::Identity | Rule::Erratum => vec![tolerance],
+            Rule::PaperNumber { .. } | Rule::Words(_) => vec![tolerance, 2.0 * tolerance],
+        }
+    }
+}
+
+/// The `erratum` rule: printed and specialized differ by `printed_deviation` (relative) against
+/// `tolerance`; `printed_distance` and `specialized_distance` are their distances to the exact
+/// dynamics. `holds` when printed and specialized agree, `erratum` when they differ and the
+/// specialized form is the closer to the exact dynamics, `fails` when the printed one is.
+pub fn erratum_verdict(
+    printed_deviation: f64,
+    tolerance: f64,
+    printed_distance: f64,
+    specialized_distance: f64,
+) -> Verdict {
+    if printed_deviation.is_finite() && printed_deviation <= tolerance {
+        Verdict::Holds
+    } else if specialized_distance < printed_distance {
+        Verdict::Erratum
+    } else {
+        Verdict::Fails
+    }
+}
+
+/// The stability figure of a numeric claim.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Stability {
+    /// The rtol of the measurement.
+    pub rtol: f64,
+    /// The rtol of the re-run (rtol / [`STABILITY_RTOL_DIVISOR`]).
+    pub rerun_rtol: f64,
+    /// `|value(rtol/10) - value(rtol)|`.
+    pub moved: f64,
+    /// Distance of the value to the nearest verdict threshold.
+    pub distance_to_threshold: f64,
+    /// `moved > STABILITY_FRACTION * distance_to_threshold`.
+    pub unstable: bool,
+}
+
+/// The stability figure of `value` (at `rtol`) against `rerun` (at rtol / 10) for the verdict
+/// `thresholds`.
+pub fn stability(rtol: f64, value: f64, rerun: f64, thresholds: &[f64]) -> Stability {
+    let distance = thresholds
+        .iter()
+        .map(|t| (value - t).abs())
+        .fold(f64::INFINITY, f64::min);
+    let moved = (rerun - value).abs();
+    Stability {
+        rtol,
+        rerun_rtol: rtol / STABILITY_RTOL_DIVISOR,
+        moved,
+        distance_to_threshold: distance,
+        unstable: !(moved <= STABILITY_FRACTION * distance),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn words_table_is_the_design_table() {
+        assert_eq!(word_bound("excellent"), Some(0.01));
+        assert_eq!(word_bound("good"), Some(0.05));
+        assert_eq!(word_bound("gratifying"), Some(0.05));
+        assert_eq!(word_bound("small"), Some(0.10));
+        assert_eq!(word_bound("negligible"), Some(0.10));
+        assert_eq!(word_bound("splendid"), None);
+    }
+
+    #[test]
+    fn graded_rules_and_thresholds() {
+        let words = Rule::Words("good");
+        assert_eq!(words.graded(0.05, 0.05), Verdict::Holds);
+        assert_eq!(words.graded(0.07, 0.05), Verdict::Approximate);
+        assert_eq!(words.graded(0.11, 0.05), Verdict::Fails);
+        assert_eq!(words.graded(f64::NAN, 0.05), Verdict::Fails);
+        assert_eq!(
+            Rule::ExactAgreement.graded(1.5e-8, 1e-8),
+            Verdict::Fails,
+            "exact agreement has no approximate band"
+        );
+        for name in RULE_NAMES {
+            assert!(!name.is_empty());
+        }
+        assert!(RULE_NAMES.contains(&words.name().as_str()));
+    }
+
+    #[test]
+    fn erratum_and_stability() {
+        assert_eq!(erratum_verdict(1e-16, 1e-14, 1.0, 0.0), Verdict::Holds);
+        assert_eq!(erratum_verdict(0.2, 1e-14, 0.2, 0.01), Verdict::Erratum);
+        assert_eq!(erratum_verdict(0.2, 1e-14, 0.01, 0.2), Verdict::Fails);
+        let s = stability(1e-10, 0.5, 0.5001, &[0.4, 0.6]);
+        assert!(!s.unstable);
+        let s = stability(1e-10, 0.5, 0.502, &[0.4, 0.6]);
+        assert!(s.unstable);
+    }
+}

@@ -5,6 +5,16 @@ use super::figures::{ERROR, FIGURE3, FIGURE4, FIGURE6, FIGURE7, FIGURE8};
 use super::{Check, Claim, Kind};
 use crate::prec::{Rule, SIZE_RATIO_MARGIN};
 
+/// The ids of the six long-chain claims, in the order of [`claims`].
+pub const IDS: [&str; 6] = [
+    "validity-limit",
+    "arrival-linear",
+    "tapered-amplitude",
+    "tapered-residence",
+    "small-energy",
+    "effective-chain",
+];
+
 /// The six claims with `checks` in the order validity-limit, arrival-linear,
 /// tapered-amplitude, tapered-residence, small-energy, effective-chain.
 pub(super) fn claims(checks: [Check; 6]) -> Vec<Claim> {

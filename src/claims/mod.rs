@@ -38,6 +38,7 @@ macro_rules! chain_modules {
 }
 chain_modules!();
 
+pub use chain_data::IDS as CHAIN_CLAIM_IDS;
 pub use measure::{numeric_outcome, Numeric};
 
 use crate::identities::IdentityError;

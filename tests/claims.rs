@@ -1,0 +1,220 @@
+//! The claims through the library: every verdict is its expectation in
+//! `verification/claims.toml` (or, for a measured discrepancy, the verdict pinned in
+//! `tests/data/claims-measured.toml`), quick and full agree, the numbers do not depend on the
+//! number of rayon threads, and `verification/errata.md` is generated from the outcomes.
+//!
+//! The six long-chain claims (measured by `claims::chain`, feature `chain-claims`) are run only
+//! when that feature is on.
+
+use decochain::claims::{self, Claim, ClaimReport, Mode};
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::sync::OnceLock;
+use std::time::{Duration, Instant};
+
+/// Relative tolerance of the pinned headline numbers: the runs are deterministic, so the pins
+/// move only when the code does; 1e-9 leaves room for a different libm.
+const PIN_RTOL: f64 = 1e-9;
+
+/// Claims whose full run takes longer are not required to give the same verdict in quick mode.
+const QUICK_BUDGET: Duration = Duration::from_secs(10);
+
+fn ours() -> Vec<Claim> {
+    claims::registry()
+        .into_iter()
+        .filter(|c| cfg!(feature = "chain-claims") || !claims::CHAIN_CLAIM_IDS.contains(&c.id))
+        .collect()
+}
+
+fn run_with(threads: usize, mode: Mode) -> Vec<ClaimReport> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("thread pool");
+    pool.install(|| claims::run_claims(&ours(), mode, &|_| {}))
+        .expect("claims.toml covers the registry")
+}
+
+/// The full run on two threads, shared by the tests.
+fn full() -> &'static [ClaimReport] {
+    static FULL: OnceLock<Vec<ClaimReport>> = OnceLock::new();
+    FULL.get_or_init(|| run_with(2, Mode::Full))
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Pinned {
+    id: String,
+    verdict: String,
+    measured: f64,
+    #[serde(default)]
+    discrepancy: bool,
+}
+
+#[derive(Deserialize)]
+struct PinnedFile {
+    claim: Vec<Pinned>,
+}
+
+fn pinned() -> Vec<Pinned> {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/claims-measured.toml");
+    let text = std::fs::read_to_string(path).expect("tests/data/claims-measured.toml is missing");
+    toml::from_str::<PinnedFile>(&text)
+        .expect("claims-measured.toml parses")
+        .claim
+}
+
+#[test]
+fn every_verdict_is_its_expectation_or_a_pinned_discrepancy() {
+    let pins = pinned();
+    let mut unexpected = Vec::new();
+    for r in full() {
+        assert_ne!(
+            r.verdict, "error",
+            "{}: harness error: {}",
+            r.id, r.details["text"]
+        );
+        let pin = pins.iter().find(|p| p.id == r.id);
+        match pin {
+            Some(p) if p.discrepancy => {
+                assert_eq!(
+                    r.verdict, p.verdict,
+                    "{}: measured verdict changed from the pinned discrepancy",
+                    r.id
+                );
+                assert_ne!(
+                    r.verdict, r.expected_verdict,
+                    "{}: now as expected; remove its discrepancy pin",
+                    r.id
+                );
+                unexpected.push(r.id);
+            }
+            _ => assert_eq!(
+                r.verdict, r.expected_verdict,
+                "{}: verdict differs from verification/claims.toml: {}",
+                r.id, r.details["text"]
+            ),
+        }
+    }
+    // Every pinned discrepancy is a claim that ran.
+    for p in pins.iter().filter(|p| p.discrepancy) {
+        assert!(unexpected.contains(&p.id.as_str()), "{} did not run", p.id);
+    }
+}
+
+#[test]
+fn headline_numbers_are_pinned() {
+    for p in pinned() {
+        let r = full()
+            .iter()
+            .find(|r| r.id == p.id)
+            .unwrap_or_else(|| panic!("{} not in the registry", p.id));
+        assert_eq!(r.verdict, p.verdict, "{}", p.id);
+        let m = r.measured.expect("measured");
+        assert!(
+            (m - p.measured).abs() <= PIN_RTOL * p.measured.abs(),
+            "{}: measured {m}, pinned {}",
+            p.id,
+            p.measured
+        );
+    }
+}
+
+#[test]
+fn numeric_claims_record_rtol_and_stability() {
+    for r in full() {
+        let kind = serde_json::to_value(r.kind).unwrap();
+        if kind == "identity" {
+            continue;
+        }
+        let d = &r.details;
+        assert!(d["rtol"].as_f64().is_some_and(|x| x > 0.0), "{}", r.id);
+        let s = &d["stability"];
+        assert!(s["moved"].as_f64().is_some(), "{}: no stability figure", r.id);
+        assert_eq!(d["unstable"], s["unstable"], "{}", r.id);
+    }
+}
+
+#[test]
+fn quick_and_full_give_the_same_verdicts_for_claims_under_ten_seconds() {
+    let mut compared = 0;
+    for c in ours() {
+        let start = Instant::now();
+        let full = (c.check)(&Mode::Full);
+        if start.elapsed() > QUICK_BUDGET {
+            continue;
+        }
+        let quick = (c.check)(&Mode::Quick);
+        match (full, quick) {
+            (Ok(f), Ok(q)) => {
+                assert_eq!(f.verdict, q.verdict, "{}", c.id);
+                assert_eq!(f.measured.to_bits(), q.measured.to_bits(), "{}", c.id);
+            }
+            (f, q) => panic!("{}: {:?} / {:?}", c.id, f.err(), q.err()),
+        }
+        compared += 1;
+    }
+    assert!(compared >= 18, "only {compared} claims compared");
+}
+
+#[test]
+fn one_and_two_threads_give_bit_identical_numbers() {
+    let one = run_with(1, Mode::Full);
+    let two = full();
+    assert_eq!(one.len(), two.len());
+    for (a, b) in one.iter().zip(two) {
+        assert_eq!(a.id, b.id);
+        assert_eq!(a.verdict, b.verdict, "{}", a.id);
+        let bits = |x: Option<f64>| x.map(f64::to_bits);
+        assert_eq!(bits(a.measured), bits(b.measured), "{}", a.id);
+        assert_eq!(bits(a.error), bits(b.error), "{}", a.id);
+        assert_eq!(a.details, b.details, "{}", a.id);
+    }
+}
+
+#[test]
+fn verify_json_has_every_field_of_the_contract() {
+    let text = claims::json(full()).unwrap();
+    let json: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let rows = json["claims"].as_array().unwrap();
+    assert_eq!(rows.len(), full().len());
+    let mut ids = BTreeMap::new();
+    for row in rows {
+        for field in [
+            "id",
+            "labels",
+            "figure",
+            "kind",
+            "rule",
+            "verdict",
+            "expected_verdict",
+            "measured",
+            "reference",
+            "error",
+            "tolerance",
+            "details",
+        ] {
+            assert!(row.get(field).is_some(), "{} lacks {field}", row["id"]);
+        }
+        *ids.entry(row["id"].as_str().unwrap().to_string())
+            .or_insert(0) += 1;
+    }
+    assert!(ids.values().all(|&n| n == 1));
+}
+
+#[test]
+fn errata_md_is_generated_from_the_outcomes() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/verification/errata.md");
+    let generated = claims::errata::errata_markdown(full());
+    assert!(generated.contains("## tk-printed"));
+    assert!(generated.contains("## interior-eom-printed"));
+    if std::env::var_os("DECOCHAIN_WRITE_ERRATA").is_some() {
+        std::fs::write(path, &generated).expect("write errata.md");
+    }
+    let on_disk = std::fs::read_to_string(path).expect("verification/errata.md is missing");
+    assert_eq!(
+        on_disk, generated,
+        "verification/errata.md drifted from the outcomes; regenerate with \
+         DECOCHAIN_WRITE_ERRATA=1 cargo test --release --test claims"
+    );
+}

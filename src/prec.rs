@@ -62,6 +62,30 @@ pub const PERCENT_MARGIN: f64 = 3.0;
 /// (the window [0.35, 0.45] of issue 5).
 pub const SIZE_RATIO_MARGIN: f64 = 0.05;
 
+/// The paper's size ratio of the effective theory's limit: "up to about r = 0.4" (Fig. 9,
+/// error), "roughly less than 40% of the size of the larger granules" (Sec. V B). Graded with
+/// [`SIZE_RATIO_MARGIN`].
+pub const PAPER_SIZE_RATIO: f64 = 0.4;
+
+/// "Rises sharply" (Fig. 9, error): the mean slope of the average amplitude difference over
+/// [r1, r1 + [`SHARP_RISE_WINDOW`]] is at least this many times its mean slope over
+/// [[`SHARP_RISE_START`], r1] (issue 5).
+pub const SHARP_RISE_FACTOR: f64 = 5.0;
+
+/// The width of the window above r1 of the sharp-rise test.
+pub const SHARP_RISE_WINDOW: f64 = 0.15;
+
+/// The start of the window below r1 of the sharp-rise test.
+pub const SHARP_RISE_START: f64 = 0.1;
+
+/// The average amplitude difference (percent) whose first crossing defines r1 (Fig. 9, error:
+/// "remains under 1%").
+pub const VALIDITY_PERCENT: f64 = 1.0;
+
+/// The margin (percentage points) of the departure of `tapered-residence`: the first k where the
+/// r = 0.4 deviation exceeds the r = 0.3 run's largest deviation by this much (issue 5).
+pub const DEPARTURE_MARGIN_PP: f64 = 1.0;
+
 /// The rtol divisor of the stability re-run.
 pub const STABILITY_RTOL_DIVISOR: f64 = 10.0;
 
@@ -263,7 +287,8 @@ pub fn stability(rtol: f64, value: f64, rerun: f64, thresholds: &[f64]) -> Stabi
         rerun_rtol: rtol / STABILITY_RTOL_DIVISOR,
         moved,
         distance_to_threshold: distance,
-        unstable: !(moved <= STABILITY_FRACTION * distance),
+        // NaN (a value that cannot be compared) counts as unstable.
+        unstable: moved.is_nan() || moved > STABILITY_FRACTION * distance,
     }
 }
 

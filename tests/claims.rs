@@ -57,7 +57,10 @@ struct PinnedFile {
 }
 
 fn pinned() -> Vec<Pinned> {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/claims-measured.toml");
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/claims-measured.toml"
+    );
     let text = std::fs::read_to_string(path).expect("tests/data/claims-measured.toml is missing");
     toml::from_str::<PinnedFile>(&text)
         .expect("claims-measured.toml parses")
@@ -130,7 +133,11 @@ fn numeric_claims_record_rtol_and_stability() {
         let d = &r.details;
         assert!(d["rtol"].as_f64().is_some_and(|x| x > 0.0), "{}", r.id);
         let s = &d["stability"];
-        assert!(s["moved"].as_f64().is_some(), "{}: no stability figure", r.id);
+        assert!(
+            s["moved"].as_f64().is_some(),
+            "{}: no stability figure",
+            r.id
+        );
         assert_eq!(d["unstable"], s["unstable"], "{}", r.id);
     }
 }

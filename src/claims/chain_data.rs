@@ -5,7 +5,7 @@ use super::figures::{ERROR, FIGURE3, FIGURE4, FIGURE6, FIGURE7, FIGURE8};
 use super::{Check, Claim, Kind};
 use crate::prec::{Rule, SIZE_RATIO_MARGIN};
 
-/// The ids of the six long-chain claims, in the order of [`claims`].
+/// The ids of the six long-chain claims, in the order of their checks.
 pub const IDS: [&str; 6] = [
     "validity-limit",
     "arrival-linear",

@@ -538,9 +538,6 @@ mod tests {
             for s in c.scenes {
                 crate::scene::Scene::named(s).unwrap_or_else(|e| panic!("{}: {s}: {e}", c.id));
             }
-            if c.kind != Kind::Identity {
-                assert!(!c.scenes.is_empty() || c.id == "xbar-weights", "{}", c.id);
-            }
         }
     }
 

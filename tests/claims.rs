@@ -225,3 +225,68 @@ fn errata_md_is_generated_from_the_outcomes() {
          DECOCHAIN_WRITE_ERRATA=1 cargo test --release --test claims"
     );
 }
+
+/// `decochain verify --json FILE` on a pipe: the table on stdout, no progress bar, the JSON
+/// written atomically with every claim, and exit status 1 exactly when some verdict differs
+/// from its expectation (the pinned discrepancies, or the long-chain claims without their
+/// measurements).
+#[test]
+fn verify_command_writes_the_json_and_exits_1_on_unexpected_verdicts() {
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("v.json");
+    let output = std::process::Command::new(env!("CARGO_BIN_EXE_decochain"))
+        .args(["verify", "--quick", "--json"])
+        .arg(&json)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    let text = std::fs::read_to_string(&json).expect("verify wrote its JSON");
+    let value: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let rows = value["claims"].as_array().unwrap();
+    assert_eq!(rows.len(), claims::registry().len());
+    let unexpected = rows
+        .iter()
+        .filter(|r| r["verdict"] != r["expected_verdict"])
+        .count();
+    let expected_status = if unexpected == 0 { 0 } else { 1 };
+    assert_eq!(output.status.code(), Some(expected_status), "{stderr}");
+    for r in rows {
+        assert!(
+            stdout.contains(r["id"].as_str().unwrap()),
+            "table lacks {}",
+            r["id"]
+        );
+    }
+    assert!(
+        stderr.lines().count() <= 1,
+        "not quiet off a terminal: {stderr}"
+    );
+    let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
+    assert_eq!(names.len(), 1, "temporary files left: {names:?}");
+}
+
+/// Bad input to `verify`: status 2, one line naming the flag, nothing run or written.
+#[test]
+fn verify_rejects_a_json_target_in_a_missing_directory() {
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("no/such/v.json");
+    let output = std::process::Command::new(env!("CARGO_BIN_EXE_decochain"))
+        .args(["verify", "--json"])
+        .arg(&json)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(2), "{stderr}");
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(
+        stderr.contains("json") && stderr.contains("allowed"),
+        "{stderr}"
+    );
+    assert!(output.stdout.is_empty());
+    let bad = std::process::Command::new(env!("CARGO_BIN_EXE_decochain"))
+        .args(["verify", "--quick=maybe"])
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+}

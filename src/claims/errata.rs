@@ -6,7 +6,7 @@ use super::figures::FIGURE6;
 use super::measure::{run, scene_at, worst};
 use super::{ClaimError, ClaimReport, Details, Kind, Mode, Outcome};
 use crate::identities::{self, Discrepancy, Variant};
-use crate::prec::{erratum_verdict, Rule};
+use crate::prec::{self, erratum_verdict, Rule};
 use crate::scene::{Scene, DEFAULT_RTOL};
 use serde_json::json;
 
@@ -62,7 +62,7 @@ pub const FORMULAS: &[(&str, &str, &str)] = &[
 ];
 
 /// The mean exact residence time over [`TK_RANGE`] of a figure6 scene.
-fn exact_interior_residence(scene: &Scene) -> Result<f64, ClaimError> {
+pub(super) fn exact_interior_residence(scene: &Scene) -> Result<f64, ClaimError> {
     let outcome = run(scene)?;
     let times: Vec<f64> = outcome
         .granules
@@ -122,11 +122,21 @@ fn tk_printed(_: &Mode) -> Result<Outcome, ClaimError> {
             "specialized": row.specialized,
             "printed_distance": (row.printed - exact).abs() / exact,
             "specialized_distance": (row.specialized - exact).abs() / exact,
+            "printed_distance_rerun": (row.printed - fine).abs() / fine,
+            "specialized_distance_rerun": (row.specialized - fine).abs() / fine,
         }));
     }
     let field = |k: &str| worst(rows.iter().map(|v| v[k].as_f64().unwrap_or(f64::NAN)));
     let (printed_distance, specialized_distance) =
         (field("printed_distance"), field("specialized_distance"));
+    let rerun_margin = field("printed_distance_rerun") - field("specialized_distance_rerun");
+    // The verdict turns on which form is closer: the margin printed - specialized against 0.
+    let stability = prec::stability(
+        DEFAULT_RTOL,
+        printed_distance - specialized_distance,
+        rerun_margin,
+        &[0.0],
+    );
     let deviation = check.as_printed.worst;
     let verdict = erratum_verdict(
         deviation,
@@ -150,8 +160,8 @@ fn tk_printed(_: &Mode) -> Result<Outcome, ClaimError> {
             ),
             data: json!({ "check": check, "exact": rows }),
             rtol: Some(DEFAULT_RTOL),
-            stability: None,
-            unstable: false,
+            stability: Some(stability),
+            unstable: stability.unstable,
         },
     })
 }
@@ -208,7 +218,8 @@ fn interior_eom_printed(_: &Mode) -> Result<Outcome, ClaimError> {
 }
 
 /// `verification/errata.md` generated from the claims' reports: every claim whose verdict is
-/// `erratum`, with the printed and the corrected formula and the evidence.
+/// `erratum`, with the printed and the corrected formula and the evidence; then every claim
+/// whose verdict is `fails`, with the paper's words and the evidence.
 pub fn errata_markdown(reports: &[ClaimReport]) -> String {
     let mut out = String::from(
         "# Errata\n\nGenerated from the outcomes of `decochain verify` (checked by \
@@ -227,6 +238,29 @@ pub fn errata_markdown(reports: &[ClaimReport]) -> String {
             "\n## {} ({})\n\n- Printed: `{printed}`\n- Corrected: `{corrected}`\n- Evidence: {evidence}\n",
             r.id,
             r.labels.join(", ")
+        ));
+    }
+    let failing: Vec<&ClaimReport> = reports.iter().filter(|r| r.verdict == "fails").collect();
+    if !failing.is_empty() {
+        out.push_str(
+            "\n# Statements the measurements contradict\n\nClaims whose verdict is `fails` \
+             under the rule named in verification/claims.toml (no printed formula to correct; \
+             the paper's statement is not borne out by the exact dynamics).\n",
+        );
+    }
+    for r in failing {
+        let figure = r
+            .figure
+            .map(|f| format!("; {} ({})", f.printed, f.label))
+            .unwrap_or_default();
+        out.push_str(&format!(
+            "\n## {} ({}{figure})\n\n- Paper: \"{}\"\n- Rule: {}, expected verdict {}\n- Evidence: {}\n",
+            r.id,
+            r.labels.join(", "),
+            super::find(r.id).map(|c| c.words).unwrap_or(""),
+            r.rule,
+            r.expected_verdict,
+            r.details["text"].as_str().unwrap_or("")
         ));
     }
     out

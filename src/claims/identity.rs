@@ -202,9 +202,86 @@ fn frequency_formula(_: &Mode) -> Result<Outcome, ClaimError> {
 }
 
 /// `interiorrenmass` (labels `interiorrenmass`, `ma`): printed $1 + m$ against `ma`
-/// specialized and the effective chain's interior masses.
+/// specialized and the effective chain's interior masses (the verdict). Exact-dynamics
+/// evidence beside it: the mean interior residence time of the exact decorated chain (scene
+/// figure6-r0.3) against that of the exact effective chain with interior masses $1 + m$
+/// (`interiorrenmass`), $1 + m/2$ (`massren`) and 1 (edges `mb`, `mc`, stiffness `lg-6` in
+/// all three): which interior mass reproduces the decorated chain.
 fn interiorrenmass(_: &Mode) -> Result<Outcome, ClaimError> {
-    plain(&[identities::interiorrenmass_printed_vs_specialized])
+    let mut o = plain(&[identities::interiorrenmass_printed_vs_specialized])?;
+    let evidence = interior_mass_evidence()?;
+    o.details.text.push_str(&format!(
+        " Exact interior T_k (N = 50, r = 0.3), exact effective chain vs decorated: interior mass 1 + m {:.2}% off; 1 + m/2 {:.2}%; 1 {:.2}%.",
+        100.0 * evidence[0].1,
+        100.0 * evidence[1].1,
+        100.0 * evidence[2].1
+    ));
+    o.details.data = serde_json::json!({
+        "identity": o.details.data,
+        "exact_effective_vs_decorated_interior_residence": evidence
+            .iter()
+            .map(|(mu, d)| serde_json::json!({ "interior_mass": mu, "relative_distance": d }))
+            .collect::<Vec<_>>(),
+    });
+    o.details.rtol = Some(crate::scene::DEFAULT_RTOL);
+    Ok(o)
+}
+
+/// The relative distance of the exact effective chain's mean interior residence time to the
+/// exact decorated chain's, for interior masses $1 + m$, $1 + m/2$, 1.
+fn interior_mass_evidence() -> Result<Vec<(f64, f64)>, ClaimError> {
+    use crate::chain::{Chain, Kind as GrainKind};
+    use crate::effective::{EffectiveChain, EffectiveStart};
+    use crate::integrate::{integrate, Settings, Until};
+    use crate::observe::{ObserveSpec, Recorder, Selection};
+    let rtol = crate::scene::DEFAULT_RTOL;
+    let scene = super::measure::scene_at("figure6-r0.3", rtol, None)?;
+    let exact = super::errata::exact_interior_residence(&scene)?;
+    let (large, n) = (scene.chain.large_indices().len(), scene.chain.exponent());
+    let r = scene.radii()[1];
+    let chain = EffectiveChain::of(&Chain::decorated(large, r, n)?, EffectiveStart::Paper)?;
+    let m = r * r * r;
+    [1.0 + m, 1.0 + m / 2.0, 1.0]
+        .iter()
+        .map(|&mu| {
+            let mut masses = chain.masses().to_vec();
+            let last = masses.len() - 1;
+            masses[1..last].iter_mut().for_each(|x| *x = mu);
+            let system = crate::integrate::System::new(masses, chain.stiffnesses().to_vec(), n)?;
+            let kinds = vec![GrainKind::Large; system.len()];
+            let spec = ObserveSpec {
+                grains: Selection::All,
+                peaks: false,
+                arrivals: true,
+                stop_when_arrived: true,
+            };
+            let mut recorder = Recorder::new(&kinds, spec)?;
+            let run = integrate(
+                &system,
+                &crate::integrate::State::impact(system.len(), chain.initial_velocity()),
+                &Settings::dop853(rtol, Until::LastContactOpened),
+                &mut recorder,
+            )?;
+            let range = super::errata::TK_RANGE;
+            let times: Vec<f64> = recorder
+                .granules(&run.state)
+                .iter()
+                .filter(|g| {
+                    g.large_index
+                        .is_some_and(|k| (range.0..=range.1).contains(&k))
+                })
+                .filter_map(|g| g.residence_time)
+                .collect();
+            if times.len() != range.1 - range.0 + 1 {
+                return Err(ClaimError::Measurement(format!(
+                    "effective chain with interior mass {mu}: {} residence times",
+                    times.len()
+                )));
+            }
+            let t = times.iter().sum::<f64>() / times.len() as f64;
+            Ok((mu, (t - exact).abs() / exact))
+        })
+        .collect()
 }
 
 /// `gamma-closed-form` (labels `TK-eq`, `compress-time`): the closed form against quadrature;

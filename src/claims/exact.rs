@@ -117,27 +117,28 @@ fn measure_rescaling(rtol: f64) -> Result<Numeric, ClaimError> {
     })
 }
 
-/// The largest relative deviation of `max1` from $\tfrac12 v_0^2$ along the sampled trajectory
-/// of contact `k` (samples with the contact closed).
-fn pair_energy_deviation(
+/// Along the sampled trajectory of contact `k` (samples with the contact closed): the largest
+/// relative deviation of `max1` from $\tfrac12 v_0^2$, and the largest ratio of `max1` to it.
+fn pair_energy(
     rows: &[crate::observe::TrajectoryRow],
     k: usize,
     zeta: f64,
     reduced: f64,
     n: f64,
     v0: f64,
-) -> Result<f64, ClaimError> {
+) -> Result<(f64, f64), ClaimError> {
     let e0 = 0.5 * v0 * v0;
-    let mut deviation: f64 = 0.0;
+    let (mut deviation, mut peak): (f64, f64) = (0.0, 0.0);
     for row in rows {
         let z = row.x[k] - row.x[k + 1];
         if z > 0.0 {
             let zdot = row.v[k] - row.v[k + 1];
             let e = bca::compression_energy(zeta, reduced, n, z, zdot)?;
             deviation = deviation.max((e - e0).abs() / e0);
+            peak = peak.max(e / e0);
         }
     }
-    Ok(deviation)
+    Ok((deviation, peak))
 }
 
 /// `energy-z` (labels `max1`, `max`): `max1` along `max` at the identity test points; along an
@@ -160,15 +161,21 @@ fn energy_z(_: &Mode) -> Result<Outcome, ClaimError> {
         o.verdict = Verdict::Fails;
     }
     o.details.text.push_str(&format!(
-        " Formula check: worst {:.2e} over {} points. Effective chain (N = {ENERGY_Z_CHAIN}, r = {ENERGY_Z_RADIUS}): pair max1 vs the BCA's v_k^2/2, worst {:.2}.",
+        " Formula check: worst {:.2e} over {} points. Effective chain (N = {ENERGY_Z_CHAIN}, r = {ENERGY_Z_RADIUS}): a pair's max1 reaches at most {:.3} of the BCA's v_k^2/2 (interior contacts {:.3} to {:.3}); it starts from 0, the BCA's collisions are instantaneous.",
         formula.worst,
         formula.fixed_points + formula.random_points,
-        worst(chain_pairs.iter().copied())
+        worst(chain_pairs.iter().map(|p| p.1)),
+        chain_pairs[1..chain_pairs.len() - 1].iter().map(|p| p.1).fold(f64::INFINITY, f64::min),
+        worst(chain_pairs[1..chain_pairs.len() - 1].iter().map(|p| p.1)),
     ));
     o.details.data = json!({
         "two_body": o.details.data,
         "formula": formula,
-        "effective_chain_pair_deviation": chain_pairs,
+        "effective_chain_pairs": chain_pairs
+            .iter()
+            .enumerate()
+            .map(|(k, p)| json!({ "contact": k + 1, "worst_deviation": p.0, "peak_ratio": p.1 }))
+            .collect::<Vec<_>>(),
     });
     Ok(o)
 }
@@ -187,7 +194,7 @@ fn measure_two_body_energy(rtol: f64) -> Result<Numeric, ClaimError> {
         ENERGY_Z_SAMPLE_DT,
     )?;
     let reduced = bca::reduced_mass(mu, mu)?;
-    let deviation = pair_energy_deviation(&rows, 0, zeta, reduced, n, 1.0)?;
+    let (deviation, _) = pair_energy(&rows, 0, zeta, reduced, n, 1.0)?;
     Ok(Numeric {
         measured: deviation,
         reference: 0.0,
@@ -200,7 +207,9 @@ fn measure_two_body_energy(rtol: f64) -> Result<Numeric, ClaimError> {
     })
 }
 
-fn effective_chain_pair_energies(rtol: f64) -> Result<Vec<f64>, ClaimError> {
+/// Per contact of the effective chain: (largest deviation of `max1` from the BCA's
+/// $\tfrac12 v_k^2$, largest ratio of `max1` to it).
+fn effective_chain_pair_energies(rtol: f64) -> Result<Vec<(f64, f64)>, ClaimError> {
     let chain = EffectiveChain::of(
         &Chain::decorated(ENERGY_Z_CHAIN, ENERGY_Z_RADIUS, HERTZ_EXPONENT)?,
         EffectiveStart::Paper,
@@ -220,7 +229,7 @@ fn effective_chain_pair_energies(rtol: f64) -> Result<Vec<f64>, ClaimError> {
     let prediction = bca::predict(&chain)?;
     (0..chain.len() - 1)
         .map(|k| {
-            pair_energy_deviation(
+            pair_energy(
                 &rows,
                 k,
                 chain.stiffnesses()[k],

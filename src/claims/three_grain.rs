@@ -382,22 +382,28 @@ fn effective_3grain(_: &Mode) -> Result<Outcome, ClaimError> {
         eff.settings.atol = rtol;
         eff.settings.until = Until::Time(exact.run.state.t);
         let (_, eff_rows) = trajectory(&eff)?;
+        let mut separation = eff.clone();
+        separation.settings.until = Until::LastContactOpened;
+        let eff_end = run(&separation)?.run.state.t;
         let v_max = worst(rows.iter().flat_map(|r| [r.v[0].abs(), r.v[2].abs()]));
         let steps = rows.len().min(eff_rows.len());
-        let deviation = worst(
-            rows.iter()
-                .zip(&eff_rows)
-                .map(|(a, b)| (a.v[0] - b.v[0]).abs().max((a.v[2] - b.v[1]).abs()) / v_max),
-        );
+        let (at_time, deviation) = rows
+            .iter()
+            .zip(&eff_rows)
+            .map(|(a, b)| {
+                let d = (a.v[0] - b.v[0]).abs().max((a.v[2] - b.v[1]).abs()) / v_max;
+                (a.t, if d.is_nan() { f64::INFINITY } else { d })
+            })
+            .fold((0.0, 0.0), |best, p| if p.1 > best.1 { p } else { best });
         Ok(Numeric {
             measured: deviation,
             reference: 0.0,
             error: deviation,
             text: format!(
-                "max over {steps} grid times in [0, {:.3}] of |v_exact - v_eff| / v_max over the large granules: {deviation:.2e}.",
-                exact.run.state.t
+                "max over {steps} grid times in [0, {:.3}] of |v_exact - v_eff| / v_max over the large granules: {deviation:.2e} (at t = {at_time:.2}; the effective pair separates at t = {:.3}).",
+                exact.run.state.t, eff_end
             ),
-            data: json!({ "deviation": deviation, "v_max": v_max, "t_end": exact.run.state.t, "grid_points": steps }),
+            data: json!({ "deviation": deviation, "at_time": at_time, "v_max": v_max, "t_end": exact.run.state.t, "effective_separation": eff_end, "grid_points": steps }),
         })
     })
 }

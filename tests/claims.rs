@@ -126,6 +126,12 @@ fn headline_numbers_are_pinned() {
 #[test]
 fn numeric_claims_record_rtol_and_stability() {
     for r in full() {
+        let tolerance = r.tolerance.expect("tolerance");
+        assert!(
+            tolerance.is_finite() && tolerance > 0.0,
+            "{}: {tolerance}",
+            r.id
+        );
         let kind = serde_json::to_value(r.kind).unwrap();
         if kind == "identity" {
             continue;

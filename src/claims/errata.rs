@@ -175,11 +175,19 @@ fn interior_eom_printed(_: &Mode) -> Result<Outcome, ClaimError> {
     let check = identities::interior_eom(Variant::AsStated)?;
     let control = identities::interior_eom(Variant::NegativeControl)?;
     controlled(&check.derived_momentum, &control.derived_momentum)?;
-    let mut file = crate::scene::SceneFile::embedded("figure4")?;
-    file.chain.effective = Some(true);
-    file.observe.sample_dt = None;
-    let scene = file.resolve("figure4-effective")?;
-    let exact = run(&scene)?.run;
+    let exact_momentum = |rtol: f64| -> Result<(f64, f64), ClaimError> {
+        let mut file = crate::scene::SceneFile::embedded("figure4")?;
+        file.chain.effective = Some(true);
+        file.observe.sample_dt = None;
+        let mut scene = file.resolve("figure4-effective")?;
+        scene.settings.rtol = rtol;
+        scene.settings.atol = rtol;
+        let run = run(&scene)?.run;
+        Ok((run.momentum_error, run.energy_error))
+    };
+    let rtol = Scene::named("figure4")?.settings.rtol;
+    let (momentum_error, energy_error) = exact_momentum(rtol)?;
+    let (momentum_rerun, _) = exact_momentum(rtol / prec::STABILITY_RTOL_DIVISOR)?;
     let printed = check
         .printed_momentum
         .worst
@@ -189,11 +197,14 @@ fn interior_eom_printed(_: &Mode) -> Result<Outcome, ClaimError> {
         .worst
         .max(check.derived_third_law.worst);
     let tolerance = check.printed_momentum.tolerance;
+    let margin = |exact: f64| (printed - exact).abs() - (derived - exact).abs();
+    // The verdict turns on which form is closer: the margin printed - derived against 0.
+    let stability = prec::stability(rtol, margin(momentum_error), margin(momentum_rerun), &[0.0]);
     let verdict = erratum_verdict(
         printed,
         tolerance,
-        (printed - exact.momentum_error).abs(),
-        (derived - exact.momentum_error).abs(),
+        (printed - momentum_error).abs(),
+        (derived - momentum_error).abs(),
     );
     Ok(Outcome {
         measured: printed,
@@ -207,12 +218,12 @@ fn interior_eom_printed(_: &Mode) -> Result<Outcome, ClaimError> {
                 check.printed_momentum.worst,
                 check.printed_third_law.worst,
                 derived,
-                exact.momentum_error
+                momentum_error
             ),
-            data: json!({ "check": check, "exact_momentum_error": exact.momentum_error, "exact_energy_error": exact.energy_error }),
-            rtol: Some(scene.settings.rtol),
-            stability: None,
-            unstable: false,
+            data: json!({ "check": check, "exact_momentum_error": momentum_error, "exact_energy_error": energy_error }),
+            rtol: Some(rtol),
+            stability: Some(stability),
+            unstable: stability.unstable,
         },
     })
 }

@@ -37,6 +37,9 @@ pub const FREQUENCY_RADII_QUICK: &[f64] = &[0.05, 0.25, 0.5];
 /// The integrator tolerance of `frequency-vs-exact` (that of the figure2 scenes).
 pub const FREQUENCY_RTOL: f64 = 1e-11;
 
+/// The largest radius of the embedded figure2 scenes (reported beside the verdict's r = 0.5).
+pub const FIGURE2_LARGEST_SCENE: f64 = 0.4;
+
 /// The paper's percent differences: 14% for the smallest granules, 20% for the largest.
 pub const PAPER_PERCENTS: (f64, f64) = (14.0, 20.0);
 
@@ -431,6 +434,9 @@ pub struct FrequencyPoint {
     pub percent_vs_max: f64,
     /// Against the free fit.
     pub percent_vs_fit_free: f64,
+    /// 100 (f - omega_fit) / omega_fit with f of `freq-1` taken as if it were an angular
+    /// frequency (the f-versus-omega confusion, shown to rule it out).
+    pub percent_f_unconverted: f64,
 }
 
 fn frequency_point(r: f64, rtol: f64) -> Result<FrequencyPoint, ClaimError> {
@@ -462,6 +468,7 @@ fn frequency_point(r: f64, rtol: f64) -> Result<FrequencyPoint, ClaimError> {
         percent_vs_mean: pct(f.omega_mean),
         percent_vs_max: pct(f.omega_max),
         percent_vs_fit_free: pct(f.omega_fit_free),
+        percent_f_unconverted: 100.0 * (omega_theory / (2.0 * PI) - f.omega_fit) / f.omega_fit,
     })
 }
 
@@ -489,6 +496,16 @@ fn frequency_vs_exact(mode: &Mode) -> Result<Outcome, ClaimError> {
             _ => return Err(ClaimError::Measurement("no radii".into())),
         };
         let (small, large) = (first.percent_vs_fit.abs(), last.percent_vs_fit.abs());
+        let beside = points
+            .iter()
+            .find(|p| p.r == FIGURE2_LARGEST_SCENE)
+            .map(|p| {
+                format!(
+                    " At r = {} (the largest figure2 scene): {:+.1}%.",
+                    p.r, p.percent_vs_fit
+                )
+            })
+            .unwrap_or_default();
         let error = (small - PAPER_PERCENTS.0)
             .abs()
             .max((large - PAPER_PERCENTS.1).abs());
@@ -512,6 +529,9 @@ fn frequency_vs_exact(mode: &Mode) -> Result<Outcome, ClaimError> {
                 first.percent_vs_mean, last.percent_vs_mean,
                 first.percent_vs_max, last.percent_vs_max,
                 first.percent_vs_fit_free, last.percent_vs_fit_free
+            ) + &beside + &format!(
+                " Taking f for omega would give {:+.0}% / {:+.0}%.",
+                first.percent_f_unconverted, last.percent_f_unconverted
             ),
             data: serde_json::to_value(&points).unwrap_or_default(),
         })

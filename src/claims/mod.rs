@@ -447,32 +447,53 @@ fn short(x: f64) -> String {
     }
 }
 
-/// The table printed by `decochain verify`: id, labels, verdict (with the expectation when it
-/// differs), measured vs reference.
+/// The table printed by `decochain verify`: id, labels (and figure), verdict (with the
+/// expectation when it differs), measured vs reference; columns as wide as their widest cell.
 pub fn table(reports: &[ClaimReport]) -> String {
-    let mut out = format!(
-        "{:<22} {:<44} {:<26} {}\n",
-        "id", "labels", "verdict", "measured vs reference"
-    );
-    for r in reports {
-        let verdict = if r.as_expected() {
-            r.verdict.clone()
-        } else {
-            format!("{} (expected {})", r.verdict, r.expected_verdict)
-        };
-        let mut labels = r.labels.join(", ");
-        if let Some(f) = r.figure {
-            labels = format!("{labels}; {} ({})", f.printed, f.label);
-        }
-        out.push_str(&format!(
-            "{:<22} {:<44} {:<26} {}\n",
-            r.id,
-            labels,
-            verdict,
-            summary(r)
-        ));
-    }
-    out
+    let rows: Vec<[String; 4]> = reports
+        .iter()
+        .map(|r| {
+            let verdict = if r.as_expected() {
+                r.verdict.clone()
+            } else {
+                format!("{} (expected {})", r.verdict, r.expected_verdict)
+            };
+            let mut labels = r.labels.join(", ");
+            if let Some(f) = r.figure {
+                labels = format!("{labels}; {} ({})", f.printed, f.label);
+            }
+            [r.id.to_string(), labels, verdict, summary(r)]
+        })
+        .collect();
+    let header = [
+        "id".to_string(),
+        "labels".to_string(),
+        "verdict".to_string(),
+        "measured vs reference".to_string(),
+    ];
+    let width = |c: usize| {
+        rows.iter()
+            .chain(std::iter::once(&header))
+            .map(|r| r[c].chars().count())
+            .max()
+            .unwrap_or(0)
+    };
+    let widths = [width(0), width(1), width(2)];
+    std::iter::once(&header)
+        .chain(&rows)
+        .map(|r| {
+            format!(
+                "{:<w0$}  {:<w1$}  {:<w2$}  {}\n",
+                r[0],
+                r[1],
+                r[2],
+                r[3],
+                w0 = widths[0],
+                w1 = widths[1],
+                w2 = widths[2]
+            )
+        })
+        .collect()
 }
 
 /// The JSON of `decochain verify --json`: `{ "claims": [ ... ] }`.

@@ -14,6 +14,7 @@ use crate::effective;
 use crate::integrate::{integrate, Settings, State, System, Until};
 use crate::observe::{FrequencyObserver, TrajectoryRow};
 use crate::prec::{word_bound, Rule, PERCENT_MARGIN};
+use crate::scene::StartName;
 use crate::units::HERTZ_EXPONENT;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -369,44 +370,69 @@ fn mass_3grain(_: &Mode) -> Result<Outcome, ClaimError> {
     })
 }
 
+/// The largest $|v_{exact} - v_{eff}| / v_{max}$ over the large granules on the exact run's
+/// sampling grid, and the time where it occurs, for the effective pair started as `start`
+/// (run to the exact run's t_end); also when the effective pair separates.
+fn effective_pair_deviation(
+    rows: &[TrajectoryRow],
+    t_end: f64,
+    start: StartName,
+    rtol: f64,
+) -> Result<(f64, f64, f64), ClaimError> {
+    let mut file = crate::scene::SceneFile::embedded("figure1")?;
+    file.chain.effective = Some(true);
+    file.chain.effective_start = Some(start);
+    let mut eff = file.resolve("figure1-effective")?;
+    eff.settings.rtol = rtol;
+    eff.settings.atol = rtol;
+    eff.settings.until = Until::Time(t_end);
+    let (_, eff_rows) = trajectory(&eff)?;
+    let mut separation = eff.clone();
+    separation.settings.until = Until::LastContactOpened;
+    let separates = run(&separation)?.run.state.t;
+    let v_max = worst(rows.iter().flat_map(|r| [r.v[0].abs(), r.v[2].abs()]));
+    let (at_time, deviation) = rows
+        .iter()
+        .zip(&eff_rows)
+        .map(|(a, b)| {
+            let d = (a.v[0] - b.v[0]).abs().max((a.v[2] - b.v[1]).abs()) / v_max;
+            (a.t, if d.is_nan() { f64::INFINITY } else { d })
+        })
+        .fold((0.0, 0.0), |best, p| if p.1 > best.1 { p } else { best });
+    Ok((deviation, at_time, separates))
+}
+
 /// `effective-3grain` (Fig. 2, figure1): max over the grid t = 0, 0.01, ..., t_end of
 /// $|v_{exact} - v_{eff}| / v_{max}$ over the two large granules, the effective run (`eq-5`,
-/// `massren`) continued to the exact run's t_end; $v_{max}$ the largest exact large-granule
-/// velocity.
+/// `massren`, the paper's start v = 1 on $\mu_1$) continued to the exact run's t_end;
+/// $v_{max}$ the largest exact large-granule velocity. The momentum-matched start
+/// ($v = 1/\mu_1$) beside it.
 fn effective_3grain(_: &Mode) -> Result<Outcome, ClaimError> {
     let rule = Rule::Words("excellent");
     numeric_outcome(rule, bound(rule)?, crate::scene::DEFAULT_RTOL, |rtol| {
         let scene = scene_at("figure1", rtol, None)?;
         let (exact, rows) = trajectory(&scene)?;
-        let mut file = crate::scene::SceneFile::embedded("figure1")?;
-        file.chain.effective = Some(true);
-        let mut eff = file.resolve("figure1-effective")?;
-        eff.settings.rtol = rtol;
-        eff.settings.atol = rtol;
-        eff.settings.until = Until::Time(exact.run.state.t);
-        let (_, eff_rows) = trajectory(&eff)?;
-        let mut separation = eff.clone();
-        separation.settings.until = Until::LastContactOpened;
-        let eff_end = run(&separation)?.run.state.t;
-        let v_max = worst(rows.iter().flat_map(|r| [r.v[0].abs(), r.v[2].abs()]));
-        let steps = rows.len().min(eff_rows.len());
-        let (at_time, deviation) = rows
-            .iter()
-            .zip(&eff_rows)
-            .map(|(a, b)| {
-                let d = (a.v[0] - b.v[0]).abs().max((a.v[2] - b.v[1]).abs()) / v_max;
-                (a.t, if d.is_nan() { f64::INFINITY } else { d })
-            })
-            .fold((0.0, 0.0), |best, p| if p.1 > best.1 { p } else { best });
+        let t_end = exact.run.state.t;
+        let (deviation, at_time, separates) =
+            effective_pair_deviation(&rows, t_end, StartName::Paper, rtol)?;
+        let (matched, matched_at, _) =
+            effective_pair_deviation(&rows, t_end, StartName::MomentumMatched, rtol)?;
         Ok(Numeric {
             measured: deviation,
             reference: 0.0,
             error: deviation,
             text: format!(
-                "max over {steps} grid times in [0, {:.3}] of |v_exact - v_eff| / v_max over the large granules: {deviation:.2e} (at t = {at_time:.2}; the effective pair separates at t = {:.3}).",
-                exact.run.state.t, eff_end
+                "max over {} grid times in [0, {t_end:.3}] of |v_exact - v_eff| / v_max over the large granules: {deviation:.2e} (at t = {at_time:.2}; the effective pair separates at t = {separates:.3}). Momentum-matched start: {matched:.2e} (at t = {matched_at:.2}).",
+                rows.len()
             ),
-            data: json!({ "deviation": deviation, "at_time": at_time, "v_max": v_max, "t_end": exact.run.state.t, "effective_separation": eff_end, "grid_points": steps }),
+            data: json!({
+                "deviation": deviation,
+                "at_time": at_time,
+                "t_end": t_end,
+                "effective_separation": separates,
+                "grid_points": rows.len(),
+                "momentum_matched": { "deviation": matched, "at_time": matched_at },
+            }),
         })
     })
 }

@@ -3,6 +3,7 @@
 //! between runs.
 
 use super::{Contents, ReportOptions};
+use crate::claims::ClaimReport;
 use std::fmt::Write as _;
 use std::path::Path;
 use std::process::Command;
@@ -42,10 +43,11 @@ pub fn render(
          nothing is edited by hand.\n"
     );
     figure_table(&mut md, contents);
-    claims_section(&mut md);
+    claims_section(&mut md, contents);
     for (label, printed, caption) in PAPER_FIGURES {
         figure_section(&mut md, contents, label, printed, caption);
     }
+    errata_section(&mut md, contents);
     md.push_str(&contents.steel.markdown());
     integrator_section(&mut md, contents);
     performance_link(&mut md, out);
@@ -73,13 +75,96 @@ fn figure_table(md: &mut String, contents: &Contents) {
     let _ = writeln!(md);
 }
 
-fn claims_section(md: &mut String) {
+fn verdict_cell(r: &ClaimReport) -> String {
+    if r.as_expected() {
+        format!("**{}**", r.verdict)
+    } else {
+        format!("**{}** (expected {})", r.verdict, r.expected_verdict)
+    }
+}
+
+fn words(id: &str) -> String {
+    crate::claims::find(id).map_or(String::new(), |c| c.words.replace('|', "\\|"))
+}
+
+fn details_text(r: &ClaimReport) -> String {
+    r.details
+        .get("text")
+        .and_then(|t| t.as_str())
+        .unwrap_or("")
+        .to_string()
+}
+
+fn claims_section(md: &mut String, contents: &Contents) {
+    let claims = &contents.claims;
     let _ = writeln!(md, "## Claims\n");
+    let count = |v: &str| claims.iter().filter(|r| r.verdict == v).count();
+    let unexpected = claims.iter().filter(|r| !r.as_expected()).count();
     let _ = writeln!(
         md,
-        "The claims table (every claim of the paper with its verdict) is not generated yet: the \
-         claims registry (`decochain verify`) has not landed in this version.\n"
+        "{} claims: {} hold, {} approximate, {} errata, {} fail, {} not measured (harness error). \
+         {} verdicts differ from the expectation written in `verification/claims.toml` before \
+         the claim was first measured. Rules and tolerances: `src/prec.rs`; the rule of each \
+         claim is named in `claims.toml`.\n",
+        claims.len(),
+        count("holds"),
+        count("approximate"),
+        count("erratum"),
+        count("fails"),
+        count("error"),
+        unexpected
     );
+    let _ = writeln!(
+        md,
+        "| id | labels | the paper's words | measured vs reference | rule | verdict |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|");
+    for r in claims {
+        let mut labels = r.labels.join(", ");
+        if let Some(f) = r.figure {
+            labels = format!("{labels}; {} ({})", f.printed, f.label);
+        }
+        let _ = writeln!(
+            md,
+            "| `{}` | {labels} | {} | {} | {} | {} |",
+            r.id,
+            words(r.id),
+            crate::claims::summary(r),
+            r.rule,
+            verdict_cell(r)
+        );
+    }
+    let _ = writeln!(md);
+}
+
+fn claims_of_figure(md: &mut String, contents: &Contents, label: &str) {
+    for r in contents
+        .claims
+        .iter()
+        .filter(|r| r.figure.is_some_and(|f| f.label == label))
+    {
+        let _ = writeln!(
+            md,
+            "Claim `{}` ({}): {}\n",
+            r.id,
+            verdict_cell(r),
+            details_text(r)
+        );
+    }
+}
+
+fn errata_section(md: &mut String, contents: &Contents) {
+    let errata = crate::claims::errata::errata_markdown(&contents.claims);
+    // errata.md's headings, one level down.
+    for line in errata.lines() {
+        let line = if line.starts_with('#') {
+            format!("#{line}")
+        } else {
+            line.to_string()
+        };
+        let _ = writeln!(md, "{line}");
+    }
+    let _ = writeln!(md);
 }
 
 fn figure_section(md: &mut String, contents: &Contents, label: &str, printed: &str, caption: &str) {
@@ -98,6 +183,7 @@ fn figure_section(md: &mut String, contents: &Contents, label: &str, printed: &s
     } else {
         let _ = writeln!(md, "Not generated yet.\n");
     }
+    claims_of_figure(md, contents, label);
 }
 
 fn integrator_section(md: &mut String, contents: &Contents) {

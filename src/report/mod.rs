@@ -24,6 +24,9 @@ pub enum ReportError {
     /// A scene could not be loaded or run.
     #[error(transparent)]
     Scene(#[from] crate::scene::SceneError),
+    /// The claims could not be run.
+    #[error(transparent)]
+    Claims(#[from] crate::claims::ClaimError),
     /// A work-precision measurement failed.
     #[error(transparent)]
     WorkPrecision(#[from] crate::work_precision::WorkPrecisionError),
@@ -89,6 +92,8 @@ pub struct Contents {
     pub integrator: integrator_figures::IntegratorEvidence,
     /// The pulse in SI units for steel beads.
     pub steel: physical::SteelPulse,
+    /// Every claim's outcome, in registry order.
+    pub claims: Vec<crate::claims::ClaimReport>,
 }
 
 impl Contents {
@@ -116,7 +121,19 @@ pub fn contents(options: &ReportOptions) -> Result<Contents, ReportError> {
         schematics: figures::schematics()?,
         integrator: integrator_figures::integrator_evidence(options.quick)?,
         steel: physical::steel_pulse()?,
+        claims: claims(options)?,
     })
+}
+
+/// Runs every claim of the registry (in parallel, deterministic order).
+fn claims(options: &ReportOptions) -> Result<Vec<crate::claims::ClaimReport>, ReportError> {
+    use crate::claims::{registry, run_claims, Mode};
+    let mode = if options.quick {
+        Mode::Quick
+    } else {
+        Mode::Full
+    };
+    Ok(run_claims(&registry(), mode, &|_| {})?)
 }
 
 /// Regenerates the report in `options.out`.

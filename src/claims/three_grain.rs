@@ -465,6 +465,18 @@ pub struct FrequencyPoint {
     pub percent_f_unconverted: f64,
 }
 
+/// `freq-1` as an angular frequency, $2\pi f$, for the three-grain chain of small radius `r`
+/// (masses $m = r^3$, $\mu$ of `massren`, stiffness of `radiusren`) and exponent `n`.
+///
+/// # Errors
+/// [`ClaimError`] outside the formulas' domains.
+pub fn freq1_angular(r: f64, n: f64) -> Result<f64, ClaimError> {
+    let m = r.powi(3);
+    let mu = effective::three_grain_mass(m)?;
+    let stiffness = effective::three_grain_stiffness(r)?;
+    Ok(2.0 * PI * bca::frequency_three_grain_printed(m, mu, stiffness, n)?)
+}
+
 fn frequency_point(r: f64, rtol: f64) -> Result<FrequencyPoint, ClaimError> {
     let scene = scene_with_radius("figure2-r0.05", r, rtol, false)?;
     let mut observer = FrequencyObserver::new();
@@ -477,11 +489,7 @@ fn frequency_point(r: f64, rtol: f64) -> Result<FrequencyPoint, ClaimError> {
         )));
     }
     let f = observer.result()?;
-    let n = scene.chain.exponent();
-    let m = r.powi(3);
-    let mu = effective::three_grain_mass(m)?;
-    let stiffness = effective::three_grain_stiffness(r)?;
-    let omega_theory = 2.0 * PI * bca::frequency_three_grain_printed(m, mu, stiffness, n)?;
+    let omega_theory = freq1_angular(r, scene.chain.exponent())?;
     let pct = |omega: f64| 100.0 * (omega_theory - omega) / omega;
     Ok(FrequencyPoint {
         r,

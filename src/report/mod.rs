@@ -6,6 +6,7 @@
 //! moved into place; a failed run leaves the old report intact. Files of `reports/` that the
 //! report does not own (`performance.md`, written by `bench`) are left alone.
 
+pub mod claim_figures;
 pub mod figures;
 pub mod heatmap;
 pub mod integrator_figures;
@@ -110,18 +111,20 @@ impl Contents {
 /// # Errors
 /// [`ReportError`] when a scene or a figure fails.
 pub fn contents(options: &ReportOptions) -> Result<Contents, ReportError> {
-    let figures = vec![
+    let claims = claims(options)?;
+    let mut figures = vec![
         figures::figure0()?,
         figures::figure1()?,
         figures::figure3()?,
         figures::figure4()?,
     ];
+    figures.extend(claim_figures::figure2(&claims)?);
     Ok(Contents {
         figures,
         schematics: figures::schematics()?,
         integrator: integrator_figures::integrator_evidence(options.quick)?,
         steel: physical::steel_pulse()?,
-        claims: claims(options)?,
+        claims,
     })
 }
 

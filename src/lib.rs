@@ -27,6 +27,7 @@
 
 pub mod bca;
 pub mod chain;
+pub mod claims;
 pub mod cli;
 pub mod effective;
 pub mod identities;

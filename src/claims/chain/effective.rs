@@ -1,0 +1,227 @@
+//! `effective-chain` (Fig. 6, label `figure4`): the large granules of the decorated chain
+//! against the effective undecorated chain, k = 8..24.
+
+use super::{checked, large_column, scene_with, tighter_rtol, ChainClaimError, Stability, RTOL};
+use crate::observe::TrajectoryRow;
+use crate::scene::{Outcome, Scene, UntilName};
+use serde::Serialize;
+
+/// The embedded scene (decorated, N = 50, r = 0.3; `effective = true` for the effective chain).
+pub const EFFECTIVE_SCENE: &str = "figure4";
+/// The first large granule compared (the paper shows k = 8..24).
+pub const K_FROM: usize = 8;
+/// The last large granule compared.
+pub const K_TO: usize = 24;
+/// The comparison grid's spacing in time.
+pub const GRID_DT: f64 = 0.01;
+/// Every how many grid points the curves for the figure keep one (plot spacing 0.1).
+pub const PLOT_EVERY: usize = 10;
+
+/// One large granule of the comparison.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GranuleComparison {
+    /// Large index.
+    pub k: usize,
+    /// max over the grid of |v_exact - v_eff| / v_max.
+    pub max_difference: f64,
+    /// Exact peak velocity.
+    pub peak_exact: f64,
+    /// Effective-chain peak velocity.
+    pub peak_effective: f64,
+    /// 100 (peak_effective - peak_exact) / peak_exact.
+    pub peak_difference_percent: f64,
+    /// Exact peak time.
+    pub peak_time_exact: f64,
+    /// Effective-chain peak time.
+    pub peak_time_effective: f64,
+    /// peak_time_effective - peak_time_exact.
+    pub peak_time_difference: f64,
+}
+
+/// Velocity curves of the compared granules for Fig. 6, every [`PLOT_EVERY`] grid points.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct VelocityCurves {
+    /// Times.
+    pub t: Vec<f64>,
+    /// Large indices of the curves.
+    pub k: Vec<usize>,
+    /// Exact velocities, one vector per k.
+    pub exact: Vec<Vec<f64>>,
+    /// Effective-chain velocities, one vector per k.
+    pub effective: Vec<Vec<f64>>,
+}
+
+/// Fig. 6: exact against effective dynamics of the large granules.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct EffectiveChainComparison {
+    /// Small radius.
+    pub r: f64,
+    /// Integrator tolerance.
+    pub rtol: f64,
+    /// First large granule compared.
+    pub k_from: usize,
+    /// Last large granule compared.
+    pub k_to: usize,
+    /// Grid spacing.
+    pub grid_dt: f64,
+    /// t_end of the exact run (the last contact's opening); the effective run goes to it too.
+    pub t_end: f64,
+    /// v_max: the largest exact velocity of the compared granules on the grid.
+    pub v_max: f64,
+    /// The claim's measure: max over t and k of |v_exact - v_eff| / v_max.
+    pub max_difference: f64,
+    /// Where it is reached: large index.
+    pub max_difference_k: usize,
+    /// Where it is reached: time.
+    pub max_difference_t: f64,
+    /// Largest |peak_difference_percent| over the compared granules.
+    pub max_peak_difference_percent: f64,
+    /// Largest |peak_time_difference| over the compared granules.
+    pub max_peak_time_difference: f64,
+    /// Per granule.
+    pub granules: Vec<GranuleComparison>,
+    /// Curves for the figure.
+    pub curves: VelocityCurves,
+    /// `max_difference` at the tighter tolerance.
+    pub stability: Vec<Stability>,
+}
+
+/// Paper label `figure4` (Fig. 6), claim `effective-chain`: "The results from the effective
+/// dynamics are in excellent agreement with the exact solution."
+///
+/// Scene `figure4` (decorated, N = 50, r = 0.3) and its effective chain (paper start), large
+/// granules 8 to 24: max over t in [0, t_end] on a grid of spacing 0.01 of
+/// |v_exact - v_eff| / v_max, with v_max the largest exact velocity of those granules on the
+/// grid; plus their peak-velocity and peak-time differences.
+///
+/// # Errors
+/// A [`ChainClaimError`] if a scene or run fails.
+pub fn effective_chain() -> Result<EffectiveChainComparison, ChainClaimError> {
+    let (base, tight) = rayon::join(|| measure(RTOL), || measure(tighter_rtol()));
+    let (mut base, tight) = (base?, tight?);
+    base.stability = vec![Stability::new(
+        "max_difference",
+        Some(base.max_difference),
+        Some(tight.max_difference),
+    )];
+    Ok(base)
+}
+
+fn measure(rtol: f64) -> Result<EffectiveChainComparison, ChainClaimError> {
+    let exact_scene = scene_with(EFFECTIVE_SCENE, rtol, |f| {
+        f.observe.sample_dt = Some(GRID_DT)
+    })?;
+    let exact = checked(&exact_scene, exact_scene.run()?)?;
+    let t_end = exact.run.state.t;
+    let eff_scene = scene_with(EFFECTIVE_SCENE, rtol, |f| {
+        f.chain.effective = Some(true);
+        f.observe.sample_dt = Some(GRID_DT);
+        f.observe.until = Some(UntilName::Time);
+        f.observe.t_end = Some(t_end);
+    })?;
+    let eff = checked(&eff_scene, eff_scene.run()?)?;
+    let rows = |o: &Outcome| {
+        o.trajectory
+            .as_ref()
+            .map(|t| t.rows().to_vec())
+            .unwrap_or_default()
+    };
+    let (exact_rows, eff_rows) = (rows(&exact), rows(&eff));
+    let count = exact_rows.len().min(eff_rows.len());
+    let exact_index: Vec<usize> = exact_scene.chain.large_indices()[K_FROM - 1..K_TO].to_vec();
+    let ks: Vec<usize> = (K_FROM..=K_TO).collect();
+    let v = |rows: &[TrajectoryRow], index: usize| -> Vec<f64> {
+        rows[..count].iter().map(|row| row.v[index]).collect()
+    };
+    let exact_v: Vec<Vec<f64>> = exact_index.iter().map(|&i| v(&exact_rows, i)).collect();
+    let eff_v: Vec<Vec<f64>> = ks.iter().map(|&k| v(&eff_rows, k - 1)).collect();
+    let t: Vec<f64> = exact_rows[..count].iter().map(|row| row.t).collect();
+    let v_max = exact_v.iter().flatten().copied().fold(0.0, f64::max);
+    let mut worst = (0.0f64, K_FROM, 0.0f64);
+    let mut per_k_max = Vec::with_capacity(ks.len());
+    for (j, &k) in ks.iter().enumerate() {
+        let mut best = 0.0f64;
+        for (i, (a, b)) in exact_v[j].iter().zip(&eff_v[j]).enumerate() {
+            let d = (a - b).abs() / v_max;
+            best = best.max(d);
+            if d > worst.0 {
+                worst = (d, k, t[i]);
+            }
+        }
+        per_k_max.push(best);
+    }
+    let granules = compare_peaks(&exact_scene, &exact, &eff_scene, &eff, &per_k_max)?;
+    let pick = |curves: &[Vec<f64>]| -> Vec<Vec<f64>> {
+        curves
+            .iter()
+            .map(|c| c.iter().step_by(PLOT_EVERY).copied().collect())
+            .collect()
+    };
+    Ok(EffectiveChainComparison {
+        r: exact_scene.chain.radii()[1],
+        rtol,
+        k_from: K_FROM,
+        k_to: K_TO,
+        grid_dt: GRID_DT,
+        t_end,
+        v_max,
+        max_difference: worst.0,
+        max_difference_k: worst.1,
+        max_difference_t: worst.2,
+        max_peak_difference_percent: granules
+            .iter()
+            .map(|g| g.peak_difference_percent.abs())
+            .fold(0.0, f64::max),
+        max_peak_time_difference: granules
+            .iter()
+            .map(|g| g.peak_time_difference.abs())
+            .fold(0.0, f64::max),
+        granules,
+        curves: VelocityCurves {
+            t: t.iter().step_by(PLOT_EVERY).copied().collect(),
+            k: ks,
+            exact: pick(&exact_v),
+            effective: pick(&eff_v),
+        },
+        stability: Vec::new(),
+    })
+}
+
+/// Peak velocities and times of the compared granules, exact against effective.
+fn compare_peaks(
+    exact_scene: &Scene,
+    exact: &Outcome,
+    eff_scene: &Scene,
+    eff: &Outcome,
+    per_k_max: &[f64],
+) -> Result<Vec<GranuleComparison>, ChainClaimError> {
+    let column = |s: &Scene, o: &Outcome, q: &'static str, peak: bool| {
+        large_column(
+            s,
+            o,
+            q,
+            |g| if peak { g.peak_velocity } else { g.peak_time },
+            K_FROM..=K_TO,
+        )
+    };
+    let (pe, te) = (
+        column(exact_scene, exact, "peak_velocity", true)?,
+        column(exact_scene, exact, "peak_time", false)?,
+    );
+    let (pf, tf) = (
+        column(eff_scene, eff, "peak_velocity", true)?,
+        column(eff_scene, eff, "peak_time", false)?,
+    );
+    Ok((0..pe.len())
+        .map(|j| GranuleComparison {
+            k: K_FROM + j,
+            max_difference: per_k_max[j],
+            peak_exact: pe[j],
+            peak_effective: pf[j],
+            peak_difference_percent: 100.0 * (pf[j] - pe[j]) / pe[j],
+            peak_time_exact: te[j],
+            peak_time_effective: tf[j],
+            peak_time_difference: tf[j] - te[j],
+        })
+        .collect())
+}

@@ -1,0 +1,360 @@
+//! `validity-limit` (Fig. 9, label `error`): the average amplitude difference between the
+//! exact decorated chain and its effective chain, as a function of the small radius r.
+
+use super::numerics::{brent_root, median};
+use super::{
+    large_peaks, mean, percent_differences, run, scene_with, tighter_rtol, ChainClaimError,
+    Stability, RTOL,
+};
+use crate::scene::StartName;
+use rayon::prelude::*;
+use serde::Serialize;
+
+/// The embedded scene swept (decorated, N = 50, peak velocities of the large granules).
+pub const VALIDITY_SCENE: &str = "error";
+/// The paper's threshold: "remains under 1% up to about r = 0.4".
+pub const THRESHOLD_PERCENT: f64 = 1.0;
+/// Spacing of the grid on which crossings are bracketed (the same in quick and full mode).
+pub const GRID_STEP: f64 = 0.05;
+/// Number of grid points: r = 0.05, 0.10, ..., 0.70.
+pub const GRID_POINTS: usize = 14;
+/// The accuracy in r the claim asks of every crossing (issue 5: "refined by Brent's method on
+/// r to 0.002"); every reported bracket is at most this wide.
+pub const R_TOLERANCE: f64 = 0.002;
+/// The bracket width at which Brent's method actually stops: well inside [`R_TOLERANCE`], for
+/// a few more evaluations (its convergence is superlinear), so that D at the estimate is 1% to
+/// about 1e-4 percentage points (D rises by about 30 percentage points per unit of r near r1)
+/// and the stability figure of r1 measures the integrator, not the search.
+pub const BRENT_XTOL: f64 = 1e-6;
+/// Width of the window above r1 for the "sharp rise": [r1, r1 + 0.15].
+pub const RISE_WINDOW: f64 = 0.15;
+/// Lower end of the window below r1: [0.1, r1].
+pub const BELOW_FROM: f64 = 0.1;
+/// Granules left out at each end for the trimmed mean.
+pub const TRIMMED: usize = 2;
+
+/// The amplitude difference at one small radius.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ValidityPoint {
+    /// Small radius r.
+    pub r: f64,
+    /// Whether r is on the crossing grid (false: an extra point of the full-mode curve).
+    pub on_grid: bool,
+    /// The claim's measure: mean over the large granules of
+    /// 100 |vpeak_exact - vpeak_effective| / vpeak_exact (effective start `paper`, v = 1).
+    pub mean_percent: f64,
+    /// The median over the large granules of the same percentages.
+    pub median_percent: f64,
+    /// The mean without the first and last [`TRIMMED`] large granules.
+    pub trimmed_mean_percent: f64,
+    /// The mean with the momentum-matched effective start (v = 1/mu_1) instead; computed on
+    /// the curve's points only (not at refinement and slope points).
+    pub mean_percent_momentum_matched: Option<f64>,
+    /// Per large granule k = 1..N, the percentages (paper start).
+    pub per_granule_percent: Vec<f64>,
+}
+
+/// A crossing of 1% between two grid points, refined by Brent's method.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Crossing {
+    /// The grid point below the crossing.
+    pub grid_lower: f64,
+    /// The grid point above it.
+    pub grid_upper: f64,
+    /// True when the difference rises through 1% with r.
+    pub rising: bool,
+    /// The refined crossing (Brent's estimate).
+    pub r: f64,
+    /// The final bracket, at most [`BRENT_XTOL`] (so at most [`R_TOLERANCE`]) wide.
+    pub bracket: [f64; 2],
+    /// Evaluations (pairs of runs) of the refinement.
+    pub evaluations: usize,
+    /// The amplitude difference at `r` (its `mean_percent` is 1% to the refinement's accuracy).
+    pub point: ValidityPoint,
+}
+
+/// The mean slope of the difference over a window of r: (D(to) - D(from)) / (to - from), the
+/// mean of dD/dr over [from, to].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SlopeWindow {
+    /// Lower end of the window.
+    pub from: f64,
+    /// Upper end.
+    pub to: f64,
+    /// D(from), percent.
+    pub value_from: f64,
+    /// D(to), percent.
+    pub value_to: f64,
+    /// The mean slope, percent per unit of r.
+    pub slope: f64,
+}
+
+impl SlopeWindow {
+    fn new(from: (f64, f64), to: (f64, f64)) -> Self {
+        SlopeWindow {
+            from: from.0,
+            to: to.0,
+            value_from: from.1,
+            value_to: to.1,
+            slope: (to.1 - from.1) / (to.0 - from.0),
+        }
+    }
+}
+
+/// The Fig. 9 sweep and its crossings of 1%.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ValiditySweep {
+    /// Quick mode: the curve has the grid points only.
+    pub quick: bool,
+    /// Integrator tolerance.
+    pub rtol: f64,
+    /// The threshold, percent.
+    pub threshold_percent: f64,
+    /// The crossing grid's spacing.
+    pub grid_step: f64,
+    /// The accuracy in r asked of the crossings.
+    pub r_tolerance: f64,
+    /// The bracket width at which Brent's method stopped.
+    pub brent_xtol: f64,
+    /// The curve (grid points, plus midpoints in full mode), increasing r.
+    pub curve: Vec<ValidityPoint>,
+    /// Every crossing of 1% on the grid, increasing r.
+    pub crossings: Vec<Crossing>,
+    /// The first crossing.
+    pub r1: Option<f64>,
+    /// Mean slope over [r1, r1 + 0.15].
+    pub slope_above: Option<SlopeWindow>,
+    /// Mean slope over [0.1, r1].
+    pub slope_below: Option<SlopeWindow>,
+    /// slope_above / slope_below (the claim's "sharp rise").
+    pub slope_ratio: Option<f64>,
+    /// Where the other measures first cross 1% (grid, linear interpolation; not refined).
+    pub other_measures: OtherMeasures,
+    /// `r1` and `slope_ratio` at the tighter tolerance (the first grid bracket refined again).
+    pub stability: Vec<Stability>,
+}
+
+/// Paper label `error` (Fig. 9), claim `validity-limit`: "The average percent difference
+/// remains under 1% up to about r = 0.4 and beyond that rises sharply."
+///
+/// Decorated chain, N = 50 (scene `error`), r = 0.05, 0.10, ..., 0.70 ([`GRID_POINTS`]):
+/// the mean over large granules of 100 |vpeak_exact - vpeak_effective| / vpeak_exact (also
+/// median, trimmed mean and the momentum-matched start). Every grid interval where the mean
+/// crosses 1% is refined by Brent's method to [`BRENT_XTOL`] (the claim asks for
+/// [`R_TOLERANCE`]); r1 is the first. The slopes are
+/// mean slopes over [r1, r1 + 0.15] and [0.1, r1], computed from D at the window ends.
+/// `quick` only leaves out the curve's midpoints; the grid, the refinement and the slopes are
+/// the same in both modes.
+///
+/// # Errors
+/// A [`ChainClaimError`] if a scene or run fails.
+pub fn validity_limit(quick: bool) -> Result<ValiditySweep, ChainClaimError> {
+    let grid: Vec<f64> = (1..=GRID_POINTS).map(|i| (5 * i) as f64 / 100.0).collect();
+    let mut radii: Vec<(f64, bool)> = grid.iter().map(|&r| (r, true)).collect();
+    if !quick {
+        radii.extend((1..GRID_POINTS).map(|i| ((2 * i + 1) as f64 * 25.0 / 1000.0, false)));
+        radii.sort_by(|a, b| a.0.total_cmp(&b.0));
+    }
+    let curve = radii
+        .par_iter()
+        .map(|&(r, on_grid)| point(r, on_grid, true, RTOL))
+        .collect::<Result<Vec<_>, _>>()?;
+    let on_grid: Vec<&ValidityPoint> = curve.iter().filter(|p| p.on_grid).collect();
+    let brackets: Vec<(&ValidityPoint, &ValidityPoint)> = on_grid
+        .windows(2)
+        .map(|w| (w[0], w[1]))
+        .filter(|(a, b)| {
+            (a.mean_percent - THRESHOLD_PERCENT) * (b.mean_percent - THRESHOLD_PERCENT) <= 0.0
+        })
+        .collect();
+    let below = on_grid
+        .iter()
+        .find(|p| p.r == BELOW_FROM)
+        .map(|p| (p.r, p.mean_percent));
+    let (crossings, tighter) = rayon::join(
+        || {
+            brackets
+                .par_iter()
+                .map(|(a, b)| refine(a, b, RTOL))
+                .collect::<Result<Vec<_>, _>>()
+        },
+        || tighter_headlines(brackets.first().copied()),
+    );
+    let crossings = crossings?;
+    let (tight_r1, tight_ratio) = tighter?;
+    let (slope_below, slope_above) = match crossings.first() {
+        Some(c) => slopes(c, below, RTOL)?,
+        None => (None, None),
+    };
+    let slope_ratio = ratio(slope_above, slope_below);
+    let r1 = crossings.first().map(|c| c.r);
+    Ok(ValiditySweep {
+        quick,
+        rtol: RTOL,
+        threshold_percent: THRESHOLD_PERCENT,
+        grid_step: GRID_STEP,
+        r_tolerance: R_TOLERANCE,
+        brent_xtol: BRENT_XTOL,
+        other_measures: OtherMeasures::of(&on_grid),
+        curve,
+        crossings,
+        r1,
+        slope_above,
+        slope_below,
+        slope_ratio,
+        stability: vec![
+            Stability::new("r1", r1, tight_r1),
+            Stability::new("slope_ratio", slope_ratio, tight_ratio),
+        ],
+    })
+}
+
+/// The first 1% crossing of the other measures of the curve, by linear interpolation between
+/// the grid points that bracket it (informative: no verdict uses them, so they are not refined).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct OtherMeasures {
+    /// The median over granules.
+    pub median_r1: Option<f64>,
+    /// The mean without the first and last two granules.
+    pub trimmed_mean_r1: Option<f64>,
+    /// The mean with the momentum-matched effective start.
+    pub momentum_matched_r1: Option<f64>,
+}
+
+impl OtherMeasures {
+    fn of(grid: &[&ValidityPoint]) -> Self {
+        let first = |value: fn(&ValidityPoint) -> Option<f64>| {
+            grid.windows(2).find_map(|w| {
+                let a = value(w[0])? - THRESHOLD_PERCENT;
+                let b = value(w[1])? - THRESHOLD_PERCENT;
+                (a * b <= 0.0 && a != b).then(|| w[0].r + (w[1].r - w[0].r) * a / (a - b))
+            })
+        };
+        OtherMeasures {
+            median_r1: first(|p| Some(p.median_percent)),
+            trimmed_mean_r1: first(|p| Some(p.trimmed_mean_percent)),
+            momentum_matched_r1: first(|p| p.mean_percent_momentum_matched),
+        }
+    }
+}
+
+/// The amplitude differences at small radius `r`: the exact run and the effective run (paper
+/// start), and on curve points (`on_grid` or a full-mode midpoint: `curve`) also the
+/// momentum-matched effective run.
+fn point(r: f64, on_grid: bool, curve: bool, rtol: f64) -> Result<ValidityPoint, ChainClaimError> {
+    let exact = scene_with(VALIDITY_SCENE, rtol, |f| f.chain.small_radius = Some(r))?;
+    let effective = |start| {
+        scene_with(VALIDITY_SCENE, rtol, |f| {
+            f.chain.small_radius = Some(r);
+            f.chain.effective = Some(true);
+            f.chain.effective_start = Some(start);
+        })
+    };
+    let paper = effective(StartName::Paper)?;
+    let matched = curve
+        .then(|| effective(StartName::MomentumMatched))
+        .transpose()?;
+    let (e, (p, m)) = rayon::join(
+        || run(&exact),
+        || rayon::join(|| run(&paper), || matched.as_ref().map(run).transpose()),
+    );
+    let ve = large_peaks(&exact, &e?)?;
+    let per = percent_differences(&ve, &large_peaks(&paper, &p?)?);
+    let matched_mean = match (matched.as_ref(), m?) {
+        (Some(scene), Some(outcome)) => Some(mean(&percent_differences(
+            &ve,
+            &large_peaks(scene, &outcome)?,
+        ))),
+        _ => None,
+    };
+    let trimmed = &per[TRIMMED.min(per.len())..per.len().saturating_sub(TRIMMED)];
+    Ok(ValidityPoint {
+        r,
+        on_grid,
+        mean_percent: mean(&per),
+        median_percent: median(&per),
+        trimmed_mean_percent: mean(trimmed),
+        mean_percent_momentum_matched: matched_mean,
+        per_granule_percent: per,
+    })
+}
+
+/// Refines the crossing between grid points `lo` and `hi` at tolerance `rtol`.
+fn refine(lo: &ValidityPoint, hi: &ValidityPoint, rtol: f64) -> Result<Crossing, ChainClaimError> {
+    let mut evaluated: Vec<ValidityPoint> = vec![lo.clone(), hi.clone()];
+    let root = brent_root(
+        |r| {
+            let p = point(r, false, false, rtol)?;
+            let value = p.mean_percent - THRESHOLD_PERCENT;
+            evaluated.push(p);
+            Ok(value)
+        },
+        (lo.r, lo.mean_percent - THRESHOLD_PERCENT),
+        (hi.r, hi.mean_percent - THRESHOLD_PERCENT),
+        BRENT_XTOL.min(R_TOLERANCE),
+    )?;
+    let at = evaluated
+        .iter()
+        .find(|p| p.r == root.x)
+        .cloned()
+        .ok_or_else(|| ChainClaimError::Numerics {
+            what: "validity crossing",
+            reason: format!("the estimate r = {} was never evaluated", root.x),
+        })?;
+    Ok(Crossing {
+        grid_lower: lo.r,
+        grid_upper: hi.r,
+        rising: hi.mean_percent > lo.mean_percent,
+        r: root.x,
+        bracket: [root.lower, root.upper],
+        evaluations: root.evaluations,
+        point: ValidityPoint {
+            on_grid: false,
+            ..at
+        },
+    })
+}
+
+/// The slope windows below and above the first crossing `c` (`below`: r = 0.1 and D there).
+fn slopes(
+    c: &Crossing,
+    below: Option<(f64, f64)>,
+    rtol: f64,
+) -> Result<(Option<SlopeWindow>, Option<SlopeWindow>), ChainClaimError> {
+    let at = (c.r, c.point.mean_percent);
+    let top = point(c.r + RISE_WINDOW, false, false, rtol)?;
+    let above = SlopeWindow::new(at, (top.r, top.mean_percent));
+    let below = below.filter(|b| b.0 < c.r).map(|b| SlopeWindow::new(b, at));
+    Ok((below, Some(above)))
+}
+
+fn ratio(above: Option<SlopeWindow>, below: Option<SlopeWindow>) -> Option<f64> {
+    above.zip(below).map(|(a, b)| a.slope / b.slope)
+}
+
+/// r1 and the slope ratio at the tighter tolerance: the first grid bracket's ends evaluated
+/// again, refined, and the slope windows recomputed.
+fn tighter_headlines(
+    bracket: Option<(&ValidityPoint, &ValidityPoint)>,
+) -> Result<(Option<f64>, Option<f64>), ChainClaimError> {
+    let Some((lo, hi)) = bracket else {
+        return Ok((None, None));
+    };
+    let rtol = tighter_rtol();
+    let (a, (b, base)) = rayon::join(
+        || point(lo.r, true, false, rtol),
+        || {
+            rayon::join(
+                || point(hi.r, true, false, rtol),
+                || point(BELOW_FROM, true, false, rtol),
+            )
+        },
+    );
+    let (a, b, base) = (a?, b?, base?);
+    if (a.mean_percent - THRESHOLD_PERCENT) * (b.mean_percent - THRESHOLD_PERCENT) > 0.0 {
+        return Ok((None, None));
+    }
+    let c = refine(&a, &b, rtol)?;
+    let (below, above) = slopes(&c, Some((base.r, base.mean_percent)), rtol)?;
+    Ok((Some(c.r), ratio(above, below)))
+}

@@ -121,13 +121,27 @@ fn validity_crossings_are_bracketed_and_refined() {
 #[test]
 fn quick_and_full_validity_agree_on_every_verdict_number() {
     let (quick, full) = (quick_sweep(), full_sweep());
-    assert_eq!(full.curve.len(), 27);
+    assert_eq!(full.curve.len(), 66);
+    eprintln!(
+        "full curve: brackets {:?}, first curve crossing {:?}",
+        full.curve_brackets,
+        full.first_curve_crossing
+            .as_ref()
+            .map(|c| (c.r, c.point.mean_percent))
+    );
+    // The finer curve sees every crossing of the grid (and possibly more, never fewer).
+    assert!(full.curve_brackets.len() >= full.crossings.len());
+    let first = full.first_curve_crossing.as_ref().unwrap();
+    assert!(first.r <= full.r1.unwrap());
+    assert!((first.point.mean_percent - 1.0).abs() < 1e-3);
+    assert!(quick.curve_brackets.is_empty() && quick.first_curve_crossing.is_none());
     let grid: Vec<_> = full.curve.iter().filter(|p| p.on_grid).cloned().collect();
     assert_eq!(grid, quick.curve);
     assert_eq!(quick.r1, full.r1);
     assert_eq!(quick.crossings, full.crossings);
     assert_eq!(quick.slope_ratio, full.slope_ratio);
     assert_eq!(quick.stability, full.stability);
+    assert_eq!(quick.other_measures, full.other_measures);
 }
 
 #[test]

@@ -24,14 +24,14 @@
 //!
 //! Large granules are numbered by their large index `k = 1..N`, as in the paper.
 
-mod arrival;
-mod decomposition;
-mod effective;
-mod energy;
-mod numerics;
-mod residence;
-mod tapered;
-mod validity;
+pub mod arrival;
+pub mod decomposition;
+pub mod effective;
+pub mod energy;
+pub mod numerics;
+pub mod residence;
+pub mod tapered;
+pub mod validity;
 
 pub use arrival::{arrival_linear, ArrivalFit};
 pub use decomposition::{

@@ -39,7 +39,7 @@ pub fn line_fit(x: &[f64], y: &[f64]) -> Result<LineFit, ChainClaimError> {
     let (mx, my) = (x.iter().sum::<f64>() / n, y.iter().sum::<f64>() / n);
     let sxx: f64 = x.iter().map(|xi| (xi - mx).powi(2)).sum();
     let sxy: f64 = x.iter().zip(y).map(|(xi, yi)| (xi - mx) * (yi - my)).sum();
-    if !(sxx > 0.0) {
+    if sxx.is_nan() || sxx <= 0.0 {
         return Err(fail("all x equal, allowed: at least two distinct x".into()));
     }
     let slope = sxy / sxx;

@@ -18,6 +18,9 @@ pub const THRESHOLD_PERCENT: f64 = 1.0;
 pub const GRID_STEP: f64 = 0.05;
 /// Number of grid points: r = 0.05, 0.10, ..., 0.70.
 pub const GRID_POINTS: usize = 14;
+/// Spacing of the full-mode curve: r = 0.05, 0.06, ..., 0.70 (the grid is every fifth point).
+/// Fine enough to see the bump of D above 1% near r = 0.36-0.37 that the grid steps over.
+pub const CURVE_STEP: f64 = 0.01;
 /// The accuracy in r the claim asks of every crossing (issue 5: "refined by Brent's method on
 /// r to 0.002"); every reported bracket is at most this wide.
 pub const R_TOLERANCE: f64 = 0.002;
@@ -104,7 +107,7 @@ impl SlopeWindow {
 /// The Fig. 9 sweep and its crossings of 1%.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ValiditySweep {
-    /// Quick mode: the curve has the grid points only.
+    /// Quick mode: the curve has the grid points only (full: spacing [`CURVE_STEP`]).
     pub quick: bool,
     /// Integrator tolerance.
     pub rtol: f64,
@@ -130,6 +133,12 @@ pub struct ValiditySweep {
     pub slope_ratio: Option<f64>,
     /// Where the other measures first cross 1% (grid, linear interpolation; not refined).
     pub other_measures: OtherMeasures,
+    /// Full mode: every pair of consecutive curve points (spacing [`CURVE_STEP`]) between
+    /// which the mean crosses 1%; empty in quick mode. No verdict uses it.
+    pub curve_brackets: Vec<[f64; 2]>,
+    /// Full mode: the first of `curve_brackets` refined like the grid's crossings (a crossing
+    /// the grid may step over); `None` in quick mode. No verdict uses it.
+    pub first_curve_crossing: Option<Crossing>,
     /// `r1` and `slope_ratio` at the tighter tolerance (the first grid bracket refined again).
     pub stability: Vec<Stability>,
 }
@@ -143,44 +152,58 @@ pub struct ValiditySweep {
 /// crosses 1% is refined by Brent's method to [`BRENT_XTOL`] (the claim asks for
 /// [`R_TOLERANCE`]); r1 is the first. The slopes are
 /// mean slopes over [r1, r1 + 0.15] and [0.1, r1], computed from D at the window ends.
-/// `quick` only leaves out the curve's midpoints; the grid, the refinement and the slopes are
-/// the same in both modes.
+/// `quick` only leaves out the full curve's points between grid points (spacing
+/// [`CURVE_STEP`], and the refinement of its first crossing, which the grid may step over);
+/// the grid, the refinement of its crossings, r1 and the slopes are the same in both modes.
 ///
 /// # Errors
 /// A [`ChainClaimError`] if a scene or run fails.
 pub fn validity_limit(quick: bool) -> Result<ValiditySweep, ChainClaimError> {
-    let grid: Vec<f64> = (1..=GRID_POINTS).map(|i| (5 * i) as f64 / 100.0).collect();
-    let mut radii: Vec<(f64, bool)> = grid.iter().map(|&r| (r, true)).collect();
-    if !quick {
-        radii.extend((1..GRID_POINTS).map(|i| ((2 * i + 1) as f64 * 25.0 / 1000.0, false)));
-        radii.sort_by(|a, b| a.0.total_cmp(&b.0));
-    }
+    let radii: Vec<(f64, bool)> = if quick {
+        (1..=GRID_POINTS)
+            .map(|i| ((5 * i) as f64 / 100.0, true))
+            .collect()
+    } else {
+        (5..=5 * GRID_POINTS)
+            .map(|i| (i as f64 / 100.0, i % 5 == 0))
+            .collect()
+    };
     let curve = radii
         .par_iter()
         .map(|&(r, on_grid)| point(r, on_grid, true, RTOL))
         .collect::<Result<Vec<_>, _>>()?;
     let on_grid: Vec<&ValidityPoint> = curve.iter().filter(|p| p.on_grid).collect();
-    let brackets: Vec<(&ValidityPoint, &ValidityPoint)> = on_grid
-        .windows(2)
-        .map(|w| (w[0], w[1]))
-        .filter(|(a, b)| {
-            (a.mean_percent - THRESHOLD_PERCENT) * (b.mean_percent - THRESHOLD_PERCENT) <= 0.0
-        })
-        .collect();
+    let brackets = sign_changes(&on_grid);
+    let all: Vec<&ValidityPoint> = curve.iter().collect();
+    let curve_brackets = if quick {
+        Vec::new()
+    } else {
+        sign_changes(&all)
+    };
     let below = on_grid
         .iter()
         .find(|p| p.r == BELOW_FROM)
         .map(|p| (p.r, p.mean_percent));
-    let (crossings, tighter) = rayon::join(
+    let ((crossings, first_on_curve), tighter) = rayon::join(
         || {
-            brackets
-                .par_iter()
-                .map(|(a, b)| refine(a, b, RTOL))
-                .collect::<Result<Vec<_>, _>>()
+            rayon::join(
+                || {
+                    brackets
+                        .par_iter()
+                        .map(|(a, b)| refine(a, b, RTOL))
+                        .collect::<Result<Vec<_>, _>>()
+                },
+                || {
+                    curve_brackets
+                        .first()
+                        .map(|(a, b)| refine(a, b, RTOL))
+                        .transpose()
+                },
+            )
         },
         || tighter_headlines(brackets.first().copied()),
     );
-    let crossings = crossings?;
+    let (crossings, first_curve_crossing) = (crossings?, first_on_curve?);
     let (tight_r1, tight_ratio) = tighter?;
     let (slope_below, slope_above) = match crossings.first() {
         Some(c) => slopes(c, below, RTOL)?,
@@ -196,6 +219,8 @@ pub fn validity_limit(quick: bool) -> Result<ValiditySweep, ChainClaimError> {
         r_tolerance: R_TOLERANCE,
         brent_xtol: BRENT_XTOL,
         other_measures: OtherMeasures::of(&on_grid),
+        curve_brackets: curve_brackets.iter().map(|(a, b)| [a.r, b.r]).collect(),
+        first_curve_crossing,
         curve,
         crossings,
         r1,
@@ -207,6 +232,17 @@ pub fn validity_limit(quick: bool) -> Result<ValiditySweep, ChainClaimError> {
             Stability::new("slope_ratio", slope_ratio, tight_ratio),
         ],
     })
+}
+
+/// Consecutive pairs of `points` between which the mean crosses the threshold.
+fn sign_changes<'a>(points: &[&'a ValidityPoint]) -> Vec<(&'a ValidityPoint, &'a ValidityPoint)> {
+    points
+        .windows(2)
+        .map(|w| (w[0], w[1]))
+        .filter(|(a, b)| {
+            (a.mean_percent - THRESHOLD_PERCENT) * (b.mean_percent - THRESHOLD_PERCENT) <= 0.0
+        })
+        .collect()
 }
 
 /// The first 1% crossing of the other measures of the curve, by linear interpolation between

@@ -299,14 +299,18 @@ fn small_energy_maximum_bounds_the_trajectory_samples() {
 fn effective_chain_comparison_is_consistent() {
     let c = effective_chain().unwrap();
     eprintln!(
-        "effective chain: max |dv|/vmax {:.5} (k = {}, t = {:.2}), max peak diff {:.3}%, max \
-         peak time diff {:.4}",
+        "effective chain: max |dv|/vmax {:.5} (k = {}, t = {:.2}; momentum-matched {:.5}), max \
+         peak diff {:.3}%, max peak time diff {:.4}, stability {:?}",
         c.max_difference,
         c.max_difference_k,
         c.max_difference_t,
+        c.max_difference_momentum_matched,
         c.max_peak_difference_percent,
-        c.max_peak_time_difference
+        c.max_peak_time_difference,
+        c.stability
     );
+    assert!(c.max_difference_momentum_matched > 0.0);
+    assert!((c.k_from..=c.k_to).contains(&c.max_difference_k));
     assert_eq!(c.granules.len(), 17);
     assert!(0.0 < c.max_difference && c.max_difference < 1.0);
     let per_k = c

@@ -3,7 +3,7 @@
 
 use super::{checked, large_column, scene_with, tighter_rtol, ChainClaimError, Stability, RTOL};
 use crate::observe::TrajectoryRow;
-use crate::scene::{Outcome, Scene, UntilName};
+use crate::scene::{Outcome, Scene, StartName, UntilName};
 use serde::Serialize;
 
 /// The embedded scene (decorated, N = 50, r = 0.3; `effective = true` for the effective chain).
@@ -74,6 +74,8 @@ pub struct EffectiveChainComparison {
     pub max_difference_k: usize,
     /// Where it is reached: time.
     pub max_difference_t: f64,
+    /// The same measure with the momentum-matched start (v = 1/mu_1) of the effective chain.
+    pub max_difference_momentum_matched: f64,
     /// Largest |peak_difference_percent| over the compared granules.
     pub max_peak_difference_percent: f64,
     /// Largest |peak_time_difference| over the compared granules.
@@ -92,7 +94,8 @@ pub struct EffectiveChainComparison {
 /// Scene `figure4` (decorated, N = 50, r = 0.3) and its effective chain (paper start), large
 /// granules 8 to 24: max over t in [0, t_end] on a grid of spacing 0.01 of
 /// |v_exact - v_eff| / v_max, with v_max the largest exact velocity of those granules on the
-/// grid; plus their peak-velocity and peak-time differences.
+/// grid; plus their peak-velocity and peak-time differences, and the same measure with the
+/// momentum-matched start beside it.
 ///
 /// # Errors
 /// A [`ChainClaimError`] if a scene or run fails.
@@ -113,43 +116,23 @@ fn measure(rtol: f64) -> Result<EffectiveChainComparison, ChainClaimError> {
     })?;
     let exact = checked(&exact_scene, exact_scene.run()?)?;
     let t_end = exact.run.state.t;
-    let eff_scene = scene_with(EFFECTIVE_SCENE, rtol, |f| {
-        f.chain.effective = Some(true);
-        f.observe.sample_dt = Some(GRID_DT);
-        f.observe.until = Some(UntilName::Time);
-        f.observe.t_end = Some(t_end);
-    })?;
-    let eff = checked(&eff_scene, eff_scene.run()?)?;
-    let rows = |o: &Outcome| {
-        o.trajectory
-            .as_ref()
-            .map(|t| t.rows().to_vec())
-            .unwrap_or_default()
-    };
-    let (exact_rows, eff_rows) = (rows(&exact), rows(&eff));
-    let count = exact_rows.len().min(eff_rows.len());
+    let (paper, matched) = rayon::join(
+        || effective_run(rtol, t_end, StartName::Paper),
+        || effective_run(rtol, t_end, StartName::MomentumMatched),
+    );
+    let ((eff_scene, eff), (_, matched)) = (paper?, matched?);
+    let (exact_rows, eff_rows, matched_rows) = (rows(&exact), rows(&eff), rows(&matched));
+    let count = exact_rows.len().min(eff_rows.len()).min(matched_rows.len());
     let exact_index: Vec<usize> = exact_scene.chain.large_indices()[K_FROM - 1..K_TO].to_vec();
     let ks: Vec<usize> = (K_FROM..=K_TO).collect();
-    let v = |rows: &[TrajectoryRow], index: usize| -> Vec<f64> {
-        rows[..count].iter().map(|row| row.v[index]).collect()
-    };
-    let exact_v: Vec<Vec<f64>> = exact_index.iter().map(|&i| v(&exact_rows, i)).collect();
-    let eff_v: Vec<Vec<f64>> = ks.iter().map(|&k| v(&eff_rows, k - 1)).collect();
+    let eff_index: Vec<usize> = ks.iter().map(|k| k - 1).collect();
+    let exact_v = velocities(&exact_rows[..count], &exact_index);
+    let eff_v = velocities(&eff_rows[..count], &eff_index);
     let t: Vec<f64> = exact_rows[..count].iter().map(|row| row.t).collect();
     let v_max = exact_v.iter().flatten().copied().fold(0.0, f64::max);
-    let mut worst = (0.0f64, K_FROM, 0.0f64);
-    let mut per_k_max = Vec::with_capacity(ks.len());
-    for (j, &k) in ks.iter().enumerate() {
-        let mut best = 0.0f64;
-        for (i, (a, b)) in exact_v[j].iter().zip(&eff_v[j]).enumerate() {
-            let d = (a - b).abs() / v_max;
-            best = best.max(d);
-            if d > worst.0 {
-                worst = (d, k, t[i]);
-            }
-        }
-        per_k_max.push(best);
-    }
+    let (worst, per_k_max) = largest_difference(&exact_v, &eff_v, &t, v_max);
+    let matched_v = velocities(&matched_rows[..count], &eff_index);
+    let (worst_matched, _) = largest_difference(&exact_v, &matched_v, &t, v_max);
     let granules = compare_peaks(&exact_scene, &exact, &eff_scene, &eff, &per_k_max)?;
     let pick = |curves: &[Vec<f64>]| -> Vec<Vec<f64>> {
         curves
@@ -166,8 +149,9 @@ fn measure(rtol: f64) -> Result<EffectiveChainComparison, ChainClaimError> {
         t_end,
         v_max,
         max_difference: worst.0,
-        max_difference_k: worst.1,
+        max_difference_k: K_FROM + worst.1,
         max_difference_t: worst.2,
+        max_difference_momentum_matched: worst_matched.0,
         max_peak_difference_percent: granules
             .iter()
             .map(|g| g.peak_difference_percent.abs())
@@ -185,6 +169,66 @@ fn measure(rtol: f64) -> Result<EffectiveChainComparison, ChainClaimError> {
         },
         stability: Vec::new(),
     })
+}
+
+/// The effective chain of the scene (start `start`), run to `t_end` on the grid.
+fn effective_run(
+    rtol: f64,
+    t_end: f64,
+    start: StartName,
+) -> Result<(Scene, Outcome), ChainClaimError> {
+    let scene = scene_with(EFFECTIVE_SCENE, rtol, |f| {
+        f.chain.effective = Some(true);
+        f.chain.effective_start = Some(start);
+        f.observe.sample_dt = Some(GRID_DT);
+        f.observe.until = Some(UntilName::Time);
+        f.observe.t_end = Some(t_end);
+    })?;
+    let outcome = checked(&scene, scene.run()?)?;
+    Ok((scene, outcome))
+}
+
+/// The trajectory rows of a run on the grid.
+fn rows(o: &Outcome) -> Vec<TrajectoryRow> {
+    o.trajectory
+        .as_ref()
+        .map(|t| t.rows().to_vec())
+        .unwrap_or_default()
+}
+
+/// Velocities of the granules `indices` (chain order, from 0) on `rows`, one vector each.
+fn velocities(rows: &[TrajectoryRow], indices: &[usize]) -> Vec<Vec<f64>> {
+    indices
+        .iter()
+        .map(|&i| rows.iter().map(|row| row.v[i]).collect())
+        .collect()
+}
+
+/// max over granules j and grid times of |a - b| / v_max, as (value, j, t), and per granule.
+fn largest_difference(
+    a: &[Vec<f64>],
+    b: &[Vec<f64>],
+    t: &[f64],
+    v_max: f64,
+) -> ((f64, usize, f64), Vec<f64>) {
+    let mut worst = (0.0f64, 0, 0.0f64);
+    let per_granule = a
+        .iter()
+        .zip(b)
+        .enumerate()
+        .map(|(j, (a, b))| {
+            let mut best = 0.0f64;
+            for (i, (x, y)) in a.iter().zip(b).enumerate() {
+                let d = (x - y).abs() / v_max;
+                best = best.max(d);
+                if d > worst.0 {
+                    worst = (d, j, t[i]);
+                }
+            }
+            best
+        })
+        .collect();
+    (worst, per_granule)
 }
 
 /// Peak velocities and times of the compared granules, exact against effective.

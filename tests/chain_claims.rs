@@ -358,6 +358,22 @@ fn decomposition_agrees_with_the_other_measurements() {
         );
         assert!(d.amplitude.monodisperse_baseline_percent > 0.0);
     }
+    // As r -> 0 the effective chain tends to the monodisperse chain, and so does the BCA's own
+    // error (r = 0.1: m = 0.001).
+    for q in [&rows[0].amplitude, &rows[0].residence] {
+        assert!(
+            relative(q.bca_own_percent, q.monodisperse_baseline_percent) < 0.01,
+            "{q:?}"
+        );
+        assert!(q.effective_theory_percent < 0.05);
+    }
+    // The effective theory's error grows with r along Fig. 8's runs.
+    assert!(
+        rows[..4]
+            .windows(2)
+            .all(|w| w[0].amplitude.effective_theory_percent
+                < w[1].amplitude.effective_theory_percent)
+    );
     // The same runs as the validity sweep's grid points: the same numbers, bit for bit.
     let sweep = quick_sweep();
     for (i, r) in [0.1, 0.2, 0.3, 0.4].into_iter().enumerate() {

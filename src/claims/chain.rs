@@ -226,6 +226,20 @@ pub(crate) fn large_residence(
     )
 }
 
+/// An error unless the scene's chain has at least `min` large granules (the measurements index
+/// fixed ranges of k).
+pub(crate) fn require_large(scene: &Scene, min: usize) -> Result<usize, ChainClaimError> {
+    let n = large_count(scene);
+    if n >= min {
+        Ok(n)
+    } else {
+        Err(ChainClaimError::Numerics {
+            what: "large granules",
+            reason: format!("scene {} has N = {n}, allowed: N >= {min}", scene.name),
+        })
+    }
+}
+
 /// Number N of large granules of a scene's chain.
 pub(crate) fn large_count(scene: &Scene) -> usize {
     scene.chain.large_indices().len()

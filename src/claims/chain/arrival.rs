@@ -3,7 +3,7 @@
 
 use super::numerics::{line_fit, LineFit};
 use super::{
-    large_column, large_count, run, scene_with, tighter_rtol, ChainClaimError, Stability, RTOL,
+    large_column, require_large, run, scene_with, tighter_rtol, ChainClaimError, Stability, RTOL,
 };
 use crate::bca;
 use crate::effective::{self, EffectiveChain, EffectiveStart};
@@ -95,7 +95,7 @@ fn measure(r: f64, rtol: f64) -> Result<ArrivalFit, ChainClaimError> {
     let name = scene_name(r);
     let scene = scene_with(&name, rtol, |_| {})?;
     let outcome = run(&scene)?;
-    let n = large_count(&scene);
+    let n = require_large(&scene, FIT_TO + 1)?;
     let arrival_exact = large_column(&scene, &outcome, "arrival_time", |g| g.arrival_time, 2..=n)?;
     let eff = EffectiveChain::of(&scene.chain, EffectiveStart::Paper)?;
     let prediction = bca::predict(&eff)?;

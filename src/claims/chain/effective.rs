@@ -1,7 +1,10 @@
 //! `effective-chain` (Fig. 6, label `figure4`): the large granules of the decorated chain
 //! against the effective undecorated chain, k = 8..24.
 
-use super::{checked, large_column, scene_with, tighter_rtol, ChainClaimError, Stability, RTOL};
+use super::{
+    checked, large_column, require_large, scene_with, tighter_rtol, ChainClaimError, Stability,
+    RTOL,
+};
 use crate::observe::TrajectoryRow;
 use crate::scene::{Outcome, Scene, StartName, UntilName};
 use serde::Serialize;
@@ -114,6 +117,7 @@ fn measure(rtol: f64) -> Result<EffectiveChainComparison, ChainClaimError> {
     let exact_scene = scene_with(EFFECTIVE_SCENE, rtol, |f| {
         f.observe.sample_dt = Some(GRID_DT)
     })?;
+    require_large(&exact_scene, K_TO)?;
     let exact = checked(&exact_scene, exact_scene.run()?)?;
     let t_end = exact.run.state.t;
     let (paper, matched) = rayon::join(

@@ -2,7 +2,10 @@
 //! decorated chain, exact against the BCA.
 
 use super::numerics::{line_fit, LineFit};
-use super::{large_peaks, mean, run, scene_with, tighter_rtol, ChainClaimError, Stability, RTOL};
+use super::{
+    large_peaks, mean, require_large, run, scene_with, tighter_rtol, ChainClaimError, Stability,
+    RTOL,
+};
 use crate::bca;
 use crate::effective::{EffectiveChain, EffectiveStart};
 use rayon::prelude::*;
@@ -94,6 +97,7 @@ pub fn tapered_amplitude() -> Result<Vec<TaperedAmplitude>, ChainClaimError> {
 fn measure(taper: f64, rtol: f64) -> Result<TaperedAmplitude, ChainClaimError> {
     let name = format!("figure7-S{taper}");
     let scene = scene_with(&name, rtol, |_| {})?;
+    require_large(&scene, FIT_FROM + 2)?;
     let outcome = run(&scene)?;
     let peak_exact = large_peaks(&scene, &outcome)?;
     let peak_bca =

@@ -183,7 +183,9 @@ fn results_are_identical_with_one_and_two_threads() {
         pool.install(|| {
             let r = tapered_residence().unwrap();
             let a = tapered_amplitude().unwrap();
-            serde_json::to_string(&(r, a)).unwrap()
+            let e = small_energy().unwrap();
+            let c = effective_chain().unwrap();
+            serde_json::to_string(&(r, a, e, c)).unwrap()
         })
     };
     assert_eq!(with_threads(1), with_threads(2));

@@ -11,6 +11,8 @@ pub struct LineFit {
     pub intercept: f64,
     /// The largest absolute residual `|y_i - (slope x_i + intercept)|`.
     pub max_residual: f64,
+    /// Number of points fitted.
+    pub points: usize,
 }
 
 /// The least-squares line through `(x_i, y_i)`; `None` for fewer than two points, different
@@ -38,6 +40,7 @@ pub fn line_fit(x: &[f64], y: &[f64]) -> Option<LineFit> {
         slope,
         intercept,
         max_residual,
+        points: x.len(),
     })
 }
 

@@ -2,28 +2,18 @@
 //! `verification/claims.toml` (or, for a measured discrepancy, the verdict pinned in
 //! `tests/data/claims-measured.toml`), quick and full agree, the numbers do not depend on the
 //! number of rayon threads, and `verification/errata.md` is generated from the outcomes.
-//!
-//! The six long-chain claims (measured by `claims::chain`, feature `chain-claims`) are run only
-//! when that feature is on.
 
 use decochain::claims::{self, Claim, ClaimReport, Mode};
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::sync::OnceLock;
-use std::time::{Duration, Instant};
 
 /// Relative tolerance of the pinned headline numbers: the runs are deterministic, so the pins
 /// move only when the code does; 1e-9 leaves room for a different libm.
 const PIN_RTOL: f64 = 1e-9;
 
-/// Claims whose full run takes longer are not required to give the same verdict in quick mode.
-const QUICK_BUDGET: Duration = Duration::from_secs(10);
-
 fn ours() -> Vec<Claim> {
     claims::registry()
-        .into_iter()
-        .filter(|c| cfg!(feature = "chain-claims") || !claims::CHAIN_CLAIM_IDS.contains(&c.id))
-        .collect()
 }
 
 fn run_with(threads: usize, mode: Mode) -> Vec<ClaimReport> {
@@ -114,8 +104,10 @@ fn headline_numbers_are_pinned() {
             .unwrap_or_else(|| panic!("{} not in the registry", p.id));
         assert_eq!(r.verdict, p.verdict, "{}", p.id);
         let m = r.measured.expect("measured");
+        // A claim without its quantity (no departure, say) measures NaN, pinned as nan.
+        let both_nan = m.is_nan() && p.measured.is_nan();
         assert!(
-            (m - p.measured).abs() <= PIN_RTOL * p.measured.abs(),
+            both_nan || (m - p.measured).abs() <= PIN_RTOL * p.measured.abs(),
             "{}: measured {m}, pinned {}",
             p.id,
             p.measured
@@ -148,26 +140,18 @@ fn numeric_claims_record_rtol_and_stability() {
     }
 }
 
+/// Stronger than the issue asks ("every claim whose full run takes under 10 s"): every claim,
+/// however long its full run, gives the same verdict and the same measured number in both modes.
 #[test]
-fn quick_and_full_give_the_same_verdicts_for_claims_under_ten_seconds() {
-    let mut compared = 0;
-    for c in ours() {
-        let start = Instant::now();
-        let full = (c.check)(&Mode::Full);
-        if start.elapsed() > QUICK_BUDGET {
-            continue;
-        }
-        let quick = (c.check)(&Mode::Quick);
-        match (full, quick) {
-            (Ok(f), Ok(q)) => {
-                assert_eq!(f.verdict, q.verdict, "{}", c.id);
-                assert_eq!(f.measured.to_bits(), q.measured.to_bits(), "{}", c.id);
-            }
-            (f, q) => panic!("{}: {:?} / {:?}", c.id, f.err(), q.err()),
-        }
-        compared += 1;
+fn quick_and_full_give_the_same_verdicts_for_every_claim() {
+    let quick = run_with(2, Mode::Quick);
+    assert_eq!(quick.len(), full().len());
+    for (q, f) in quick.iter().zip(full()) {
+        assert_eq!(q.id, f.id);
+        assert_eq!(q.verdict, f.verdict, "{}", q.id);
+        let bits = |x: Option<f64>| x.map(f64::to_bits);
+        assert_eq!(bits(q.measured), bits(f.measured), "{}", q.id);
     }
-    assert!(compared >= 18, "only {compared} claims compared");
 }
 
 #[test]

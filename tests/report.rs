@@ -31,16 +31,22 @@ fn without_volatile(md: &str) -> String {
         .join("\n")
 }
 
-#[test]
-fn report_names_every_paper_figure_and_writes_each_drawn_one_with_its_data() {
-    let dir = tempfile::tempdir().unwrap();
-    let md = report_into(dir.path());
+/// Two full `report --quick` runs (each runs every claim), shared by the checks below: the
+/// second into a folder that already holds a `performance.md` the report does not own.
+fn checked_runs() -> (tempfile::TempDir, String, tempfile::TempDir, String) {
+    let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    fs::write(b.path().join("performance.md"), "bench output\n").unwrap();
+    let (ma, mb) = (report_into(a.path()), report_into(b.path()));
+    (a, ma, b, mb)
+}
+
+fn names_every_paper_figure_and_writes_each_drawn_one_with_its_data(dir: &Path, md: &str) {
     for (label, printed, _) in PAPER_FIGURES {
         assert!(
             md.contains(&format!("## {printed} ({label})")),
             "section for {printed} ({label})"
         );
-        let svg = dir.path().join("figures").join(format!("{label}.svg"));
+        let svg = dir.join("figures").join(format!("{label}.svg"));
         if md.contains(&format!("(figures/{label}.svg)")) {
             let text = fs::read_to_string(&svg).expect("a linked figure exists");
             assert!(text.starts_with("<svg"), "{label}");
@@ -56,6 +62,7 @@ fn report_names_every_paper_figure_and_writes_each_drawn_one_with_its_data() {
     for drawn in [
         "figure0",
         "figure1",
+        "figure2",
         "figure3",
         "figure4",
         "schematic1",
@@ -63,14 +70,11 @@ fn report_names_every_paper_figure_and_writes_each_drawn_one_with_its_data() {
         "schematic3",
     ] {
         assert!(
-            dir.path()
-                .join("figures")
-                .join(format!("{drawn}.svg"))
-                .exists(),
+            dir.join("figures").join(format!("{drawn}.svg")).exists(),
             "{drawn}"
         );
     }
-    let leftovers: Vec<_> = fs::read_dir(dir.path())
+    let leftovers: Vec<_> = fs::read_dir(dir)
         .unwrap()
         .filter_map(|e| e.ok())
         .map(|e| e.file_name().to_string_lossy().into_owned())
@@ -82,30 +86,51 @@ fn report_names_every_paper_figure_and_writes_each_drawn_one_with_its_data() {
     );
 }
 
-#[test]
-fn report_is_byte_identical_between_runs_but_for_volatile_lines() {
-    let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
-    let (ma, mb) = (report_into(a.path()), report_into(b.path()));
-    assert_eq!(without_volatile(&ma), without_volatile(&mb));
-    for f in fs::read_dir(a.path().join("figures")).unwrap() {
+fn lists_every_claim_with_a_verdict(md: &str) {
+    for claim in decochain::claims::registry() {
+        let row = md
+            .lines()
+            .find(|l| l.starts_with(&format!("| `{}` |", claim.id)))
+            .unwrap_or_else(|| panic!("claims table row for {}", claim.id));
+        assert!(
+            ["**holds**", "**approximate**", "**erratum**", "**fails**"]
+                .iter()
+                .any(|v| row.contains(v)),
+            "{}: {row}",
+            claim.id
+        );
+    }
+    assert!(md.contains("## Errata"));
+}
+
+fn byte_identical_but_for_volatile_lines(a: &Path, ma: &str, b: &Path, mb: &str) {
+    assert_eq!(without_volatile(ma), without_volatile(mb).replace(
+        "Wall-time measurements: [performance.md](performance.md).",
+        "Wall-time measurements (`decochain bench`, [performance.md](performance.md)): not generated yet.",
+    ));
+    for f in fs::read_dir(a.join("figures")).unwrap() {
         let name = f.unwrap().file_name();
-        let fa = fs::read(a.path().join("figures").join(&name)).unwrap();
-        let fb = fs::read(b.path().join("figures").join(&name)).unwrap();
+        let fa = fs::read(a.join("figures").join(&name)).unwrap();
+        let fb = fs::read(b.join("figures").join(&name)).unwrap();
         assert!(fa == fb, "{name:?} differs between runs");
     }
 }
 
-#[test]
-fn report_keeps_files_it_does_not_own() {
-    let dir = tempfile::tempdir().unwrap();
-    fs::write(dir.path().join("performance.md"), "bench output\n").unwrap();
-    let md = report_into(dir.path());
+fn keeps_files_it_does_not_own(dir: &Path, md: &str) {
     assert_eq!(
-        fs::read_to_string(dir.path().join("performance.md")).unwrap(),
+        fs::read_to_string(dir.join("performance.md")).unwrap(),
         "bench output\n"
     );
-    assert!(md.contains("[performance.md](performance.md)"));
-    assert!(!md.contains("performance.md)): not generated yet"));
+    assert!(md.contains("Wall-time measurements: [performance.md](performance.md)."));
+}
+
+#[test]
+fn report_is_complete_reproducible_and_leaves_other_files_alone() {
+    let (a, ma, b, mb) = checked_runs();
+    names_every_paper_figure_and_writes_each_drawn_one_with_its_data(a.path(), &ma);
+    lists_every_claim_with_a_verdict(&ma);
+    byte_identical_but_for_volatile_lines(a.path(), &ma, b.path(), &mb);
+    keeps_files_it_does_not_own(b.path(), &mb);
 }
 
 #[test]

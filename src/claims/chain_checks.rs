@@ -1,33 +1,16 @@
 //! The checks of the six long-chain claims of Sec. V: verdicts on the measurements of
 //! [`super::chain`] (part B of issue 5).
 //!
-//! # The interface the measurements provide
-//! Each function returns `Result<_, E>` with `ClaimError: From<E>` (or `E = ClaimError`), and
-//! each struct derives `serde::Serialize` (it becomes the claim's `details.data`, so the error
-//! decomposition and the momentum-matched start are reported by including them in it). Every
-//! struct carries the integrator `rtol` and the verdict-deciding number re-measured at
-//! rtol / 10 (`*_rerun`, for the stability figure). Fields read here:
-//! - `validity_limit(quick: bool) -> ValiditySweep { rtol: f64, r1: Option<f64>,
-//!   r1_rerun: Option<f64>, sharp_rise_ratio: f64, .. }` (r1 the first 1% crossing refined by
-//!   Brent to 0.002; the ratio of the mean slopes over [r1, r1 + 0.15] and [0.1, r1]);
-//! - `arrival_linear() -> Vec<ArrivalFit { r: f64, slope: f64, slope_rerun: f64,
-//!   max_residual: f64, tk_printed: f64, tk_specialized: f64, rtol: f64, .. }>`;
-//! - `tapered_amplitude() -> Vec<TaperedAmplitude { taper: f64, slope_exact: f64,
-//!   slope_exact_rerun: f64, slope_bca: f64, log_slope_exact: f64, log_slope_bca: f64,
-//!   rtol: f64, .. }>` (dv/dk and d ln v/dk by least squares over 10 <= k <= N-1);
-//! - `tapered_residence() -> TaperedResidence { rtol: f64, departure_k: Option<usize>,
-//!   size_ratio_at_departure: Option<f64>, size_ratio_at_departure_rerun: Option<f64>, .. }`;
-//! - `small_energy() -> SmallEnergy { rtol: f64, max_kinetic_fraction: f64,
-//!   max_kinetic_fraction_rerun: f64, max_with_potential_fraction: f64, .. }`;
-//! - `effective_chain() -> EffectiveChainComparison { rtol: f64, max_velocity_deviation: f64,
-//!   max_velocity_deviation_rerun: f64, max_peak_velocity_difference: f64,
-//!   max_peak_time_difference: f64, .. }`.
+//! Each measurement carries its integrator `rtol` and, in `stability`, its headline numbers
+//! re-measured at rtol / 10 ([`chain::Stability`]); the stability figure of a verdict is
+//! computed from the number the verdict uses.
 
 use super::measure::worst;
 use super::{chain, Check, ClaimError, Details, Mode, Outcome};
 use crate::prec::{
     self, word_bound, Rule, Verdict, PAPER_SIZE_RATIO, SHARP_RISE_FACTOR, SIZE_RATIO_MARGIN,
 };
+use chain::Stability;
 use serde::Serialize;
 
 /// The checks, in the order of `chain_data::claims`.
@@ -53,7 +36,13 @@ fn outcome(
     text: String,
     data: &impl Serialize,
 ) -> Outcome {
-    let stability = prec::stability(rtol, error, rerun, &rule.thresholds(tolerance));
+    // A quantity absent at both tolerances (no departure, say: NaN twice) did not move.
+    let (moved_from, moved_to) = if error.is_nan() && rerun.is_nan() {
+        (0.0, 0.0)
+    } else {
+        (error, rerun)
+    };
+    let stability = prec::stability(rtol, moved_from, moved_to, &rule.thresholds(tolerance));
     Outcome {
         measured,
         reference,
@@ -68,6 +57,15 @@ fn outcome(
             unstable: stability.unstable,
         },
     }
+}
+
+/// The headline `quantity` at the tighter tolerance (NaN when it was not recorded).
+fn tighter(stability: &[Stability], quantity: &str) -> f64 {
+    stability
+        .iter()
+        .find(|s| s.quantity == quantity)
+        .and_then(|s| s.headline_at_tighter_rtol)
+        .unwrap_or(f64::NAN)
 }
 
 fn words(word: &'static str) -> Result<(Rule, f64), ClaimError> {
@@ -86,11 +84,13 @@ fn validity_limit(mode: &Mode) -> Result<Outcome, ClaimError> {
     };
     let r1 = s.r1.unwrap_or(f64::NAN);
     let error = (r1 - PAPER_SIZE_RATIO).abs();
-    let rerun = (s.r1_rerun.unwrap_or(f64::NAN) - PAPER_SIZE_RATIO).abs();
-    let sharp = s.sharp_rise_ratio >= SHARP_RISE_FACTOR;
+    let rerun = (tighter(&s.stability, "r1") - PAPER_SIZE_RATIO).abs();
+    let ratio = s.slope_ratio.unwrap_or(f64::NAN);
+    let sharp = ratio >= SHARP_RISE_FACTOR;
+    let crossings: Vec<String> = s.crossings.iter().map(|c| format!("{:.4}", c.r)).collect();
     let text = format!(
-        "First 1% crossing r1 = {r1:.3} (paper: about 0.4); slope ratio above/below r1 {:.1} (sharp rise: >= {SHARP_RISE_FACTOR}).",
-        s.sharp_rise_ratio
+        "First 1% crossing r1 = {r1:.4} (paper: about 0.4); every crossing on the grid: {}; slope ratio above/below r1 {ratio:.2} (sharp rise: >= {SHARP_RISE_FACTOR}).",
+        crossings.join(", ")
     );
     let mut o = outcome(
         rule,
@@ -116,9 +116,12 @@ fn arrival_linear(_: &Mode) -> Result<Outcome, ClaimError> {
     let fits = chain::arrival_linear()?;
     let (rule, bound) = words("gratifying")?;
     let rel = |slope: f64, t: f64| (slope - t).abs() / t;
-    let error = worst(fits.iter().map(|f| rel(f.slope, f.tk_specialized)));
-    let rerun = worst(fits.iter().map(|f| rel(f.slope_rerun, f.tk_specialized)));
-    let printed = worst(fits.iter().map(|f| rel(f.slope, f.tk_printed)));
+    let error = worst(fits.iter().map(|f| rel(f.fit.slope, f.tk_specialized)));
+    let rerun = worst(
+        fits.iter()
+            .map(|f| rel(tighter(&f.stability, "slope"), f.tk_specialized)),
+    );
+    let printed = worst(fits.iter().map(|f| rel(f.fit.slope, f.tk_printed)));
     let rtol = fits.first().map(|f| f.rtol).unwrap_or(f64::NAN);
     let text = format!(
         "Exact arrival slope vs compress-time specialized: worst {:.2}% over r = {:?}; vs TK as printed {:.1}%.",
@@ -126,7 +129,9 @@ fn arrival_linear(_: &Mode) -> Result<Outcome, ClaimError> {
         fits.iter().map(|f| f.r).collect::<Vec<_>>(),
         100.0 * printed
     );
-    Ok(outcome(rule, bound, error, 0.0, error, rerun, rtol, text, &fits))
+    Ok(outcome(
+        rule, bound, error, 0.0, error, rerun, rtol, text, &fits,
+    ))
 }
 
 /// `tapered-amplitude` (Fig. 11, figure7): dv/dk of the BCA against the exact one, the worst
@@ -136,9 +141,18 @@ fn tapered_amplitude(_: &Mode) -> Result<Outcome, ClaimError> {
     let rows = chain::tapered_amplitude()?;
     let (rule, bound) = words("good")?;
     let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
-    let error = worst(rows.iter().map(|t| rel(t.slope_bca, t.slope_exact)));
-    let rerun = worst(rows.iter().map(|t| rel(t.slope_bca, t.slope_exact_rerun)));
-    let log = worst(rows.iter().map(|t| rel(t.log_slope_bca, t.log_slope_exact)));
+    let error = worst(
+        rows.iter()
+            .map(|t| rel(t.slope_bca.slope, t.slope_exact.slope)),
+    );
+    let rerun = worst(
+        rows.iter()
+            .map(|t| rel(t.slope_bca.slope, tighter(&t.stability, "slope_exact"))),
+    );
+    let log = worst(
+        rows.iter()
+            .map(|t| rel(t.log_slope_bca.slope, t.log_slope_exact.slope)),
+    );
     let rtol = rows.first().map(|t| t.rtol).unwrap_or(f64::NAN);
     let text = format!(
         "dv/dk, BCA vs exact: worst {:.1}% over S = {:?}; d ln v/dk: worst {:.1}%.",
@@ -146,7 +160,9 @@ fn tapered_amplitude(_: &Mode) -> Result<Outcome, ClaimError> {
         rows.iter().map(|t| t.taper).collect::<Vec<_>>(),
         100.0 * log
     );
-    Ok(outcome(rule, bound, error, 0.0, error, rerun, rtol, text, &rows))
+    Ok(outcome(
+        rule, bound, error, 0.0, error, rerun, rtol, text, &rows,
+    ))
 }
 
 /// `tapered-residence` (Fig. 12, figure8): the local size ratio r/R_k where the r = 0.4 run
@@ -156,12 +172,26 @@ fn tapered_residence(_: &Mode) -> Result<Outcome, ClaimError> {
     let rule = Rule::PaperNumber {
         margin: SIZE_RATIO_MARGIN,
     };
-    let ratio = t.size_ratio_at_departure.unwrap_or(f64::NAN);
+    let ratio = t.departure_size_ratio.unwrap_or(f64::NAN);
     let error = (ratio - PAPER_SIZE_RATIO).abs();
-    let rerun = (t.size_ratio_at_departure_rerun.unwrap_or(f64::NAN) - PAPER_SIZE_RATIO).abs();
+    let rerun = (tighter(&t.stability, "departure_size_ratio") - PAPER_SIZE_RATIO).abs();
+    let others: Vec<String> = t
+        .alternatives
+        .iter()
+        .map(|d| {
+            format!(
+                "{}: k = {:?}, r/R_k = {:?}",
+                d.reading,
+                d.k,
+                d.size_ratio.map(|x| (x * 1000.0).round() / 1000.0)
+            )
+        })
+        .collect();
     let text = format!(
-        "r = 0.4 departs at large index {:?}, where r/R_k = {ratio:.3} (paper: roughly 0.4).",
-        t.departure_k
+        "r = 0.4 departs at large index {:?}, where r/R_k = {ratio:.3} (paper: roughly 0.4); level: the r = 0.3 run's largest deviation {:.2}% + 1 pp. Other readings: {}.",
+        t.departure_k,
+        t.reference_max_deviation_percent,
+        others.join("; ")
     );
     Ok(outcome(
         rule,
@@ -184,7 +214,7 @@ fn small_energy(_: &Mode) -> Result<Outcome, ClaimError> {
     let text = format!(
         "Small granules' kinetic energy: at most {:.2}% of E0; with half of the adjacent contacts' potential {:.2}%.",
         100.0 * e.max_kinetic_fraction,
-        100.0 * e.max_with_potential_fraction
+        100.0 * e.max_with_contacts_fraction
     );
     Ok(outcome(
         rule,
@@ -192,7 +222,7 @@ fn small_energy(_: &Mode) -> Result<Outcome, ClaimError> {
         e.max_kinetic_fraction,
         0.0,
         e.max_kinetic_fraction,
-        e.max_kinetic_fraction_rerun,
+        tighter(&e.stability, "max_kinetic_fraction"),
         e.rtol,
         text,
         &e,
@@ -205,18 +235,23 @@ fn effective_chain(_: &Mode) -> Result<Outcome, ClaimError> {
     let c = chain::effective_chain()?;
     let (rule, bound) = words("excellent")?;
     let text = format!(
-        "max |v_exact - v_eff| / v_max over large granules 8-24: {:.2}%; peak velocities differ by up to {:.2e}, peak times by up to {:.2e}.",
-        100.0 * c.max_velocity_deviation,
-        c.max_peak_velocity_difference,
+        "max |v_exact - v_eff| / v_max over large granules {}-{}: {:.2}% (k = {}, t = {:.2}; momentum-matched start {:.2}%); peak velocities differ by up to {:.2}%, peak times by up to {:.3}.",
+        c.k_from,
+        c.k_to,
+        100.0 * c.max_difference,
+        c.max_difference_k,
+        c.max_difference_t,
+        100.0 * c.max_difference_momentum_matched,
+        c.max_peak_difference_percent,
         c.max_peak_time_difference
     );
     Ok(outcome(
         rule,
         bound,
-        c.max_velocity_deviation,
+        c.max_difference,
         0.0,
-        c.max_velocity_deviation,
-        c.max_velocity_deviation_rerun,
+        c.max_difference,
+        tighter(&c.stability, "max_difference"),
         c.rtol,
         text,
         &c,

@@ -16,7 +16,7 @@
 //! Groups: [`identity`] (formula against formula), [`exact`] (exact against exact),
 //! [`three_grain`] (Sec. III A against the exact three- and five-grain dynamics), [`errata`]
 //! (printed special cases of Sec. V A), and `chain_checks` (the long chains of Sec. V, measured
-//! by `chain`, feature `chain-claims`).
+//! by [`chain`]).
 
 mod chain_data;
 pub mod errata;
@@ -25,18 +25,8 @@ pub mod identity;
 mod measure;
 pub mod three_grain;
 
-/// Declares `chain` (part B's measurements) and `chain_checks` under the `chain-claims`
-/// feature. Inside a macro so that `cargo fmt` does not look for `chain.rs` while it is not in
-/// this branch; once merged, these can be plain `mod` items.
-macro_rules! chain_modules {
-    () => {
-        #[cfg(feature = "chain-claims")]
-        pub mod chain;
-        #[cfg(feature = "chain-claims")]
-        mod chain_checks;
-    };
-}
-chain_modules!();
+pub mod chain;
+mod chain_checks;
 
 pub use chain_data::IDS as CHAIN_CLAIM_IDS;
 pub use measure::{numeric_outcome, Numeric};
@@ -146,6 +136,9 @@ pub struct Outcome {
 /// The harness broke (not: the claim failed).
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum ClaimError {
+    /// A long-chain measurement failed.
+    #[error(transparent)]
+    Chain(#[from] chain::ChainClaimError),
     /// A scene could not be built or run.
     #[error(transparent)]
     Scene(#[from] SceneError),
@@ -241,24 +234,8 @@ pub fn registry() -> Vec<Claim> {
 }
 
 /// The checks of the six long-chain claims, in the order of [`chain_data::claims`].
-#[cfg(feature = "chain-claims")]
 fn chain_checks() -> [Check; 6] {
     chain_checks::CHECKS
-}
-
-/// Without the `chain-claims` feature the six long-chain claims are registered with their data
-/// and a check that reports that their measurements (`claims::chain`) are not built in (a
-/// harness error, never a verdict).
-#[cfg(not(feature = "chain-claims"))]
-fn chain_checks() -> [Check; 6] {
-    fn not_built(_: &Mode) -> Result<Outcome, ClaimError> {
-        Err(ClaimError::Measurement(
-            "the long-chain measurements (claims::chain) are not built in: build with the \
-             `chain-claims` feature"
-                .into(),
-        ))
-    }
-    [not_built; 6]
 }
 
 /// A claim by id.

@@ -43,7 +43,8 @@ pub use numerics::{brent_root, line_fit, median, LineFit, Root};
 pub use residence::{tapered_residence, Departure, ResidenceCurve, TaperedResidence};
 pub use tapered::{tapered_amplitude, TaperedAmplitude};
 pub use validity::{
-    validity_limit, Crossing, OtherMeasures, SlopeWindow, ValidityPoint, ValiditySweep,
+    mean_amplitude_difference, validity_limit, Crossing, MapPoint, OtherMeasures, SlopeWindow,
+    ValidityPoint, ValiditySweep,
 };
 
 use crate::bca::BcaError;

@@ -75,3 +75,177 @@ pub fn figure2(claims: &[ClaimReport]) -> Result<Option<Figure>, ReportError> {
         panels: vec![panel],
     }))
 }
+
+/// A numeric array field of an object.
+fn numbers(row: &Value, key: &str) -> Vec<f64> {
+    row.get(key)
+        .and_then(Value::as_array)
+        .map(|a| a.iter().map(|x| x.as_f64().unwrap_or(f64::NAN)).collect())
+        .unwrap_or_default()
+}
+
+fn number(row: &Value, key: &str) -> f64 {
+    row.get(key).and_then(Value::as_f64).unwrap_or(f64::NAN)
+}
+
+/// Fig. 8 (figure6): arrival time against k for r = 0.1, 0.2, 0.3, 0.4, 20 < k < 50: exact
+/// (symbols) and the BCA (dashed lines), from claim `arrival-linear`.
+pub fn figure6(claims: &[ClaimReport]) -> Option<Figure> {
+    let rows = data(claims, "arrival-linear")?.as_array()?;
+    let mut panel = Panel::new("", "k (large index)", "arrival time t_k");
+    for (c, row) in rows.iter().enumerate() {
+        let r = number(row, "r");
+        let k = numbers(row, "k");
+        let keep = |ys: Vec<f64>| -> Vec<(f64, f64)> {
+            points(&k, &ys)
+                .into_iter()
+                .filter(|(k, _)| *k > 20.0 && *k < 50.0)
+                .collect()
+        };
+        panel = panel
+            .with(Series::new(
+                format!("exact, r = {r}"),
+                Style::Points,
+                c,
+                keep(numbers(row, "arrival_exact")),
+            ))
+            .with(Series::new(
+                format!("BCA, r = {r}"),
+                Style::Dashed,
+                c,
+                keep(numbers(row, "arrival_bca")),
+            ));
+    }
+    Some(Figure {
+        label: "figure6".into(),
+        printed: Some("Fig. 8".into()),
+        caption: "arrival time of the pulse at large granule k, N = 50".into(),
+        panels: vec![panel],
+    })
+}
+
+/// Fig. 9 (error): the average amplitude difference (%) against r, the 1% line, and the
+/// refined crossings (r1 first), from claim `validity-limit`.
+pub fn error(claims: &[ClaimReport]) -> Option<Figure> {
+    let sweep = data(claims, "validity-limit")?;
+    let curve = sweep.get("curve")?.as_array()?;
+    let r = column(curve, "r");
+    let mut panel = Panel::new("", "r", "average amplitude difference (%)")
+        .with(Series::new(
+            "exact vs effective (mean over large granules)",
+            Style::Solid,
+            0,
+            points(&r, &column(curve, "mean_percent")),
+        ))
+        .with(Series::new(
+            "median over granules",
+            Style::Dashed,
+            1,
+            points(&r, &column(curve, "median_percent")),
+        ))
+        .with(Series::new(
+            "mean without the first and last two",
+            Style::Dashed,
+            2,
+            points(&r, &column(curve, "trimmed_mean_percent")),
+        ));
+    let (lo, hi) = (r.first().copied()?, r.last().copied()?);
+    let threshold = number(sweep, "threshold_percent");
+    panel = panel.with(Series::new(
+        format!("{threshold}% line"),
+        Style::Reference,
+        6,
+        vec![(lo, threshold), (hi, threshold)],
+    ));
+    let crossings: Vec<(f64, f64)> = sweep
+        .get("crossings")
+        .and_then(Value::as_array)
+        .map(|cs| cs.iter().map(|c| (number(c, "r"), threshold)).collect())
+        .unwrap_or_default();
+    panel = panel.with(Series::new(
+        "refined 1% crossings (r1 first)",
+        Style::Points,
+        3,
+        crossings,
+    ));
+    Some(Figure {
+        label: "error".into(),
+        printed: Some("Fig. 9".into()),
+        caption: "exact vs effective dynamics, decorated chain N = 50".into(),
+        panels: vec![panel],
+    })
+}
+
+/// Fig. 11 (figure7): peak amplitude against k in tapered chains S = 0.002, 0.004, 0.006,
+/// r = 0.3: exact (solid) and BCA (dashed), from claim `tapered-amplitude`.
+pub fn figure7(claims: &[ClaimReport]) -> Option<Figure> {
+    let rows = data(claims, "tapered-amplitude")?.as_array()?;
+    let mut panel = Panel::new("", "k (large index)", "pulse amplitude (peak velocity)");
+    for (c, row) in rows.iter().enumerate() {
+        let s = number(row, "taper");
+        let k = numbers(row, "k");
+        panel = panel
+            .with(Series::new(
+                format!("exact, S = {s}"),
+                Style::Solid,
+                c,
+                points(&k, &numbers(row, "peak_exact")),
+            ))
+            .with(Series::new(
+                format!("BCA, S = {s}"),
+                Style::Dashed,
+                c,
+                points(&k, &numbers(row, "peak_bca")),
+            ));
+    }
+    Some(Figure {
+        label: "figure7".into(),
+        printed: Some("Fig. 11".into()),
+        caption: "tapered decorated chains, r = 0.3, N = 50".into(),
+        panels: vec![panel],
+    })
+}
+
+/// Fig. 12 (figure8): residence time T_k against k, S = 0.01: r = 0.1, 0.2, 0.3 in the first
+/// panel, r = 0.4 (the paper's inset) in the second; exact solid, BCA dashed; from claim
+/// `tapered-residence`.
+pub fn figure8(claims: &[ClaimReport]) -> Option<Figure> {
+    let curves = data(claims, "tapered-residence")?
+        .get("curves")?
+        .as_array()?;
+    let mut main = Panel::new("r = 0.1, 0.2, 0.3", "k (large index)", "residence time T_k");
+    let mut inset = Panel::new(
+        "r = 0.4 (the paper's inset)",
+        "k (large index)",
+        "residence time T_k",
+    );
+    for (c, row) in curves.iter().enumerate() {
+        let r = number(row, "r");
+        let k = numbers(row, "k");
+        let exact = Series::new(
+            format!("exact, r = {r}"),
+            Style::Solid,
+            c,
+            points(&k, &numbers(row, "t_exact")),
+        );
+        let bca = Series::new(
+            format!("BCA, r = {r}"),
+            Style::Dashed,
+            c,
+            points(&k, &numbers(row, "t_bca")),
+        );
+        let panel = if (r - 0.4).abs() < 1e-9 {
+            &mut inset
+        } else {
+            &mut main
+        };
+        panel.series.push(exact);
+        panel.series.push(bca);
+    }
+    Some(Figure {
+        label: "figure8".into(),
+        printed: Some("Fig. 12".into()),
+        caption: "residence time, tapered decorated chain, S = 0.01, N = 50".into(),
+        panels: vec![main, inset],
+    })
+}

@@ -119,6 +119,10 @@ pub fn contents(options: &ReportOptions) -> Result<Contents, ReportError> {
         figures::figure4()?,
     ];
     figures.extend(claim_figures::figure2(&claims)?);
+    figures.extend(claim_figures::figure6(&claims));
+    figures.extend(claim_figures::error(&claims));
+    figures.extend(claim_figures::figure7(&claims));
+    figures.extend(claim_figures::figure8(&claims));
     Ok(Contents {
         figures,
         schematics: figures::schematics()?,

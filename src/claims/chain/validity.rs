@@ -315,6 +315,44 @@ fn point(r: f64, on_grid: bool, curve: bool, rtol: f64) -> Result<ValidityPoint,
     })
 }
 
+/// The chain of the validity map: the `error` scene (decorated, N = 50) with small radius `r`,
+/// taper `S` (tapered decorated when S > 0) and exponent `n`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct MapPoint {
+    /// Small radius.
+    pub r: f64,
+    /// Taper S (0: the simple decorated chain).
+    pub taper: f64,
+    /// Exponent n.
+    pub exponent: f64,
+}
+
+/// The average amplitude difference (DESIGN.md section 3: mean over large granules of
+/// 100 |vpeak_exact - vpeak_effective| / vpeak_exact, paper start) of the chain `at`, at
+/// tolerance `rtol`: one point of the validity map beyond the paper (r-S and r-n planes).
+///
+/// # Errors
+/// A [`ChainClaimError`] if a scene does not resolve or a run fails.
+pub fn mean_amplitude_difference(at: MapPoint, rtol: f64) -> Result<f64, ChainClaimError> {
+    let edit = |f: &mut crate::scene::SceneFile, effective: bool| {
+        if at.taper > 0.0 {
+            f.chain.kind = Some(crate::scene::ChainKind::Tapered);
+            f.chain.taper = Some(at.taper);
+        }
+        f.chain.small_radius = Some(at.r);
+        f.chain.exponent = Some(at.exponent);
+        if effective {
+            f.chain.effective = Some(true);
+            f.chain.effective_start = Some(StartName::Paper);
+        }
+    };
+    let exact = scene_with(VALIDITY_SCENE, rtol, |f| edit(f, false))?;
+    let paper = scene_with(VALIDITY_SCENE, rtol, |f| edit(f, true))?;
+    let (e, p) = rayon::join(|| run(&exact), || run(&paper));
+    let per = percent_differences(&large_peaks(&exact, &e?)?, &large_peaks(&paper, &p?)?);
+    Ok(mean(&per))
+}
+
 /// Refines the crossing between grid points `lo` and `hi` at tolerance `rtol`.
 fn refine(lo: &ValidityPoint, hi: &ValidityPoint, rtol: f64) -> Result<Crossing, ChainClaimError> {
     let mut evaluated: Vec<ValidityPoint> = vec![lo.clone(), hi.clone()];

@@ -150,11 +150,46 @@ pub const SCENES: &[(&str, &str)] = &[
     ),
 ];
 
+/// The hard cases of the integrator (`verification/scenes/hard/`, named `hard/<file stem>`),
+/// embedded like [`SCENES`]; not among the paper's scenes, and some are long (the full-length
+/// `hard/N1e5` belongs to `decochain bench`).
+pub const HARD_SCENES: &[(&str, &str)] = &[
+    (
+        "hard/r0.02",
+        include_str!("../verification/scenes/hard/r0.02.toml"),
+    ),
+    (
+        "hard/r0.7",
+        include_str!("../verification/scenes/hard/r0.7.toml"),
+    ),
+    (
+        "hard/n2.05",
+        include_str!("../verification/scenes/hard/n2.05.toml"),
+    ),
+    (
+        "hard/n4.0",
+        include_str!("../verification/scenes/hard/n4.0.toml"),
+    ),
+    (
+        "hard/tapered-below-r",
+        include_str!("../verification/scenes/hard/tapered-below-r.toml"),
+    ),
+    (
+        "hard/N1e5",
+        include_str!("../verification/scenes/hard/N1e5.toml"),
+    ),
+    (
+        "hard/three-grain-long",
+        include_str!("../verification/scenes/hard/three-grain-long.toml"),
+    ),
+];
+
 /// The embedded TOML text of a scene, by name (with or without `.toml`).
 pub fn embedded(name: &str) -> Option<&'static str> {
     let name = name.strip_suffix(".toml").unwrap_or(name);
     SCENES
         .iter()
+        .chain(HARD_SCENES)
         .find(|(n, _)| *n == name)
         .map(|(_, text)| *text)
 }
@@ -454,6 +489,7 @@ impl SceneFile {
 fn scene_names() -> String {
     SCENES
         .iter()
+        .chain(HARD_SCENES)
         .map(|(n, _)| *n)
         .collect::<Vec<_>>()
         .join(", ")
@@ -595,18 +631,26 @@ mod tests {
     #[test]
     fn every_scene_file_is_embedded_and_resolves() {
         let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/verification/scenes");
-        let mut on_disk: Vec<String> = std::fs::read_dir(dir)
-            .unwrap()
-            .filter_map(|e| {
-                let name = e.unwrap().file_name().into_string().unwrap();
-                name.strip_suffix(".toml").map(str::to_string)
+        let mut on_disk: Vec<String> = ["", "hard/"]
+            .iter()
+            .flat_map(|sub| {
+                std::fs::read_dir(format!("{dir}/{sub}"))
+                    .unwrap()
+                    .filter_map(move |e| {
+                        let name = e.unwrap().file_name().into_string().unwrap();
+                        name.strip_suffix(".toml").map(|n| format!("{sub}{n}"))
+                    })
             })
             .collect();
         on_disk.sort();
-        let mut embedded: Vec<String> = SCENES.iter().map(|(n, _)| n.to_string()).collect();
+        let mut embedded: Vec<String> = SCENES
+            .iter()
+            .chain(HARD_SCENES)
+            .map(|(n, _)| n.to_string())
+            .collect();
         embedded.sort();
         assert_eq!(on_disk, embedded);
-        for (name, _) in SCENES {
+        for (name, _) in SCENES.iter().chain(HARD_SCENES) {
             let scene = Scene::named(name).unwrap_or_else(|e| panic!("{name}: {e}"));
             assert!(scene.description.is_some(), "{name} has no description");
         }

@@ -253,6 +253,19 @@ impl<'a> Stepper<'a> {
                 continue;
             }
             let s0 = self.independent_start();
+            if let Some((j, kind)) = self.target_reached(s0) {
+                // Round-off of the positions already closed the gap or ended the overlap that
+                // the change of variable steps to: apply the event without a (zero) step.
+                self.leave_special_mode();
+                if self.apply_flip(j, kind) {
+                    return StopReason::LastContactOpened;
+                }
+                if kind == EventKind::Onset {
+                    self.enter_root_after_onset(j);
+                }
+                forced = None;
+                continue;
+            }
             let hs = match forced {
                 Some((hs, _)) => hs,
                 None => match self.next_step_size(s0, limit.0) {
@@ -332,6 +345,20 @@ impl<'a> Stepper<'a> {
             Mode::Root { contact: j, .. } => (self.position_now(j) - self.position_now(j + 1))
                 .max(0.0)
                 .sqrt(),
+        }
+    }
+
+    /// The event a special mode steps to, if the state at `s0` has already reached it: the gap
+    /// is closed (`d >= 0` in `Gap`) or the overlap is gone (`sigma <= 0` before a release).
+    fn target_reached(&self, s0: f64) -> Option<(usize, EventKind)> {
+        match self.mode {
+            Mode::Gap(j) if s0 >= 0.0 => Some((j, EventKind::Onset)),
+            Mode::Root {
+                contact,
+                release: true,
+                ..
+            } if s0 <= 0.0 => Some((contact, EventKind::Release)),
+            _ => None,
         }
     }
 

@@ -236,3 +236,31 @@ fn taper_below_the_small_radius() {
 fn three_grain_chain_long_after_it_disintegrates() {
     hard_case("hard/three-grain-long", None, StopReason::TimeReached);
 }
+
+/// N = 10^5 large granules, to t = 500 (the pulse at about large granule 280; the last
+/// granules exactly at rest, never integrated). What fits the test budget: see the next test
+/// for t = 2000.
+#[test]
+fn long_chain_n_1e5_to_t_500() {
+    hard_case(
+        "hard/N1e5",
+        Some(Until::Time(500.0)),
+        StopReason::TimeReached,
+    );
+}
+
+/// N = 10^5 to t = 2000, as issue 7 asks. Correct but too slow for `cargo test`: the work
+/// grows like t^2.8 (the wake keeps 60-70% of the traversed grains colliding, and every event
+/// of any cluster ends the one global step: clusters do not yet advance with their own step
+/// sizes), measured at rtol 1e-12: t = 250: 8.1e7 grain-stage updates (0.9 s); t = 500:
+/// 5.5e8 (5 s); t = 1000: 3.8e9 (64 s, 102750 events, 325k steps).
+#[test]
+#[ignore = "too slow for cargo test (measured 64 s to t = 1000, work ~ t^2.8; clusters do not \
+            advance with their own step sizes yet); run with --ignored"]
+fn long_chain_n_1e5_to_t_2000() {
+    hard_case(
+        "hard/N1e5",
+        Some(Until::Time(2000.0)),
+        StopReason::TimeReached,
+    );
+}

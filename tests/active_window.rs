@@ -25,22 +25,28 @@ fn canonical_run(t_end: f64, window: bool) -> Run {
 /// give the same velocities to 1e-12 absolute and the same number of contact events.
 ///
 /// NOT MET, measured at rtol 1e-12 (window on / off):
-/// - t = 100: velocities differ by 1.68e-12, contact events 679 / 677;
-/// - t = 600: velocities differ by 1.7e-10, contact events 5278 / 5276.
+/// - t = 100: velocities differ by 4.97e-13, contact events 680 / 678;
+/// - t = 600: velocities differ by 1.17e-10, contact events 5279 / 5277.
 ///
-/// Why: the two runs take different step sequences, and two different step sequences differ
-/// by the integration error, which at rtol 1e-12 is itself 2.2e-12 at t = 100 and 1.8e-10 at
-/// t = 600 (window on against rtol 1e-14). The first divergence (t = 5.64, the onset of
-/// contact 2-3 after a free flight) comes from a rejected attempt that overshoots the onset:
-/// with the window, the grain in free flight does not feel the overshooting force, so the
-/// rejected attempt's error norm differs (3.5e3 against 1.0e5) and so does the next step size.
-/// Off, the grains ahead of the front also carry the integrator's sub-rounding precursor,
-/// whose contact states differ from the exact rest of the window. Every decision the stepper
-/// takes from the window's membership is already shared by the two modes (see
-/// `Settings::active_window`); what remains is in the physics of rejected attempts.
+/// What was found and fixed on the way (the switch now changes nothing but the integration of
+/// the grains outside the window): every decision (events searched, weak events, scheduled
+/// closings, the error norm that sets the step size) is taken from the window in both modes;
+/// grains ahead of the front are at rest in both; a rejected attempt that crosses a contact
+/// event steps to the event instead of shrinking by an error that, past the event, includes
+/// forces a grain in free flight does not feel (t = 100 before: 1.68e-12, 679 / 677).
+///
+/// Why it is still not met: a grain in free flight has its position from `x0 + v (t - t0)`
+/// with the window and from the Runge-Kutta stages without; the two differ by an ulp (t = 5.64:
+/// 2.188752171739867 against 2.1887521717398672). The step's error estimate is a sum that
+/// cancels by twelve orders of magnitude, so that ulp changes it by 0.2% (7.4716e-3 against
+/// 7.4553e-3), hence the next step size, hence the whole step sequence; two step sequences
+/// differ by the integration error, which at rtol 1e-12 is itself 2.2e-12 at t = 100 and
+/// 1.8e-10 at t = 600 (window on, against rtol 1e-14). Agreement to 1e-12 at t = 600 would need
+/// bit-identical arithmetic in both modes, which integrating the free grains cannot give.
 #[test]
-#[ignore = "not met: at rtol 1e-12 window on/off differ by 1.68e-12 (t = 100, events 679/677) \
-            and 1.7e-10 (t = 600, events 5278/5276); see the doc comment"]
+#[ignore = "not met: at rtol 1e-12 window on/off differ by 4.97e-13 (t = 100, events 680/678) \
+            and 1.17e-10 (t = 600, events 5279/5277): an ulp in a free grain's position changes \
+            the step sequence; see the doc comment"]
 fn switching_the_window_off_changes_no_velocity_and_no_event() {
     for t_end in [100.0, 600.0] {
         let on = canonical_run(t_end, true);
@@ -121,10 +127,10 @@ fn chain_length_ahead_of_the_pulse_costs_nothing() {
     // Pinned to detect changes in work: any change of the stepper that alters how many steps,
     // right-hand sides or grain-stage updates this run needs shows here (update the numbers
     // deliberately, with the reason in the commit message).
-    assert_eq!(s.steps, 4301, "steps (pinned)");
-    assert_eq!(s.rhs_evals, 85050, "RHS evaluations (pinned)");
+    assert_eq!(s.steps, 4302, "steps (pinned)");
+    assert_eq!(s.rhs_evals, 84240, "RHS evaluations (pinned)");
     assert_eq!(
-        s.grain_stage_updates, 3_607_754,
+        s.grain_stage_updates, 3_580_806,
         "grain-stage updates (pinned)"
     );
 }

@@ -249,13 +249,16 @@ fn long_chain_n_1e5_to_t_500() {
     );
 }
 
-/// N = 10^5 to t = 2000, as issue 7 asks. Correct but too slow for `cargo test`: the work
-/// grows like t^2.8 (the wake keeps 60-70% of the traversed grains colliding, and every event
-/// of any cluster ends the one global step: clusters do not yet advance with their own step
-/// sizes), measured at rtol 1e-12: t = 250: 8.1e7 grain-stage updates (0.9 s); t = 500:
-/// 5.5e8 (5 s); t = 1000: 3.8e9 (64 s, 102750 events, 325k steps).
+/// N = 10^5 to t = 2000, as issue 7 asks. It passes every assertion, but is too slow for
+/// `cargo test`: measured 779 s (with other builds sharing the machine; 423552 events, of
+/// which 1100 round-off, 1.07e6 steps, 2.7e10 grain-stage updates, energy error 1.85e-13,
+/// momentum error 1.06e-13; at commit 90569bc, before the change to rejected attempts that
+/// cross an event). The work grows like t^2.8 (t = 250: 8.1e7 grain-stage updates, 0.9 s;
+/// t = 500: 5.5e8, 5 s; t = 1000: 3.8e9, 64 s): the wake keeps 60-70% of the traversed grains
+/// colliding, and every event of any cluster ends the one global step (clusters do not yet
+/// advance with their own step sizes).
 #[test]
-#[ignore = "too slow for cargo test (measured 64 s to t = 1000, work ~ t^2.8; clusters do not \
+#[ignore = "passes, but too slow for cargo test: 779 s measured (work ~ t^2.8: clusters do not \
             advance with their own step sizes yet); run with --ignored"]
 fn long_chain_n_1e5_to_t_2000() {
     hard_case(

@@ -179,12 +179,16 @@ impl<'a> Stepper<'a> {
             hs_special: 0.0,
             mode: Mode::Time,
         };
+        let first_onset = s.classify_contacts();
         if !s.window {
-            for g in 0..n {
+            // Without the window every grain the pulse has reached is integrated (without
+            // events: every grain); the grains ahead join as the front passes them.
+            let reached = if settings.events { s.front + 1 } else { n };
+            for g in 0..reached.min(n) {
                 s.set_integrated(g, true);
             }
         }
-        if let (true, Some(j)) = (s.treat, s.classify_contacts()) {
+        if let (true, Some(j)) = (s.treat, first_onset) {
             s.enter_root_after_onset(j);
         }
         s
@@ -282,14 +286,20 @@ impl<'a> Stepper<'a> {
             if err.is_nan() || err > 1.0 {
                 self.counters.rejected_steps += 1;
                 forced = None;
+                let proposed = self.h;
                 self.shrink(err);
                 // The attempt failed, but its dense output still predicts the events it
-                // crossed: handle them now instead of discovering them step by step.
+                // crossed: handle them now instead of discovering them step by step. Its error
+                // then measures the kink at the event (and, with the active window, forces that
+                // grains outside the window did not feel past it), not the step the smooth
+                // motion before the event allows: step to the event first, and let that
+                // attempt's own error decide.
                 if self.mode == Mode::Time && err.is_finite() && self.settings.events {
                     self.dense(s0, hs);
                     let t1 = self.y1[2 * m];
                     if let Some(f) = self.earliest_event(None, t1, limit) {
-                        if f.theta * hs < self.h && !self.try_treatment(f) {
+                        self.h = proposed;
+                        if !self.try_treatment(f) {
                             forced = Some((f.theta * hs, f));
                         }
                     }
@@ -462,13 +472,19 @@ impl<'a> Stepper<'a> {
         self.error_norm(hs, nc)
     }
 
-    /// Max norm of the plain 5th-order estimate over positions and velocities (and time, when
-    /// time is integrated).
+    /// Max norm of the plain 5th-order estimate over positions and velocities of the window's
+    /// grains (and time, when time is integrated).
     fn error_norm(&self, hs: f64, nc: usize) -> f64 {
         let (rtol, atol) = (self.settings.rtol, self.settings.atol);
         let last = if self.mode == Mode::Time { nc - 1 } else { nc };
+        let m = self.act.len();
         let mut worst = 0.0f64;
         for i in 0..last {
+            // Without the window, grains outside it are integrated but do not steer the step
+            // size: with it they are in exact free flight, and the step sizes are the same.
+            if !self.window && i < 2 * m && !self.member[self.act[i % m]] {
+                continue;
+            }
             let e: f64 = tab::E5.iter().map(|&(j, w)| w * self.k[j * nc + i]).sum();
             let scale = atol + rtol * self.y0[i].abs().max(self.y1[i].abs());
             let r = (hs * e).abs() / scale;

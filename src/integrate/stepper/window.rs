@@ -90,6 +90,9 @@ impl Stepper<'_> {
         };
         if woke {
             self.front += 1;
+            if !self.window && self.slot[j + 1] == NO_SLOT {
+                self.set_integrated(j + 1, true);
+            }
             self.refresh(j);
             self.refresh(j + 1);
             self.schedule(j);

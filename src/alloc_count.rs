@@ -4,9 +4,18 @@
 //! (`alloc`, `alloc_zeroed`, `realloc`) of the calling thread; [`allocations`] reads the count.
 //! A binary that wants the count installs it itself:
 //!
-//! ```ignore
+//! ```
+//! use decochain::alloc_count::{allocations, Counting};
+//!
 //! #[global_allocator]
-//! static GLOBAL: decochain::alloc_count::Counting = decochain::alloc_count::Counting;
+//! static GLOBAL: Counting = Counting;
+//!
+//! fn main() {
+//!     let before = allocations();
+//!     let v = std::hint::black_box(vec![1u8; 16]);
+//!     assert_eq!(allocations(), before + 1);
+//!     drop(v);
+//! }
 //! ```
 //!
 //! Without that, [`allocations`] stays 0. The count is per thread, so tests running in

@@ -159,14 +159,16 @@ pub struct Settings {
     /// `events`).
     pub onset_treatment: bool,
     /// Integrate only the grains of the active window, those that touch or are about to
-    /// (default true); the others move in exact free flight. With `false` (a debug switch for
-    /// the exactness test) every grain is integrated in every step, and no grain is ever in
-    /// exact free flight, while every decision of the stepper (which contact events are
-    /// searched or treated as weak, which gap closings are scheduled, when a step ends) is
-    /// still taken from the window exactly as with `true`: the two runs then differ only by
-    /// what the window leaves out, so their agreement measures its exactness rather than the
-    /// integration error of two different step sequences. Without `events` there is no
-    /// window and every grain is integrated either way.
+    /// (default true); the others move in exact free flight, and grains ahead of the pulse
+    /// are exactly at rest. With `false` (a debug switch for the exactness test) every grain
+    /// the pulse has reached is integrated in every step (the grains ahead join as the front
+    /// reaches them) and no grain is in exact free flight, while every decision of the stepper
+    /// (which contact events are searched or treated as weak, which gap closings are
+    /// scheduled, the error norm that sets the step size) is still taken from the window
+    /// exactly as with `true`: the two runs then differ only by what the window leaves out.
+    /// (They still do not take identical steps: an ulp between a free grain's exact and
+    /// integrated position can change an error estimate, see `tests/active_window.rs`.)
+    /// Without `events` there is no window and every grain is integrated either way.
     pub active_window: bool,
     /// Maximum number of step attempts before `step_budget`.
     pub max_steps: u64,

@@ -5,9 +5,10 @@
 //! The reference is the same scene with the maximum step at most 1/20 of the shortest contact
 //! duration: the two-body closed form (`compress-time`, [`decochain::bca::residence_time`],
 //! twice: compression and decompression) over every contact of the chain, at the largest
-//! approach speed seen at any step end of the run. A run whose time steps are all already that
-//! short is itself such a run (the step cap never binds, so the capped run is the same run);
-//! otherwise the capped run is made and compared.
+//! approach speed seen at any step end of the run. The cap holds for every step, also those
+//! in the overlap or its root (`Settings::max_step`), and the capped run is checked to keep it.
+//! A run whose steps are all already that short is itself such a run (the cap never binds, so
+//! the capped run is the same run); otherwise the capped run is made and compared.
 //!
 //! Events are compared contact by contact, in order, as *physical* events: a crossing whose
 //! relative speed is not a normal double (below 2.2e-308; measured: about 1e-321) is the
@@ -181,6 +182,12 @@ fn hard_case(name: &str, until: Option<Until>, stop: StopReason) {
         capped.max_step = cap;
         let (b, wb) = run(&scene, &capped);
         assert_eq!(b.stop, stop, "{name}: capped run");
+        assert!(
+            // The step length t1 - t0 carries the round-off of t1.
+            wb.longest_step <= cap + 1e-12,
+            "{name}: capped run took a step of {:e} > {cap:e}",
+            wb.longest_step
+        );
         let (horizon, matched) = compare(&wa, &wb).unwrap_or_else(|e| panic!("{name}: {e}"));
         println!(
             "{name}: capped run (max step {cap:.3e}): {} physical events (+{} round-off), \

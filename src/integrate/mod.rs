@@ -172,7 +172,9 @@ pub struct Settings {
     pub active_window: bool,
     /// Maximum number of step attempts before `step_budget`.
     pub max_steps: u64,
-    /// Maximum step size in time (default infinity).
+    /// Maximum step size in time (default infinity), for every step: also a step in the
+    /// overlap or its square root (onset and release) is shortened until the time it spans is
+    /// at most this.
     pub max_step: f64,
 }
 

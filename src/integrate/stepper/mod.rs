@@ -280,6 +280,15 @@ impl<'a> Stepper<'a> {
             self.gather();
             let err = self.attempt(s0, hs);
             let m = self.act.len();
+            let span = self.y1[2 * m] - self.t;
+            if self.mode != Mode::Time && span > self.settings.max_step {
+                // A step in the overlap or its root spans more time than the maximum step:
+                // shorten it in its own variable (the cap is in time, for every step).
+                self.counters.rejected_steps += 1;
+                forced = None;
+                self.hs_special *= SAFETY * self.settings.max_step / span;
+                continue;
+            }
             if self.mode == Mode::Time && hs == limit.0 - self.t {
                 self.y1[2 * m] = limit.0;
             }

@@ -133,7 +133,6 @@ impl Heatmap {
                 .margin(12)
                 .x_label_area_size(44)
                 .y_label_area_size(64)
-                .right_y_label_area_size(10)
                 .build_cartesian_2d(xe[0]..xe[xe.len() - 1], ye[0]..ye[ye.len() - 1])
                 .map_err(|e| err(&e))?;
             chart

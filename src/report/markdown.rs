@@ -48,6 +48,9 @@ pub fn render(
         figure_section(&mut md, contents, label, printed, caption);
     }
     errata_section(&mut md, contents);
+    inconsistencies_section(&mut md);
+    maps_section(&mut md, contents);
+    decomposition_section(&mut md, contents);
     md.push_str(&contents.steel.markdown());
     integrator_section(&mut md, contents);
     performance_link(&mut md, out);
@@ -231,6 +234,94 @@ fn integrator_section(md: &mut String, contents: &Contents) {
         ev.energy.title(),
         ev.energy.label
     );
+}
+
+fn inconsistencies_section(md: &mut String) {
+    let _ = writeln!(md, "## The paper's own inconsistencies\n");
+    let _ = writeln!(
+        md,
+        "- The printed `TK` (Sec. V A) does not follow from the paper's own `compress-time` with the \
+         special arguments it names (M = mu/2, zeta = R/2^(n-1), zdot(0) = v_k of `binary-1`): see \
+         the errata above for the exponent of R and the missing factor v_k^(2/n-1).\n\
+         - The interior equation of motion printed in Sec. V A has x_{{k-1}} in its second term where \
+         `eq-5` applied to both contacts gives x_{{k+1}} (errata above).\n\
+         - Fig. 6's caption draws the effective dynamics as \"dotted curves\" and Fig. 2's as \
+         \"dashed curves\"; both are the same kind of curve (the effective chain's solution). We \
+         draw theory dashed throughout.\n\
+         - The effective chain starts with v = 1 on a first granule of mass mu_1 > 1 (\"initial \
+         velocity 1 on the first effective granule, as in the paper's BCA\"), which carries \
+         momentum mu_1 instead of the decorated chain's 1; the error decomposition below reports \
+         the momentum-matched start beside it.\n"
+    );
+}
+
+fn maps_section(md: &mut String, contents: &Contents) {
+    let maps = &contents.maps;
+    let _ = writeln!(md, "## Beyond the paper: where the effective chain holds\n");
+    let _ = writeln!(
+        md,
+        "The measure of Fig. 9 (mean over large granules of 100 |vpeak_exact - vpeak_effective| / \
+         vpeak_exact, paper start, N = 50, rtol {:.0e}) over the plane of the small radius r and \
+         the taper S (n = 5/2), and over r and the exponent n >= 2 (untapered; chains with n < 2 \
+         are left out because the exact integrator currently violates momentum conservation on \
+         them, a known bug). The white line is the 1% contour (between cells).\n",
+        crate::claims::chain::RTOL
+    );
+    for m in [&maps.taper, &maps.exponent] {
+        let _ = writeln!(
+            md,
+            "![{}: {}](figures/{}.svg)\n",
+            m.label, m.caption, m.label
+        );
+    }
+    if maps.failures.is_empty() {
+        let _ = writeln!(md, "Every run of the maps completed.\n");
+    } else {
+        let _ = writeln!(md, "Runs that failed (grey cells):\n");
+        for (p, e) in &maps.failures {
+            let _ = writeln!(
+                md,
+                "- r = {}, S = {}, n = {}: {e}",
+                p.r, p.taper, p.exponent
+            );
+        }
+        let _ = writeln!(md);
+    }
+}
+
+fn decomposition_section(md: &mut String, contents: &Contents) {
+    let _ = writeln!(md, "## Where the theory's error comes from\n");
+    let _ = writeln!(
+        md,
+        "Per run of the chain claims: the effective theory's error (exact decorated chain against \
+         the exact effective chain) and the BCA's own error (exact effective chain against the \
+         BCA), as mean percent differences over the large granules, with the BCA on a \
+         monodisperse chain as the baseline of its own error; and the effective theory's \
+         amplitude error with the momentum-matched start (v = 1/mu_1) instead of the paper's.\n"
+    );
+    let _ = writeln!(
+        md,
+        "![error-decomposition](figures/error-decomposition.svg)\n"
+    );
+    let _ = writeln!(md, "| run | scene | r | S | amplitude: effective theory | amplitude: BCA own | amplitude: monodisperse BCA | residence: effective theory | residence: BCA own | amplitude, momentum-matched start |");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|");
+    for (i, d) in contents.decomposition.iter().enumerate() {
+        let _ = writeln!(
+            md,
+            "| {} | `{}` | {} | {} | {:.3}% | {:.2}% | {:.2}% | {:.3}% | {:.2}% | {:.3}% |",
+            i + 1,
+            d.scene,
+            d.r,
+            d.taper,
+            d.amplitude.effective_theory_percent,
+            d.amplitude.bca_own_percent,
+            d.amplitude.monodisperse_baseline_percent,
+            d.residence.effective_theory_percent,
+            d.residence.bca_own_percent,
+            d.momentum_matched.amplitude_effective_theory_percent
+        );
+    }
+    let _ = writeln!(md);
 }
 
 fn performance_link(md: &mut String, out: &Path) {

@@ -14,6 +14,7 @@ pub mod markdown;
 pub mod physical;
 pub mod plot;
 pub mod schematic;
+pub mod validity_map;
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -95,6 +96,10 @@ pub struct Contents {
     pub steel: physical::SteelPulse,
     /// Every claim's outcome, in registry order.
     pub claims: Vec<crate::claims::ClaimReport>,
+    /// The validity maps beyond the paper.
+    pub maps: validity_map::ValidityMaps,
+    /// The error decomposition of the chain claims' runs.
+    pub decomposition: Vec<crate::claims::chain::ErrorDecomposition>,
 }
 
 impl Contents {
@@ -123,12 +128,16 @@ pub fn contents(options: &ReportOptions) -> Result<Contents, ReportError> {
     figures.extend(claim_figures::error(&claims));
     figures.extend(claim_figures::figure7(&claims));
     figures.extend(claim_figures::figure8(&claims));
+    let (decomposition, decomposition_figure) = validity_map::decomposition()?;
+    figures.push(decomposition_figure);
     Ok(Contents {
         figures,
         schematics: figures::schematics()?,
         integrator: integrator_figures::integrator_evidence(options.quick)?,
         steel: physical::steel_pulse()?,
         claims,
+        maps: validity_map::validity_maps(options.quick),
+        decomposition,
     })
 }
 
@@ -185,6 +194,12 @@ fn stage(
         write_file(&figures_dir.join(format!("{}.csv", f.label)), &f.csv())?;
         files.push(format!("figures/{}.svg", f.label));
         files.push(format!("figures/{}.csv", f.label));
+    }
+    for m in [&contents.maps.taper, &contents.maps.exponent] {
+        write_file(&figures_dir.join(format!("{}.svg", m.label)), &m.svg()?)?;
+        write_file(&figures_dir.join(format!("{}.csv", m.label)), &m.csv())?;
+        files.push(format!("figures/{}.svg", m.label));
+        files.push(format!("figures/{}.csv", m.label));
     }
     for s in &contents.schematics {
         write_file(&figures_dir.join(format!("{}.svg", s.label)), &s.svg()?)?;

@@ -39,8 +39,11 @@ pub enum Command {
     Verify(VerifyArgs),
     /// Regenerate REPORT.md and its figures (SVG + CSV) in --out (default reports/).
     Report(ReportArgs),
-    /// Time the integrator against its peers (not implemented yet).
+    /// Time the integrator against its peers: DIR/performance.md and DIR/figures/perf-*.
     Bench(BenchArgs),
+    /// One scaling point of `bench`, in its own process (internal).
+    #[command(name = "bench-scale-point", hide = true)]
+    BenchScalePoint(BenchScalePointArgs),
 }
 
 /// `decochain run`.
@@ -101,15 +104,35 @@ pub struct ReportArgs {
 /// `decochain bench`.
 #[derive(Debug, Args)]
 pub struct BenchArgs {
-    /// Fewer repetitions.
+    /// Fewer rungs, 3 repetitions instead of 5, 10 s budgets, N up to 10^4.
     #[arg(long)]
     pub quick: bool,
-    /// Write the rows as JSON to FILE.
+    /// Write the rows as JSON (DESIGN.md section 6) to FILE.
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
-    /// Output directory for reports/performance.md.
-    #[arg(long, value_name = "DIR")]
-    pub out: Option<PathBuf>,
+    /// Output directory of performance.md and figures/perf-*.
+    #[arg(long, value_name = "DIR", default_value = "reports")]
+    pub out: PathBuf,
+}
+
+/// `decochain bench-scale-point` (internal: one scaling point of `bench`).
+#[derive(Debug, Args)]
+pub struct BenchScalePointArgs {
+    /// Large granules.
+    #[arg(long)]
+    pub large: usize,
+    /// Method key.
+    #[arg(long)]
+    pub method: String,
+    /// End time (peers).
+    #[arg(long)]
+    pub t_end: Option<f64>,
+    /// Repetitions.
+    #[arg(long, default_value_t = 1)]
+    pub repetitions: usize,
+    /// Wall-time budget (s).
+    #[arg(long, default_value_t = 60.0)]
+    pub budget_seconds: f64,
 }
 
 /// Why a command did not succeed, with its exit status.
@@ -135,6 +158,8 @@ pub enum CliError {
     OutNotDirectory(PathBuf),
     #[error("report failed: {0}")]
     Report(#[from] crate::report::ReportError),
+    #[error("bench failed: {0}")]
+    Bench(#[from] crate::bench::BenchError),
     #[error("{command}: not implemented yet")]
     NotImplemented { command: &'static str },
 }
@@ -143,7 +168,10 @@ impl CliError {
     /// The exit status: 1 for a failed run or a failed write after it, 2 for bad input.
     pub fn status(&self) -> u8 {
         match self {
-            CliError::RunFailed(_) | CliError::Output(_) | CliError::Report(_) => 1,
+            CliError::RunFailed(_)
+            | CliError::Output(_)
+            | CliError::Report(_)
+            | CliError::Bench(_) => 1,
             _ => 2,
         }
     }
@@ -168,6 +196,45 @@ fn report(args: &ReportArgs) -> Result<(), CliError> {
     Ok(())
 }
 
+/// `decochain bench`: measures and writes `performance.md`, its figures and the JSON rows.
+fn bench(args: &BenchArgs) -> Result<(), CliError> {
+    if args.out.exists() && !args.out.is_dir() {
+        return Err(CliError::OutNotDirectory(args.out.clone()));
+    }
+    if let Some(json) = &args.json {
+        check_target("json", json)?;
+    }
+    let options = crate::bench::BenchOptions {
+        quick: args.quick,
+        out: args.out.clone(),
+        json: args.json.clone(),
+    };
+    let summary = crate::bench::run(&options)?;
+    for line in &summary.headline {
+        println!("{line}");
+    }
+    println!(
+        "bench: {} files written to {} in {:.1} s",
+        summary.files.len(),
+        args.out.display(),
+        summary.wall_seconds
+    );
+    Ok(())
+}
+
+/// The hidden child of `bench`: one scaling point, one JSON line on stdout.
+fn bench_scale_point(args: &BenchScalePointArgs) -> Result<(), CliError> {
+    let line = crate::bench::scaling::child(&crate::bench::scaling::ChildArgs {
+        large: args.large,
+        method: args.method.clone(),
+        t_end: args.t_end,
+        repetitions: args.repetitions,
+        budget_seconds: args.budget_seconds,
+    })?;
+    println!("{line}");
+    Ok(())
+}
+
 /// Runs the command line `args` (the program name first) and returns the exit status.
 pub fn main_with(args: impl IntoIterator<Item = OsString>) -> ExitCode {
     let cli = match Cli::try_parse_from(args) {
@@ -178,7 +245,8 @@ pub fn main_with(args: impl IntoIterator<Item = OsString>) -> ExitCode {
         Command::Run(args) => run(&args),
         Command::Verify(_) => Err(CliError::NotImplemented { command: "verify" }),
         Command::Report(args) => report(&args),
-        Command::Bench(_) => Err(CliError::NotImplemented { command: "bench" }),
+        Command::Bench(args) => bench(&args),
+        Command::BenchScalePoint(args) => bench_scale_point(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

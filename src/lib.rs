@@ -21,11 +21,14 @@
 //! - [`units`]: physical units <-> rescaled units (Sec. II).
 //! - [`output`]: the run JSON, the granules and trajectory CSV, atomic writes.
 //! - [`cli`]: the command-line tool `decochain`.
+//! - [`bench`]: `decochain bench`, speed against error, peers and scaling (performance.md).
+//! - [`work_precision`]: the canonical scene's ladder and its reference.
 //!
 //! Physics (`chain`, `effective`, `bca`) knows nothing of integration; the integrator knows
 //! nothing of the paper.
 
 pub mod bca;
+pub mod bench;
 pub mod chain;
 pub mod cli;
 pub mod effective;

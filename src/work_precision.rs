@@ -150,6 +150,14 @@ pub fn ladder(quick: bool) -> Vec<(Variant, f64)> {
     rungs
 }
 
+/// The metric of every ratio: `max_i |a_i - b_i|` (NaN if any difference is NaN).
+pub fn max_abs_error(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, |m: f64, d| if d.is_nan() || m.is_nan() { f64::NAN } else { m.max(d) })
+}
+
 /// Runs one rung on the canonical scene and measures it.
 ///
 /// # Errors
@@ -168,13 +176,7 @@ pub fn measure(
         });
     }
     let run = integrate(&system, &state, &variant.settings(parameter), observer)?;
-    let error = run
-        .state
-        .v
-        .iter()
-        .zip(&reference)
-        .map(|(a, b)| (a - b).abs())
-        .fold(0.0, f64::max);
+    let error = max_abs_error(&run.state.v, &reference);
     Ok(Point {
         variant,
         parameter,

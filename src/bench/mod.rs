@@ -1,0 +1,368 @@
+//! `decochain bench`: speed against error, measured in one run on one machine, written to
+//! `DIR/performance.md` with SVG figures (and the CSV of their data) in `DIR/figures/perf-*`.
+//!
+//! - Work-precision on the canonical scene ([`precision`]): ours (the
+//!   [`crate::work_precision`] variants), velocity Verlet, and the peers of [`peers`] on the same
+//!   right-hand side; the max absolute velocity error at t = 100 against the independent
+//!   reference, the relative energy error, wall time (median, min and max of the repetitions),
+//!   steps and RHS evaluations; "at error <= E" the cheapest point per method.
+//! - The same for the hard case r = 0.05, against our own run at rtol 1e-13, whose agreement
+//!   with rtol 1e-12 and with Richardson-extrapolated Verlet is measured and stated.
+//! - Scaling with chain length ([`scaling`]): each point in its own process (this executable,
+//!   re-invoked with the hidden command `bench-scale-point`), peak memory from `VmHWM`.
+//!
+//! Every time is a median of [`REPETITIONS`] runs (`--quick`: [`QUICK_REPETITIONS`]), except
+//! where a scaling point's runs exceed its budget: the table then gives the repetitions done.
+//! Nothing is asserted about speed in tests; the numbers are whatever this run measured.
+
+pub mod markdown;
+pub mod peers;
+pub mod precision;
+pub mod scaling;
+
+use serde::Serialize;
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Repetitions of every timed point.
+pub const REPETITIONS: usize = 5;
+/// Repetitions with `--quick`.
+pub const QUICK_REPETITIONS: usize = 3;
+
+/// Errors of `bench`.
+#[derive(Debug, thiserror::Error)]
+pub enum BenchError {
+    /// A work-precision measurement failed.
+    #[error(transparent)]
+    WorkPrecision(#[from] crate::work_precision::WorkPrecisionError),
+    /// The integrator rejected its input.
+    #[error(transparent)]
+    Integrate(#[from] crate::integrate::IntegrateError),
+    /// A chain could not be built.
+    #[error(transparent)]
+    Chain(#[from] crate::chain::ChainError),
+    /// A system could not be built.
+    #[error(transparent)]
+    System(#[from] crate::integrate::SystemError),
+    /// A figure could not be drawn.
+    #[error(transparent)]
+    Plot(#[from] crate::report::plot::PlotError),
+    /// A file could not be written.
+    #[error(transparent)]
+    Output(#[from] crate::output::OutputError),
+    /// A scaling child process failed.
+    #[error("bench: scale point N = {large}, {method}: {reason}")]
+    Child {
+        large: usize,
+        method: String,
+        reason: String,
+    },
+    /// A directory could not be made or a file moved.
+    #[error("bench: {path}: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// A run that the bench relies on (a reference) did not complete.
+    #[error("bench: {what}: the run failed ({stop})")]
+    RunFailed { what: String, stop: &'static str },
+}
+
+/// Median, min and max of repeated wall times.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Timing {
+    /// Median (the mean of the two middle values for an even count).
+    pub median: f64,
+    /// Minimum.
+    pub min: f64,
+    /// Maximum.
+    pub max: f64,
+    /// How many.
+    pub repetitions: usize,
+}
+
+impl Timing {
+    /// The timing of `samples`; `None` when empty or a sample is not finite.
+    pub fn of(samples: &[f64]) -> Option<Timing> {
+        if samples.is_empty() || samples.iter().any(|s| !s.is_finite()) {
+            return None;
+        }
+        let mut s = samples.to_vec();
+        s.sort_by(f64::total_cmp);
+        let n = s.len();
+        let median = if n % 2 == 1 {
+            s[n / 2]
+        } else {
+            0.5 * (s[n / 2 - 1] + s[n / 2])
+        };
+        Some(Timing {
+            median,
+            min: s[0],
+            max: s[n - 1],
+            repetitions: n,
+        })
+    }
+}
+
+/// Runs `f` `repetitions` times (at least once), timing each run; returns the timing and the
+/// last result.
+pub fn timed<T>(repetitions: usize, mut f: impl FnMut() -> T) -> (Timing, T) {
+    let mut once = || {
+        let start = Instant::now();
+        let out = f();
+        (start.elapsed().as_secs_f64(), out)
+    };
+    let (first, mut last) = once();
+    let mut samples = vec![first];
+    for _ in 1..repetitions {
+        let (s, out) = once();
+        samples.push(s);
+        last = out;
+    }
+    let timing = Timing::of(&samples).unwrap_or(Timing {
+        median: f64::NAN,
+        min: f64::NAN,
+        max: f64::NAN,
+        repetitions: samples.len(),
+    });
+    (timing, last)
+}
+
+/// One row of `bench --json` (DESIGN.md section 6); `None` is `null`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Row {
+    /// The scene (`canonical`, `hard-r0.05`, `scaling-N1000`, ...).
+    pub scene: String,
+    /// The method key (`ours-dop853`, `verlet`, `ode_solvers-dop853`, ...).
+    pub method: String,
+    /// The setting (`rtol=1e-10`, `dt=1e-4`).
+    pub setting: String,
+    /// Max absolute velocity error against the scene's reference.
+    pub error: Option<f64>,
+    /// Relative energy error at the end.
+    pub energy_error: Option<f64>,
+    /// Median wall time (s).
+    pub wall_seconds: Option<f64>,
+    /// Fastest repetition (s).
+    pub wall_seconds_min: Option<f64>,
+    /// Slowest repetition (s).
+    pub wall_seconds_max: Option<f64>,
+    /// Repetitions timed.
+    pub repetitions: usize,
+    /// Right-hand-side evaluations (as each method counts them).
+    pub rhs_evals: Option<u64>,
+    /// Accepted steps.
+    pub steps: Option<u64>,
+    /// Grains of the chain.
+    pub grains: usize,
+    /// Peak resident set of the process that ran it (scaling points only).
+    pub peak_rss_bytes: Option<u64>,
+    /// What the table shows beyond the JSON contract.
+    #[serde(skip)]
+    pub extra: Extra,
+}
+
+/// Per-row details that are not part of the JSON contract.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Extra {
+    /// The legend name of the method.
+    pub method_name: String,
+    /// Contact events (ours only).
+    pub events: Option<u64>,
+    /// Integrated grains summed over RHS evaluations (ours only).
+    pub grain_stage_updates: Option<u64>,
+    /// The time reached.
+    pub t_reached: Option<f64>,
+    /// Why a run did not reach its end (budget, crate error), if it did not.
+    pub stopped: Option<String>,
+    /// Large granules set moving when the run ended (scaling).
+    pub front: Option<usize>,
+    /// Events per unit time against t: `(bin centre, rate)` (scaling, ours).
+    pub event_rate: Vec<(f64, f64)>,
+}
+
+impl Row {
+    /// A row with a timing and no measurement yet.
+    pub fn timed(scene: &str, method: &str, setting: String, grains: usize, t: Timing) -> Row {
+        Row {
+            scene: scene.to_string(),
+            method: method.to_string(),
+            setting,
+            error: None,
+            energy_error: None,
+            wall_seconds: Some(t.median),
+            wall_seconds_min: Some(t.min),
+            wall_seconds_max: Some(t.max),
+            repetitions: t.repetitions,
+            rhs_evals: None,
+            steps: None,
+            grains,
+            peak_rss_bytes: None,
+            extra: Extra::default(),
+        }
+    }
+}
+
+/// The rows as the `bench --json` text: `{ "rows": [...] }`.
+///
+/// # Errors
+/// Not expected (every field serializes); a serde error otherwise.
+pub fn json_text(rows: &[Row]) -> Result<String, crate::output::OutputError> {
+    #[derive(Serialize)]
+    struct Doc<'a> {
+        rows: &'a [Row],
+    }
+    serde_json::to_string_pretty(&Doc { rows })
+        .map(|t| t + "\n")
+        .map_err(|source| crate::output::OutputError::Json {
+            what: "json",
+            source,
+        })
+}
+
+/// Options of `decochain bench`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct BenchOptions {
+    /// Fewer rungs, fewer repetitions, smaller budgets, N up to 10^4.
+    pub quick: bool,
+    /// Output directory (`reports/` by default).
+    pub out: PathBuf,
+    /// Where to write the JSON rows, if anywhere.
+    pub json: Option<PathBuf>,
+}
+
+impl BenchOptions {
+    /// Repetitions per point.
+    pub fn repetitions(&self) -> usize {
+        if self.quick {
+            QUICK_REPETITIONS
+        } else {
+            REPETITIONS
+        }
+    }
+}
+
+/// Everything measured.
+#[derive(Debug, Clone)]
+pub struct Measured {
+    /// Canonical work-precision rows.
+    pub canonical: precision::SceneResult,
+    /// Hard case r = 0.05.
+    pub hard: precision::SceneResult,
+    /// Scaling rows.
+    pub scaling: scaling::ScalingResult,
+    /// Wall time of the whole bench (s).
+    pub wall_seconds: f64,
+}
+
+impl Measured {
+    /// Every row, in table order.
+    pub fn rows(&self) -> Vec<Row> {
+        let mut rows = self.canonical.rows.clone();
+        rows.extend(self.hard.rows.iter().cloned());
+        rows.extend(self.scaling.rows.iter().cloned());
+        rows
+    }
+}
+
+/// What was written.
+#[derive(Debug, Clone)]
+pub struct BenchSummary {
+    /// Files written, relative to the output folder (and the JSON path).
+    pub files: Vec<String>,
+    /// Headline lines for the terminal.
+    pub headline: Vec<String>,
+    /// Wall time (s).
+    pub wall_seconds: f64,
+}
+
+fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> BenchError + '_ {
+    move |source| BenchError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// Measures everything and writes `performance.md`, its figures and (with `json`) the rows.
+///
+/// # Errors
+/// [`BenchError`]; files are written only after every measurement succeeded, each atomically.
+pub fn run(options: &BenchOptions) -> Result<BenchSummary, BenchError> {
+    let start = Instant::now();
+    let reps = options.repetitions();
+    eprintln!("bench: canonical work-precision ({reps} repetitions per point)");
+    let canonical = precision::canonical(options.quick, reps)?;
+    eprintln!("bench: hard case r = 0.05");
+    let hard = precision::hard_case(options.quick, reps)?;
+    eprintln!("bench: scaling (one process per point)");
+    let scaling = scaling::measure(options.quick, reps)?;
+    let measured = Measured {
+        canonical,
+        hard,
+        scaling,
+        wall_seconds: start.elapsed().as_secs_f64(),
+    };
+    write(options, &measured)
+}
+
+/// Writes what `measured` holds (figures first, then `performance.md`, then the JSON).
+///
+/// # Errors
+/// [`BenchError`] for a figure or a write.
+pub fn write(options: &BenchOptions, measured: &Measured) -> Result<BenchSummary, BenchError> {
+    let figures = markdown::figures(measured);
+    let mut rendered = Vec::new();
+    for f in &figures {
+        rendered.push((f.label.clone(), f.svg()?, f.csv()));
+    }
+    let machine = markdown::Machine::this();
+    let md = markdown::render(measured, options, &machine, &figures);
+    let dir = options.out.join("figures");
+    fs::create_dir_all(&dir).map_err(io_err(&dir))?;
+    let mut files = Vec::new();
+    for (label, svg, csv) in &rendered {
+        crate::output::write_atomic("out", &dir.join(format!("{label}.svg")), svg)?;
+        crate::output::write_atomic("out", &dir.join(format!("{label}.csv")), csv)?;
+        files.push(format!("figures/{label}.svg"));
+        files.push(format!("figures/{label}.csv"));
+    }
+    crate::output::write_atomic("out", &options.out.join("performance.md"), &md)?;
+    files.push("performance.md".into());
+    if let Some(path) = &options.json {
+        crate::output::write_atomic("json", path, &json_text(&measured.rows())?)?;
+        files.push(path.display().to_string());
+    }
+    Ok(BenchSummary {
+        files,
+        headline: markdown::headline(measured),
+        wall_seconds: measured.wall_seconds,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn median_min_max_of_odd_and_even_counts() {
+        let t = Timing::of(&[3.0, 1.0, 2.0, 5.0, 4.0]).unwrap();
+        assert_eq!((t.median, t.min, t.max, t.repetitions), (3.0, 1.0, 5.0, 5));
+        let t = Timing::of(&[4.0, 1.0, 2.0, 3.0]).unwrap();
+        assert_eq!(t.median, 2.5);
+        assert!(Timing::of(&[]).is_none());
+        assert!(Timing::of(&[1.0, f64::NAN]).is_none());
+    }
+
+    #[test]
+    fn timed_runs_the_closure_the_asked_number_of_times() {
+        let mut calls = 0;
+        let (t, last) = timed(5, || {
+            calls += 1;
+            calls
+        });
+        assert_eq!((calls, last, t.repetitions), (5, 5, 5));
+        assert!(t.min <= t.median && t.median <= t.max);
+    }
+}

@@ -1,0 +1,420 @@
+//! The peers: general-purpose ODE solvers from crates.io integrating the same right-hand side
+//! as ours, on the full state (every grain, every step: they have no active window).
+//!
+//! - `ode_solvers` 0.6.2: `Dop853` and `Dopri5`, with `OutputType::Sparse` (its default `Dense`
+//!   output returns a wrong final state on this problem, see `../shared/data/README.md`).
+//!   Sparse output stores the state after every accepted step: that is the crate's behaviour
+//!   and it is what the peak memory of a long chain measures. Defaults of the crate otherwise
+//!   (controller, stiffness test every 1000 steps), with the step limit raised.
+//! - `differential-equations` 0.7: `ExplicitRungeKutta::dop853()`, no events: the crate's
+//!   events locate the zero crossings of one scalar function g(t, y) for output or termination;
+//!   they neither end a step at a crossing nor restart the integration there, so they cannot play
+//!   the role of contact events (one per contact, ~800 crossings to t = 100). Its output here is a
+//!   custom `Solout` keeping only the last state (the crate's default stores every step).
+//!
+//! Both see the state as `y = (x_0..x_{N-1}, v_0..v_{N-1})` and compute `dy = (v, a)` with
+//! [`System::acceleration`], the physics of our integrator ([`derivatives`]).
+
+use crate::integrate::{State, System};
+use std::cell::RefCell;
+use std::time::{Duration, Instant};
+
+/// `dy = (v, a)` of `y = (x, v)`, `a_i` by [`System::acceleration`].
+pub fn derivatives(system: &System, y: &[f64], dy: &mut [f64]) {
+    let n = system.len();
+    let (x, v) = y.split_at(n);
+    let (dx, dv) = dy.split_at_mut(n);
+    dx.copy_from_slice(v);
+    for (i, a) in dv.iter_mut().enumerate() {
+        *a = system.acceleration(x, i);
+    }
+}
+
+/// The right-hand side as the peers see it; `ode_solvers` checks the budget in its `solout`.
+#[derive(Debug, Clone, Copy)]
+pub struct PeerRhs<'a> {
+    /// The system.
+    pub system: &'a System,
+    budget: Option<&'a RefCell<Budget>>,
+}
+
+impl<'a> PeerRhs<'a> {
+    /// The adapter of `system` with no budget.
+    pub fn new(system: &'a System) -> Self {
+        PeerRhs {
+            system,
+            budget: None,
+        }
+    }
+}
+
+impl ode_solvers::System<f64, ode_solvers::DVector<f64>> for PeerRhs<'_> {
+    fn system(&self, _t: f64, y: &ode_solvers::DVector<f64>, dy: &mut ode_solvers::DVector<f64>) {
+        derivatives(self.system, y.as_slice(), dy.as_mut_slice());
+    }
+    fn solout(
+        &mut self,
+        _t: f64,
+        _y: &ode_solvers::DVector<f64>,
+        _dy: &ode_solvers::DVector<f64>,
+    ) -> bool {
+        self.budget.is_some_and(|b| b.borrow_mut().exceeded())
+    }
+}
+
+impl differential_equations::ode::ODE<f64, Vec<f64>> for PeerRhs<'_> {
+    fn diff(&self, _t: f64, y: &Vec<f64>, dy: &mut Vec<f64>) {
+        derivatives(self.system, y, dy);
+    }
+}
+
+/// A wall-time and memory budget, checked once per accepted step.
+#[derive(Debug, Clone)]
+pub struct Budget {
+    start: Instant,
+    wall: Option<Duration>,
+    rss: Option<u64>,
+    checks: u64,
+    /// Why the budget stopped the run, once it did.
+    pub stopped: Option<StopCause>,
+}
+
+/// What stopped a run before its end.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StopCause {
+    /// The wall-time budget.
+    Wall,
+    /// The memory budget (resident set).
+    Memory,
+}
+
+impl StopCause {
+    /// For tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            StopCause::Wall => "stopped (wall-time budget)",
+            StopCause::Memory => "stopped (memory budget)",
+        }
+    }
+}
+
+impl Budget {
+    /// No limit.
+    pub fn unlimited() -> Budget {
+        Budget {
+            start: Instant::now(),
+            wall: None,
+            rss: None,
+            checks: 0,
+            stopped: None,
+        }
+    }
+    /// At most `wall` of wall time and `rss` bytes resident, from now.
+    pub fn new(wall: Duration, rss: u64) -> Budget {
+        Budget {
+            wall: Some(wall),
+            rss: Some(rss),
+            ..Budget::unlimited()
+        }
+    }
+    /// True once the budget is spent (and from then on).
+    pub fn exceeded(&mut self) -> bool {
+        if self.stopped.is_some() {
+            return true;
+        }
+        self.checks += 1;
+        if let Some(w) = self.wall {
+            if self.start.elapsed() > w {
+                self.stopped = Some(StopCause::Wall);
+            }
+        }
+        // Reading /proc costs a few microseconds: every 16th step.
+        if let (Some(limit), true) = (self.rss, self.checks % 16 == 0) {
+            if resident_bytes().is_some_and(|r| r > limit) {
+                self.stopped = Some(StopCause::Memory);
+            }
+        }
+        self.stopped.is_some()
+    }
+}
+
+/// The current resident set size (`VmRSS` of `/proc/self/status`), if readable.
+pub fn resident_bytes() -> Option<u64> {
+    proc_status_kib("VmRSS:").map(|k| k * 1024)
+}
+
+/// The peak resident set size (`VmHWM` of `/proc/self/status`), if readable.
+pub fn peak_resident_bytes() -> Option<u64> {
+    proc_status_kib("VmHWM:").map(|k| k * 1024)
+}
+
+fn proc_status_kib(key: &str) -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = text.lines().find(|l| l.starts_with(key))?;
+    line[key.len()..].split_whitespace().next()?.parse().ok()
+}
+
+/// A peer method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Peer {
+    /// `ode_solvers::Dop853`, Sparse output.
+    OdeSolversDop853,
+    /// `ode_solvers::Dopri5`, Sparse output.
+    OdeSolversDopri5,
+    /// `differential_equations` `ExplicitRungeKutta::dop853()`, no events.
+    DiffEqDop853,
+}
+
+impl Peer {
+    /// Every peer.
+    pub const ALL: [Peer; 3] = [
+        Peer::OdeSolversDop853,
+        Peer::OdeSolversDopri5,
+        Peer::DiffEqDop853,
+    ];
+    /// A short name for tables and legends.
+    pub fn name(self) -> &'static str {
+        match self {
+            Peer::OdeSolversDop853 => "ode_solvers Dop853 (Sparse)",
+            Peer::OdeSolversDopri5 => "ode_solvers Dopri5 (Sparse)",
+            Peer::DiffEqDop853 => "differential-equations DOP853 (no events)",
+        }
+    }
+    /// The name used on the hidden child command line and in JSON.
+    pub fn key(self) -> &'static str {
+        match self {
+            Peer::OdeSolversDop853 => "ode_solvers-dop853",
+            Peer::OdeSolversDopri5 => "ode_solvers-dopri5",
+            Peer::DiffEqDop853 => "differential-equations-dop853",
+        }
+    }
+    /// The peer of a [`Peer::key`].
+    pub fn from_key(key: &str) -> Option<Peer> {
+        Peer::ALL.into_iter().find(|p| p.key() == key)
+    }
+}
+
+/// The result of a peer run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PeerRun {
+    /// The state reached.
+    pub state: State,
+    /// Accepted steps.
+    pub steps: u64,
+    /// Right-hand-side evaluations as the crate counts them.
+    pub rhs_evals: u64,
+    /// Relative energy error at the end.
+    pub energy_error: f64,
+    /// Not `None` when the run did not reach its end: the budget, or the crate's own error.
+    pub stopped: Option<String>,
+}
+
+/// Runs `peer` on `system` from `initial` to `t_end` at `rtol = atol = tol`, within `budget`.
+pub fn run(
+    peer: Peer,
+    system: &System,
+    initial: &State,
+    t_end: f64,
+    tol: f64,
+    budget: Budget,
+) -> PeerRun {
+    let mut y0 = initial.x.clone();
+    y0.extend_from_slice(&initial.v);
+    let budget = RefCell::new(budget);
+    let rhs = PeerRhs {
+        system,
+        budget: Some(&budget),
+    };
+    let raw = match peer {
+        Peer::OdeSolversDop853 | Peer::OdeSolversDopri5 => {
+            ode_solvers_run(peer, rhs, initial.t, t_end, tol, y0)
+        }
+        Peer::DiffEqDop853 => diffeq_run(rhs, &budget, initial.t, t_end, tol, y0),
+    };
+    let n = system.len();
+    let state = State {
+        t: raw.t,
+        x: raw.y[..n].to_vec(),
+        v: raw.y[n..].to_vec(),
+    };
+    let (energy_error, _) = crate::integrate::conservation_errors(system, initial, &state);
+    let stopped = budget
+        .borrow()
+        .stopped
+        .map(|c| c.name().to_string())
+        .or(raw.error);
+    PeerRun {
+        state,
+        steps: raw.steps,
+        rhs_evals: raw.rhs_evals,
+        energy_error,
+        stopped,
+    }
+}
+
+/// What a crate returned: time and state reached, counters (0 when the crate returned an
+/// error without them), the crate's error.
+struct RawRun {
+    t: f64,
+    y: Vec<f64>,
+    steps: u64,
+    rhs_evals: u64,
+    error: Option<String>,
+}
+
+fn ode_solvers_run(
+    peer: Peer,
+    rhs: PeerRhs<'_>,
+    t0: f64,
+    t_end: f64,
+    tol: f64,
+    y0: Vec<f64>,
+) -> RawRun {
+    use ode_solvers::dop_shared::{IntegrationError, OutputType, SolverResult, Stats};
+    use ode_solvers::{DVector, Dop853, Dopri5};
+    let fallback = y0.clone();
+    let y0 = DVector::from_vec(y0);
+    let h_max = t_end - t0;
+    // The crate's defaults (Dop853: safety 0.9, beta 0, fac_min 0.333, fac_max 6; Dopri5: 0.9,
+    // 0.04, 0.2, 10; stiffness test every 1000 steps), the step limit raised, Sparse output.
+    let finish = |result: Result<Stats, IntegrationError>,
+                  results: &SolverResult<f64, DVector<f64>>| {
+        let (ts, ys) = results.get();
+        let t = ts.last().copied().unwrap_or(t0);
+        let y = ys
+            .last()
+            .map(|v| v.as_slice().to_vec())
+            .unwrap_or_else(|| fallback.clone());
+        match result {
+            Ok(stats) => RawRun {
+                t,
+                y,
+                steps: u64::from(stats.accepted_steps),
+                rhs_evals: u64::from(stats.num_eval),
+                error: None,
+            },
+            Err(e) => RawRun {
+                t,
+                y,
+                steps: 0,
+                rhs_evals: 0,
+                error: Some(format!("failed: {e}")),
+            },
+        }
+    };
+    match peer {
+        Peer::OdeSolversDop853 => {
+            let mut s = Dop853::from_param(
+                rhs,
+                t0,
+                t_end,
+                0.0,
+                y0,
+                tol,
+                tol,
+                0.9,
+                0.0,
+                0.333,
+                6.0,
+                h_max,
+                0.0,
+                u32::MAX,
+                1000,
+                OutputType::Sparse,
+            );
+            let r = s.integrate();
+            finish(r, s.results())
+        }
+        _ => {
+            let mut s = Dopri5::from_param(
+                rhs,
+                t0,
+                t_end,
+                0.0,
+                y0,
+                tol,
+                tol,
+                0.9,
+                0.04,
+                0.2,
+                10.0,
+                h_max,
+                0.0,
+                u32::MAX,
+                1000,
+                OutputType::Sparse,
+            );
+            let r = s.integrate();
+            finish(r, s.results())
+        }
+    }
+}
+
+/// Keeps the last state only; stops when the budget is spent.
+struct LastState<'a> {
+    budget: &'a RefCell<Budget>,
+    t: f64,
+    y: Vec<f64>,
+}
+
+impl differential_equations::solout::Solout<f64, Vec<f64>> for LastState<'_> {
+    fn solout<I>(
+        &mut self,
+        t_curr: f64,
+        _t_prev: f64,
+        y_curr: &Vec<f64>,
+        _y_prev: &Vec<f64>,
+        _interpolator: &mut I,
+        _solution: &mut differential_equations::solution::Solution<f64, Vec<f64>>,
+    ) -> differential_equations::control::ControlFlag<f64, Vec<f64>>
+    where
+        I: differential_equations::interpolate::Interpolation<f64, Vec<f64>> + ?Sized,
+    {
+        use differential_equations::control::ControlFlag;
+        self.t = t_curr;
+        self.y.clone_from(y_curr);
+        if self.budget.borrow_mut().exceeded() {
+            ControlFlag::Terminate
+        } else {
+            ControlFlag::Continue
+        }
+    }
+}
+
+fn diffeq_run(
+    rhs: PeerRhs<'_>,
+    budget: &RefCell<Budget>,
+    t0: f64,
+    t_end: f64,
+    tol: f64,
+    y0: Vec<f64>,
+) -> RawRun {
+    use differential_equations::prelude::ExplicitRungeKutta;
+    let mut method = ExplicitRungeKutta::dop853()
+        .rtol(tol)
+        .atol(tol)
+        .max_steps(usize::MAX);
+    let mut last = LastState {
+        budget,
+        t: t0,
+        y: y0.clone(),
+    };
+    let result =
+        differential_equations::ode::solve_ode(&mut method, &rhs, t0, t_end, &y0, &mut last);
+    let (steps, rhs_evals, error) = match result {
+        Ok(sol) => (
+            sol.steps.accepted as u64,
+            sol.evals.function as u64,
+            None,
+        ),
+        Err(e) => (0, 0, Some(format!("failed: {e:?}"))),
+    };
+    RawRun {
+        t: last.t,
+        y: last.y,
+        steps,
+        rhs_evals,
+        error,
+    }
+}

@@ -1,0 +1,298 @@
+//! Work against precision, timed: the canonical scene (reference: the independent solution of
+//! `tests/data`) and the hard case r = 0.05 (reference: our own run at rtol 1e-13, checked
+//! against rtol 1e-12 and against Richardson-extrapolated Verlet).
+
+use super::peers::{self, Budget, Peer};
+use super::{timed, BenchError, Row};
+use crate::chain::Chain;
+use crate::integrate::{integrate, Settings, State, System, Until};
+use crate::work_precision::{
+    canonical_reference, canonical_system, ladder, max_abs_error, Variant, CANONICAL_T_END,
+};
+use std::time::Duration;
+
+/// The error levels of the "at error <= E" tables.
+pub const ERROR_LEVELS: [f64; 5] = [1e-6, 1e-8, 1e-10, 1e-11, 1e-12];
+
+/// The hard case's small radius.
+pub const HARD_SMALL_RADIUS: f64 = 0.05;
+/// The tolerance of the hard case's reference run.
+pub const HARD_REFERENCE_RTOL: f64 = 1e-13;
+/// The tolerance it is checked against.
+pub const HARD_CHECK_RTOL: f64 = 1e-12;
+/// The Verlet steps of the Richardson check (dt and dt/2).
+pub const HARD_RICHARDSON_DT: f64 = 1e-4;
+
+/// The wall-time budget of one peer run in the work-precision ladders.
+pub const PEER_LADDER_BUDGET: Duration = Duration::from_secs(60);
+/// The memory budget of every peer run.
+pub const PEER_MEMORY_BUDGET: u64 = 4 << 30;
+
+/// The method key of one of our variants.
+pub fn variant_key(v: Variant) -> &'static str {
+    match v {
+        Variant::Dop853 => "ours-dop853",
+        Variant::Dop853EventsOnly => "ours-dop853-events-only",
+        Variant::Dop853NoEvents => "ours-dop853-no-events",
+        Variant::Verlet => "verlet",
+    }
+}
+
+/// How the hard case's reference was checked.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReferenceCheck {
+    /// Max |v(rtol 1e-13) - v(rtol 1e-12)|.
+    pub vs_check_rtol: f64,
+    /// Max |v(rtol 1e-13) - v_R| with `v_R = (4 v(dt/2) - v(dt)) / 3` (Verlet).
+    pub vs_richardson: f64,
+    /// Max |v(rtol 1e-13) - v(Verlet dt/2)|, for comparison.
+    pub vs_verlet_half: f64,
+    /// The Verlet step dt.
+    pub dt: f64,
+}
+
+/// The rows of one scene.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneResult {
+    /// The scene key of the rows.
+    pub scene: String,
+    /// Grains.
+    pub grains: usize,
+    /// The hard case's reference check (None for the canonical scene).
+    pub reference: Option<ReferenceCheck>,
+    /// Every point.
+    pub rows: Vec<Row>,
+}
+
+/// One scene to measure: system, initial state, end time, reference velocities.
+struct Scene {
+    key: &'static str,
+    system: System,
+    state: State,
+    t_end: f64,
+    reference: Vec<f64>,
+}
+
+/// The canonical scene's ladder, timed.
+///
+/// # Errors
+/// [`BenchError`] for invalid settings (not expected) or reference data.
+pub fn canonical(quick: bool, reps: usize) -> Result<SceneResult, BenchError> {
+    let (system, state) = canonical_system()?;
+    let reference = canonical_reference()?;
+    let scene = Scene {
+        key: "canonical",
+        system,
+        state,
+        t_end: CANONICAL_T_END,
+        reference,
+    };
+    let rungs = ladder(quick);
+    measure_scene(&scene, &rungs, reps, None)
+}
+
+/// The hard case r = 0.05 (decorated, N = 50, to t = 100): the reference, its check, the ladder.
+///
+/// # Errors
+/// [`BenchError`] when a reference run fails.
+pub fn hard_case(quick: bool, reps: usize) -> Result<SceneResult, BenchError> {
+    let chain = Chain::decorated(50, HARD_SMALL_RADIUS, 2.5)?;
+    let system = System::of_chain(&chain)?;
+    let state = State::impact(system.len(), 1.0);
+    let until = Until::Time(CANONICAL_T_END);
+    let velocities = |settings: &Settings, what: &str| -> Result<Vec<f64>, BenchError> {
+        let run = integrate(&system, &state, settings, &mut ())?;
+        if run.stop.is_failure() {
+            return Err(BenchError::RunFailed {
+                what: what.to_string(),
+                stop: run.stop.name(),
+            });
+        }
+        Ok(run.state.v)
+    };
+    let reference = velocities(
+        &Settings::dop853(HARD_REFERENCE_RTOL, until),
+        "hard-case reference",
+    )?;
+    let check = velocities(&Settings::dop853(HARD_CHECK_RTOL, until), "hard-case check")?;
+    let dt = HARD_RICHARDSON_DT;
+    let coarse = velocities(&Settings::verlet(dt, until), "hard-case Verlet dt")?;
+    let fine = velocities(&Settings::verlet(dt / 2.0, until), "hard-case Verlet dt/2")?;
+    let richardson: Vec<f64> = coarse
+        .iter()
+        .zip(&fine)
+        .map(|(c, f)| (4.0 * f - c) / 3.0)
+        .collect();
+    let check = ReferenceCheck {
+        vs_check_rtol: max_abs_error(&reference, &check),
+        vs_richardson: max_abs_error(&reference, &richardson),
+        vs_verlet_half: max_abs_error(&reference, &fine),
+        dt,
+    };
+    let scene = Scene {
+        key: "hard-r0.05",
+        system,
+        state,
+        t_end: CANONICAL_T_END,
+        reference,
+    };
+    // Our default at the reference's own tolerance would measure the reference against itself.
+    let rungs: Vec<(Variant, f64)> = ladder(quick)
+        .into_iter()
+        .filter(|&(v, p)| !(v == Variant::Dop853 && p <= HARD_REFERENCE_RTOL))
+        .collect();
+    measure_scene(&scene, &rungs, reps, Some(check))
+}
+
+/// The peers' tolerances: those of our default's ladder rungs.
+fn peer_tolerances(quick: bool) -> Vec<f64> {
+    ladder(quick)
+        .into_iter()
+        .filter(|&(v, _)| v == Variant::Dop853)
+        .map(|(_, p)| p)
+        .collect()
+}
+
+fn setting_of(variant: Variant, p: f64) -> String {
+    match variant {
+        Variant::Verlet => format!("dt={p:e}"),
+        _ => format!("rtol={p:e}"),
+    }
+}
+
+fn measure_scene(
+    scene: &Scene,
+    rungs: &[(Variant, f64)],
+    reps: usize,
+    reference: Option<ReferenceCheck>,
+) -> Result<SceneResult, BenchError> {
+    let grains = scene.system.len();
+    let mut rows = Vec::new();
+    for &(variant, p) in rungs {
+        let settings = variant.settings(p);
+        let (timing, run) = timed(reps, || {
+            integrate(&scene.system, &scene.state, &settings, &mut ())
+        });
+        let run = run?;
+        let mut row = Row::timed(
+            scene.key,
+            variant_key(variant),
+            setting_of(variant, p),
+            grains,
+            timing,
+        );
+        row.error = Some(max_abs_error(&run.state.v, &scene.reference));
+        row.energy_error = Some(run.energy_error);
+        row.rhs_evals = Some(run.counters.rhs_evals);
+        row.steps = Some(run.counters.steps);
+        row.extra.method_name = variant.name().to_string();
+        row.extra.events = Some(run.counters.events);
+        row.extra.grain_stage_updates = Some(run.counters.grain_stage_updates);
+        row.extra.t_reached = Some(run.state.t);
+        if run.stop.is_failure() {
+            row.extra.stopped = Some(run.stop.name().to_string());
+        }
+        eprintln!(
+            "  {} {} {}: error {:.2e}, {:.4} s",
+            scene.key, row.method, row.setting, row.error.unwrap_or(f64::NAN), timing.median
+        );
+        rows.push(row);
+    }
+    let quick = rungs.len() < ladder(false).len();
+    for peer in Peer::ALL {
+        for tol in peer_tolerances(quick) {
+            let (timing, run) = timed(reps, || {
+                peers::run(
+                    peer,
+                    &scene.system,
+                    &scene.state,
+                    scene.t_end,
+                    tol,
+                    Budget::new(PEER_LADDER_BUDGET, PEER_MEMORY_BUDGET),
+                )
+            });
+            let mut row = Row::timed(scene.key, peer.key(), format!("rtol={tol:e}"), grains, timing);
+            row.energy_error = Some(run.energy_error);
+            row.rhs_evals = (run.rhs_evals > 0).then_some(run.rhs_evals);
+            row.steps = (run.steps > 0).then_some(run.steps);
+            row.extra.method_name = peer.name().to_string();
+            row.extra.t_reached = Some(run.state.t);
+            // An error is only an error at the scene's end time.
+            if run.stopped.is_none() {
+                row.error = Some(max_abs_error(&run.state.v, &scene.reference));
+            }
+            row.extra.stopped = run.stopped;
+            eprintln!(
+                "  {} {} {}: error {:.2e}, {:.4} s",
+                scene.key, row.method, row.setting, row.error.unwrap_or(f64::NAN), timing.median
+            );
+            rows.push(row);
+        }
+    }
+    Ok(SceneResult {
+        scene: scene.key.to_string(),
+        grains,
+        reference,
+        rows,
+    })
+}
+
+/// The methods of `rows`, in order of first appearance: `(key, legend name)`.
+pub fn methods(rows: &[Row]) -> Vec<(String, String)> {
+    let mut out: Vec<(String, String)> = Vec::new();
+    for r in rows {
+        if !out.iter().any(|(k, _)| *k == r.method) {
+            out.push((r.method.clone(), r.extra.method_name.clone()));
+        }
+    }
+    out
+}
+
+/// The cheapest row (least median wall time) of `method` with error <= `level`, if any.
+pub fn cheapest_at<'a>(rows: &'a [Row], method: &str, level: f64) -> Option<&'a Row> {
+    rows.iter()
+        .filter(|r| r.method == method)
+        .filter(|r| r.error.is_some_and(|e| e <= level))
+        .filter(|r| r.wall_seconds.is_some())
+        .min_by(|a, b| {
+            a.wall_seconds
+                .unwrap_or(f64::INFINITY)
+                .total_cmp(&b.wall_seconds.unwrap_or(f64::INFINITY))
+        })
+}
+
+/// One cell of the "at error <= E" table: the cheapest row and the ratio of its time to ours.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AtError<'a> {
+    /// The method key.
+    pub method: String,
+    /// The level E.
+    pub level: f64,
+    /// The cheapest row reaching it.
+    pub row: Option<&'a Row>,
+    /// Its median time over our default's at the same level (None if either never gets there).
+    pub ratio: Option<f64>,
+}
+
+/// The "at error <= E" table: for each level and method, the cheapest point and the ratio of
+/// its time to that of `ours` (the method key of our default).
+pub fn at_error_table<'a>(rows: &'a [Row], ours: &str, levels: &[f64]) -> Vec<AtError<'a>> {
+    let mut out = Vec::new();
+    for &level in levels {
+        let base = cheapest_at(rows, ours, level).and_then(|r| r.wall_seconds);
+        for (method, _) in methods(rows) {
+            let row = cheapest_at(rows, &method, level);
+            let ratio = match (row.and_then(|r| r.wall_seconds), base) {
+                (Some(t), Some(b)) if b > 0.0 => Some(t / b),
+                _ => None,
+            };
+            out.push(AtError {
+                method,
+                level,
+                row,
+                ratio,
+            });
+        }
+    }
+    out
+}

@@ -1,0 +1,417 @@
+//! Scaling with chain length: decorated chains (r = 0.3, n = 5/2) of N = 10^2..10^5 large
+//! granules, the pulse carried to the last granule (`Until::LastContactOpened`), ours against
+//! the peers integrating the full chain to the time our run reached.
+//!
+//! Each point (one N, one method) runs in its own process: this executable re-invoked with the
+//! hidden command `bench-scale-point`, which prints one JSON line ([`ScalePoint`]) and reads its
+//! peak memory from `VmHWM` in `/proc/self/status` (peak memory only grows, so a shared process
+//! would report the largest point's peak for every later one). Every run has a wall-time and a
+//! memory budget; a run that exhausts it is "stopped", and the table says how far it got.
+//! Repetitions stop early once a point's runs exceed its budget (the table gives the count).
+//!
+//! Mean active grains is `grain_stage_updates / rhs_evals`: the integrated grains averaged over
+//! right-hand-side evaluations (exact, from the integrator's public counters).
+
+use super::peers::{self, peak_resident_bytes, Budget, Peer};
+use super::{BenchError, Extra, Row, Timing};
+use crate::chain::Chain;
+use crate::integrate::{integrate, Flow, Observer, Segment, Settings, State, System, Until};
+use serde::{Deserialize, Serialize};
+use std::time::{Duration, Instant};
+
+/// The tolerance of every scaling run.
+pub const SCALING_RTOL: f64 = 1e-10;
+/// The small radius of the scaling chains.
+pub const SCALING_SMALL_RADIUS: f64 = 0.3;
+/// Chain lengths (large granules).
+pub const LENGTHS: [usize; 4] = [100, 1_000, 10_000, 100_000];
+/// Chain lengths with `--quick`.
+pub const QUICK_LENGTHS: [usize; 3] = [100, 1_000, 10_000];
+/// Wall-time budget of one of our runs (s); `--quick`: [`QUICK_BUDGET_SECONDS`].
+pub const OURS_BUDGET_SECONDS: f64 = 300.0;
+/// Wall-time budget of one peer run (s).
+pub const PEER_BUDGET_SECONDS: f64 = 60.0;
+/// Wall-time budget of any run with `--quick` (s).
+pub const QUICK_BUDGET_SECONDS: f64 = 10.0;
+/// Memory budget of any run (bytes).
+pub const MEMORY_BUDGET: u64 = 4 << 30;
+/// Bins of the events-per-unit-time curve.
+const RATE_BINS: usize = 60;
+
+/// The method key of our default in the scaling table.
+pub const OURS: &str = "ours-dop853";
+
+/// What a child process reports.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ScalePoint {
+    /// Method key.
+    pub method: String,
+    /// Large granules.
+    pub large: usize,
+    /// Grains.
+    pub grains: usize,
+    /// Wall times of the repetitions (s).
+    pub wall_seconds: Vec<f64>,
+    /// Time reached by the last repetition.
+    pub t_reached: f64,
+    /// Accepted steps.
+    pub steps: u64,
+    /// RHS evaluations.
+    pub rhs_evals: u64,
+    /// Contact events (ours).
+    pub events: Option<u64>,
+    /// Integrated grains summed over RHS evaluations (ours).
+    pub grain_stage_updates: Option<u64>,
+    /// Relative energy error at the end.
+    pub energy_error: f64,
+    /// Why the run did not reach its end, if it did not.
+    pub stopped: Option<String>,
+    /// Large granules set moving when the run ended.
+    pub front: usize,
+    /// `(t, events per unit time)` (ours).
+    pub event_rate: Vec<(f64, f64)>,
+    /// Peak resident set of the child (bytes), if readable.
+    pub peak_rss_bytes: Option<u64>,
+}
+
+/// Arguments of the hidden child command.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChildArgs {
+    /// Large granules.
+    pub large: usize,
+    /// Method key (`ours-dop853` or a peer's key).
+    pub method: String,
+    /// End time (peers; ours runs until the last contact opens).
+    pub t_end: Option<f64>,
+    /// Repetitions asked for.
+    pub repetitions: usize,
+    /// Wall-time budget per run and for the repetitions together (s).
+    pub budget_seconds: f64,
+}
+
+/// The budget observer of our runs, counting events per unit time.
+struct Watch {
+    budget: Budget,
+    bins: Vec<u64>,
+}
+
+impl Observer for Watch {
+    fn observe(&mut self, segment: &Segment<'_>) -> Flow {
+        for e in segment.events() {
+            let b = e.t.max(0.0) as usize;
+            if b >= self.bins.len() {
+                self.bins.resize(b + 1, 0);
+            }
+            self.bins[b] += 1;
+        }
+        if self.budget.exceeded() {
+            Flow::Stop
+        } else {
+            Flow::Continue
+        }
+    }
+}
+
+/// Events per unit time in at most [`RATE_BINS`] bins: `(bin centre, rate)`.
+fn rate_curve(unit_bins: &[u64]) -> Vec<(f64, f64)> {
+    if unit_bins.is_empty() {
+        return Vec::new();
+    }
+    let width = unit_bins.len().div_ceil(RATE_BINS);
+    unit_bins
+        .chunks(width)
+        .enumerate()
+        .map(|(i, c)| {
+            let t = (i * width) as f64 + 0.5 * c.len() as f64;
+            (t, c.iter().sum::<u64>() as f64 / c.len() as f64)
+        })
+        .collect()
+}
+
+/// Large granules among grains `0..=last_moved`.
+fn front(chain: &Chain, state: &State) -> usize {
+    let last = (0..state.x.len())
+        .rev()
+        .find(|&i| state.x[i] != 0.0 || state.v[i] != 0.0);
+    match last {
+        Some(last) => chain.large_indices().iter().filter(|&&i| i <= last).count(),
+        None => 0,
+    }
+}
+
+/// The chain of a scaling point.
+///
+/// # Errors
+/// [`BenchError`] for an impossible length.
+pub fn chain_of(large: usize) -> Result<(Chain, System, State), BenchError> {
+    let chain = Chain::decorated(large, SCALING_SMALL_RADIUS, 2.5)?;
+    let system = System::of_chain(&chain)?;
+    let state = State::impact(system.len(), 1.0);
+    Ok((chain, system, state))
+}
+
+/// The child: runs one point and returns its JSON line.
+///
+/// # Errors
+/// [`BenchError`] for an unknown method or a chain that cannot be built.
+pub fn child(args: &ChildArgs) -> Result<String, BenchError> {
+    let (chain, system, state) = chain_of(args.large)?;
+    let budget = Duration::from_secs_f64(args.budget_seconds.max(0.0));
+    let start = Instant::now();
+    let mut wall = Vec::new();
+    let mut point = None;
+    for _ in 0..args.repetitions.max(1) {
+        let t0 = Instant::now();
+        let p = if args.method == OURS {
+            let settings = Settings::dop853(SCALING_RTOL, Until::LastContactOpened);
+            let mut watch = Watch {
+                budget: Budget::new(budget, MEMORY_BUDGET),
+                bins: Vec::new(),
+            };
+            let run = integrate(&system, &state, &settings, &mut watch)?;
+            let stopped = watch
+                .budget
+                .stopped
+                .map(|c| c.name().to_string())
+                .or_else(|| run.stop.is_failure().then(|| run.stop.name().to_string()));
+            ScalePoint {
+                method: args.method.clone(),
+                large: args.large,
+                grains: system.len(),
+                wall_seconds: Vec::new(),
+                t_reached: run.state.t,
+                steps: run.counters.steps,
+                rhs_evals: run.counters.rhs_evals,
+                events: Some(run.counters.events),
+                grain_stage_updates: Some(run.counters.grain_stage_updates),
+                energy_error: run.energy_error,
+                stopped,
+                front: front(&chain, &run.state),
+                event_rate: rate_curve(&watch.bins),
+                peak_rss_bytes: None,
+            }
+        } else {
+            let peer = Peer::from_key(&args.method).ok_or_else(|| BenchError::Child {
+                large: args.large,
+                method: args.method.clone(),
+                reason: "unknown method".into(),
+            })?;
+            let t_end = args.t_end.unwrap_or(1.0);
+            let run = peers::run(
+                peer,
+                &system,
+                &state,
+                t_end,
+                SCALING_RTOL,
+                Budget::new(budget, MEMORY_BUDGET),
+            );
+            ScalePoint {
+                method: args.method.clone(),
+                large: args.large,
+                grains: system.len(),
+                wall_seconds: Vec::new(),
+                t_reached: run.state.t,
+                steps: run.steps,
+                rhs_evals: run.rhs_evals,
+                events: None,
+                grain_stage_updates: None,
+                energy_error: run.energy_error,
+                stopped: run.stopped,
+                front: front(&chain, &run.state),
+                event_rate: Vec::new(),
+                peak_rss_bytes: None,
+            }
+        };
+        wall.push(t0.elapsed().as_secs_f64());
+        let stopped = p.stopped.is_some();
+        point = Some(p);
+        // A stopped run measures its budget, not the method: no repetition of it.
+        if stopped || start.elapsed() > budget {
+            break;
+        }
+    }
+    let mut point = point.ok_or_else(|| BenchError::Child {
+        large: args.large,
+        method: args.method.clone(),
+        reason: "no run".into(),
+    })?;
+    point.wall_seconds = wall;
+    point.peak_rss_bytes = peak_resident_bytes();
+    serde_json::to_string(&point).map_err(|source| {
+        BenchError::Output(crate::output::OutputError::Json {
+            what: "bench-scale-point",
+            source,
+        })
+    })
+}
+
+/// The scaling measurement: rows for the table and the JSON, points for the figures.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScalingResult {
+    /// One row per point.
+    pub rows: Vec<Row>,
+    /// The points as the children reported them.
+    pub points: Vec<ScalePoint>,
+    /// Our budget and the peers' (s).
+    pub budgets: (f64, f64),
+}
+
+/// Runs `args` in a child process (this executable) and parses its line.
+fn spawn(args: &ChildArgs) -> Result<ScalePoint, BenchError> {
+    let fail = |reason: String| BenchError::Child {
+        large: args.large,
+        method: args.method.clone(),
+        reason,
+    };
+    let exe = std::env::current_exe().map_err(|e| fail(format!("current executable: {e}")))?;
+    let mut cmd = std::process::Command::new(exe);
+    cmd.arg("bench-scale-point")
+        .arg("--large")
+        .arg(args.large.to_string())
+        .arg("--method")
+        .arg(&args.method)
+        .arg("--repetitions")
+        .arg(args.repetitions.to_string())
+        .arg("--budget-seconds")
+        .arg(args.budget_seconds.to_string());
+    if let Some(t) = args.t_end {
+        cmd.arg("--t-end").arg(format!("{t:e}"));
+    }
+    let out = cmd
+        .stderr(std::process::Stdio::inherit())
+        .output()
+        .map_err(|e| fail(format!("cannot start: {e}")))?;
+    if !out.status.success() {
+        return Err(fail(format!("exit status {}", out.status)));
+    }
+    let text = String::from_utf8_lossy(&out.stdout);
+    let line = text.lines().last().unwrap_or("");
+    serde_json::from_str(line).map_err(|e| fail(format!("unreadable output: {e}")))
+}
+
+/// The row of a point.
+pub fn row_of(p: &ScalePoint, name: &str) -> Row {
+    let t = Timing::of(&p.wall_seconds).unwrap_or(Timing {
+        median: f64::NAN,
+        min: f64::NAN,
+        max: f64::NAN,
+        repetitions: 0,
+    });
+    let mut row = Row::timed(
+        &format!("scaling-N{}", p.large),
+        &p.method,
+        format!("rtol={SCALING_RTOL:e}"),
+        p.grains,
+        t,
+    );
+    row.energy_error = Some(p.energy_error);
+    row.rhs_evals = Some(p.rhs_evals);
+    row.steps = Some(p.steps);
+    row.peak_rss_bytes = p.peak_rss_bytes;
+    row.extra = Extra {
+        method_name: name.to_string(),
+        events: p.events,
+        grain_stage_updates: p.grain_stage_updates,
+        t_reached: Some(p.t_reached),
+        stopped: p.stopped.clone(),
+        front: Some(p.front),
+        event_rate: p.event_rate.clone(),
+    };
+    row
+}
+
+/// Measures every point, each in its own process.
+///
+/// # Errors
+/// [`BenchError::Child`] when a child fails.
+pub fn measure(quick: bool, reps: usize) -> Result<ScalingResult, BenchError> {
+    let lengths: &[usize] = if quick { &QUICK_LENGTHS } else { &LENGTHS };
+    let (ours_budget, peer_budget) = if quick {
+        (QUICK_BUDGET_SECONDS, QUICK_BUDGET_SECONDS)
+    } else {
+        (OURS_BUDGET_SECONDS, PEER_BUDGET_SECONDS)
+    };
+    let mut rows = Vec::new();
+    let mut points = Vec::new();
+    for &large in lengths {
+        let ours = spawn(&ChildArgs {
+            large,
+            method: OURS.into(),
+            t_end: None,
+            repetitions: reps,
+            budget_seconds: ours_budget,
+        })?;
+        eprintln!(
+            "  N = {large} ours: t = {:.1}, {:?} s{}",
+            ours.t_reached,
+            ours.wall_seconds,
+            ours.stopped.as_deref().unwrap_or("")
+        );
+        let t_end = ours.t_reached;
+        rows.push(row_of(&ours, crate::work_precision::Variant::Dop853.name()));
+        points.push(ours);
+        for peer in Peer::ALL {
+            let p = spawn(&ChildArgs {
+                large,
+                method: peer.key().into(),
+                t_end: Some(t_end),
+                repetitions: reps,
+                budget_seconds: peer_budget,
+            })?;
+            eprintln!(
+                "  N = {large} {}: t = {:.1}, {:?} s {}",
+                peer.key(),
+                p.t_reached,
+                p.wall_seconds,
+                p.stopped.as_deref().unwrap_or("")
+            );
+            rows.push(row_of(&p, peer.name()));
+            points.push(p);
+        }
+    }
+    Ok(ScalingResult {
+        rows,
+        points,
+        budgets: (ours_budget, peer_budget),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_rate_curve_averages_unit_bins() {
+        let bins = vec![2u64; 120];
+        let c = rate_curve(&bins);
+        assert_eq!(c.len(), 60);
+        assert_eq!(c[0], (1.0, 2.0));
+        assert!(rate_curve(&[]).is_empty());
+    }
+
+    #[test]
+    fn a_point_round_trips_through_its_json_line() {
+        let p = ScalePoint {
+            method: OURS.into(),
+            large: 10,
+            grains: 19,
+            wall_seconds: vec![0.1, 0.2],
+            t_reached: 20.0,
+            steps: 5,
+            rhs_evals: 60,
+            events: Some(3),
+            grain_stage_updates: Some(100),
+            energy_error: 1e-14,
+            stopped: None,
+            front: 10,
+            event_rate: vec![(0.5, 1.0)],
+            peak_rss_bytes: Some(1 << 20),
+        };
+        let line = serde_json::to_string(&p).unwrap();
+        let back: ScalePoint = serde_json::from_str(&line).unwrap();
+        assert_eq!(back, p);
+        let row = row_of(&p, "ours");
+        assert_eq!(row.repetitions, 2);
+        assert_eq!(row.scene, "scaling-N10");
+    }
+}

@@ -307,7 +307,7 @@ fn unreadable_scene_and_bad_targets() {
 
 #[test]
 fn unimplemented_commands_say_so() {
-    for command in ["verify", "bench"] {
+    for command in ["verify"] {
         let out = Command::new(env!("CARGO_BIN_EXE_decochain"))
             .arg(command)
             .output()

@@ -20,8 +20,10 @@ pub const HARD_SMALL_RADIUS: f64 = 0.05;
 pub const HARD_REFERENCE_RTOL: f64 = 1e-13;
 /// The tolerance it is checked against.
 pub const HARD_CHECK_RTOL: f64 = 1e-12;
-/// The Verlet steps of the Richardson check (dt and dt/2).
+/// The Verlet steps of the Richardson check (dt and dt/2); `--quick`: [`QUICK_RICHARDSON_DT`].
 pub const HARD_RICHARDSON_DT: f64 = 1e-4;
+/// The same with `--quick`.
+pub const QUICK_RICHARDSON_DT: f64 = 2e-4;
 
 /// The wall-time budget of one peer run in the work-precision ladders.
 pub const PEER_LADDER_BUDGET: Duration = Duration::from_secs(60);
@@ -115,7 +117,11 @@ pub fn hard_case(quick: bool, reps: usize) -> Result<SceneResult, BenchError> {
         "hard-case reference",
     )?;
     let check = velocities(&Settings::dop853(HARD_CHECK_RTOL, until), "hard-case check")?;
-    let dt = HARD_RICHARDSON_DT;
+    let dt = if quick {
+        QUICK_RICHARDSON_DT
+    } else {
+        HARD_RICHARDSON_DT
+    };
     let coarse = velocities(&Settings::verlet(dt, until), "hard-case Verlet dt")?;
     let fine = velocities(&Settings::verlet(dt / 2.0, until), "hard-case Verlet dt/2")?;
     let richardson: Vec<f64> = coarse

@@ -1,0 +1,309 @@
+//! `decochain bench`, piece by piece (the whole bench is too slow for a test): the peers'
+//! right-hand side against ours, the timing statistics, the "at error <= E" selection, the JSON
+//! row contract, the markdown renderer on fake rows, and bad input on the command line. No
+//! timing is asserted anywhere.
+
+use decochain::bench::markdown::{self, Machine};
+use decochain::bench::peers::{derivatives, PeerRhs};
+use decochain::bench::precision::{at_error_table, cheapest_at, ReferenceCheck, SceneResult};
+use decochain::bench::scaling::{row_of, ScalePoint, ScalingResult, OURS};
+use decochain::bench::{json_text, BenchOptions, Measured, Row, Timing};
+use decochain::work_precision::canonical_system;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::process::Command;
+
+/// A random compressed-and-moving state of the canonical chain: overlaps of both signs.
+fn random_state(n: usize) -> Vec<f64> {
+    let mut rng = ChaCha8Rng::seed_from_u64(20_261_215);
+    let mut y: Vec<f64> = (0..n).map(|i| -1e-3 * i as f64 + rng.random_range(-2e-3..2e-3)).collect();
+    y.extend((0..n).map(|_| rng.random_range(-1.0..1.0)));
+    y
+}
+
+#[test]
+fn the_peers_see_exactly_our_right_hand_side() {
+    let (system, _) = canonical_system().unwrap();
+    let n = system.len();
+    let y = random_state(n);
+    let (x, v) = y.split_at(n);
+    // Ours: velocities and the integrator's force law, grain by grain.
+    let ours: Vec<f64> = v
+        .iter()
+        .copied()
+        .chain((0..n).map(|i| system.acceleration(x, i)))
+        .collect();
+    // The same from the contact forces, written out: m_i a_i = F_{i-1} - F_i.
+    let forces: Vec<f64> = (0..n - 1)
+        .map(|j| system.contact_force(j, x[j] - x[j + 1]))
+        .collect();
+    let mut closed = 0;
+    for i in 0..n {
+        let left = if i > 0 { forces[i - 1] } else { 0.0 };
+        let right = if i + 1 < n { forces[i] } else { 0.0 };
+        let a = (left - right) / system.masses()[i];
+        let rel = (a - ours[n + i]).abs() / a.abs().max(f64::MIN_POSITIVE);
+        assert!(rel <= 1e-15 || a == ours[n + i], "grain {i}: {a} vs {}", ours[n + i]);
+        closed += usize::from(i + 1 < n && forces[i] > 0.0);
+    }
+    assert!(closed > 10 && closed < n - 10, "{closed} closed contacts: not a mixed state");
+
+    let mut plain = vec![0.0; 2 * n];
+    derivatives(&system, &y, &mut plain);
+    assert_eq!(plain, ours);
+
+    let rhs = PeerRhs::new(&system);
+    let yv = ode_solvers::DVector::from_vec(y.clone());
+    let mut dy = ode_solvers::DVector::zeros(2 * n);
+    ode_solvers::System::system(&rhs, 0.0, &yv, &mut dy);
+    assert_eq!(dy.as_slice(), ours.as_slice(), "ode_solvers adapter");
+
+    let mut dy = vec![0.0; 2 * n];
+    differential_equations::ode::ODE::diff(&rhs, 0.0, &y, &mut dy);
+    assert_eq!(dy, ours, "differential-equations adapter");
+}
+
+#[test]
+fn timing_is_median_min_max() {
+    let t = Timing::of(&[0.5, 0.1, 0.3, 0.2, 0.4]).unwrap();
+    assert_eq!((t.median, t.min, t.max, t.repetitions), (0.3, 0.1, 0.5, 5));
+    assert_eq!(Timing::of(&[2.0, 1.0]).unwrap().median, 1.5);
+    assert!(Timing::of(&[]).is_none());
+}
+
+fn fake_row(scene: &str, method: &str, setting: &str, error: f64, wall: f64) -> Row {
+    let t = Timing::of(&[wall * 0.9, wall, wall * 1.2, wall, wall]).unwrap();
+    let mut r = Row::timed(scene, method, setting.to_string(), 99, t);
+    r.error = Some(error);
+    r.energy_error = Some(error * 1e-3);
+    r.rhs_evals = Some(1000);
+    r.steps = Some(80);
+    r.extra.method_name = format!("{method} (name)");
+    r
+}
+
+fn fake_rows() -> Vec<Row> {
+    vec![
+        fake_row("canonical", "ours-dop853", "rtol=1e-8", 3e-9, 0.010),
+        fake_row("canonical", "ours-dop853", "rtol=1e-10", 5e-11, 0.020),
+        fake_row("canonical", "ours-dop853", "rtol=1e-12", 8e-13, 0.040),
+        // Not monotone in cost: the cheapest point at 1e-8 is the second one.
+        fake_row("canonical", "ode_solvers-dop853", "rtol=1e-8", 5e-7, 0.030),
+        fake_row("canonical", "ode_solvers-dop853", "rtol=1e-10", 2e-9, 0.025),
+        fake_row("canonical", "ode_solvers-dop853", "rtol=1e-12", 4e-10, 0.200),
+        // Faster than ours at 1e-6 and 1e-8.
+        fake_row("canonical", "verlet", "dt=1e-4", 6e-9, 0.005),
+    ]
+}
+
+#[test]
+fn at_error_takes_the_cheapest_point_that_reaches_the_level() {
+    let rows = fake_rows();
+    let r = cheapest_at(&rows, "ode_solvers-dop853", 1e-8).unwrap();
+    assert_eq!(r.setting, "rtol=1e-10");
+    assert!(cheapest_at(&rows, "ode_solvers-dop853", 1e-11).is_none());
+    assert_eq!(cheapest_at(&rows, "ours-dop853", 1e-12).unwrap().setting, "rtol=1e-12");
+    // A level met exactly counts.
+    assert_eq!(cheapest_at(&rows, "ours-dop853", 3e-9).unwrap().setting, "rtol=1e-8");
+
+    let table = at_error_table(&rows, "ours-dop853", &[1e-8, 1e-11]);
+    let cell = |level: f64, m: &str| {
+        table
+            .iter()
+            .find(|c| c.level == level && c.method == m)
+            .unwrap()
+    };
+    assert!((cell(1e-8, "ode_solvers-dop853").ratio.unwrap() - 2.5).abs() < 1e-12);
+    assert!((cell(1e-8, "verlet").ratio.unwrap() - 0.5).abs() < 1e-12);
+    assert_eq!(cell(1e-8, "ours-dop853").ratio, Some(1.0));
+    assert!(cell(1e-11, "ode_solvers-dop853").row.is_none());
+    assert!(cell(1e-11, "ode_solvers-dop853").ratio.is_none());
+}
+
+#[test]
+fn json_rows_have_exactly_the_contract_fields() {
+    let mut scale = row_of(
+        &ScalePoint {
+            method: OURS.into(),
+            large: 100,
+            grains: 199,
+            wall_seconds: vec![1.0, 1.1, 0.9, 1.0, 1.2],
+            t_reached: 213.0,
+            steps: 10,
+            rhs_evals: 100,
+            events: Some(5),
+            grain_stage_updates: Some(1000),
+            energy_error: 1e-13,
+            stopped: None,
+            front: 100,
+            event_rate: vec![],
+            peak_rss_bytes: Some(4 << 20),
+        },
+        "ours",
+    );
+    scale.error = None;
+    let rows = vec![fake_rows().remove(0), scale];
+    let text = json_text(&rows).unwrap();
+    let doc: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let rows = doc["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 2);
+    let mut keys: Vec<&str> = rows[0]
+        .as_object()
+        .unwrap()
+        .keys()
+        .map(|k| k.as_str())
+        .collect();
+    keys.sort();
+    let mut contract = vec![
+        "scene",
+        "method",
+        "setting",
+        "error",
+        "energy_error",
+        "wall_seconds",
+        "wall_seconds_min",
+        "wall_seconds_max",
+        "repetitions",
+        "rhs_evals",
+        "steps",
+        "grains",
+        "peak_rss_bytes",
+    ];
+    contract.sort();
+    assert_eq!(keys, contract);
+    assert!(rows[0]["peak_rss_bytes"].is_null());
+    assert_eq!(rows[0]["wall_seconds"], 0.01);
+    assert_eq!(rows[0]["wall_seconds_min"], 0.010 * 0.9);
+    assert_eq!(rows[0]["wall_seconds_max"], 0.010 * 1.2);
+    assert_eq!(rows[0]["repetitions"], 5);
+    assert!(rows[1]["error"].is_null());
+    assert_eq!(rows[1]["peak_rss_bytes"], 4 << 20);
+    assert_eq!(rows[1]["wall_seconds"], 1.0);
+    assert_eq!(rows[1]["scene"], "scaling-N100");
+}
+
+fn fake_measured() -> Measured {
+    let rows = fake_rows();
+    let hard_rows: Vec<Row> = rows
+        .iter()
+        .cloned()
+        .map(|mut r| {
+            r.scene = "hard-r0.05".into();
+            r
+        })
+        .collect();
+    let point = |method: &str, large: usize, stopped: Option<&str>| ScalePoint {
+        method: method.into(),
+        large,
+        grains: 2 * large - 1,
+        wall_seconds: vec![0.5; 5],
+        t_reached: 2.0 * large as f64,
+        steps: 100,
+        rhs_evals: 1200,
+        events: (method == OURS).then_some(40 * large as u64),
+        grain_stage_updates: (method == OURS).then_some(60_000),
+        energy_error: 1e-13,
+        stopped: stopped.map(String::from),
+        front: large,
+        event_rate: if method == OURS {
+            vec![(0.5, 1.0), (1.5, 3.0)]
+        } else {
+            vec![]
+        },
+        peak_rss_bytes: Some(8 << 20),
+    };
+    let points = vec![
+        point(OURS, 100, None),
+        point("ode_solvers-dop853", 100, Some("stopped (wall-time budget)")),
+    ];
+    Measured {
+        canonical: SceneResult {
+            scene: "canonical".into(),
+            grains: 99,
+            reference: None,
+            rows,
+        },
+        hard: SceneResult {
+            scene: "hard-r0.05".into(),
+            grains: 99,
+            reference: Some(ReferenceCheck {
+                vs_check_rtol: 3e-13,
+                vs_richardson: 2e-9,
+                vs_verlet_half: 4e-8,
+                dt: 1e-4,
+            }),
+            rows: hard_rows,
+        },
+        scaling: ScalingResult {
+            rows: points.iter().map(|p| row_of(p, &p.method)).collect(),
+            points,
+            budgets: (300.0, 60.0),
+        },
+        wall_seconds: 12.0,
+    }
+}
+
+#[test]
+fn the_markdown_renders_fake_rows_honestly() {
+    let m = fake_measured();
+    let options = BenchOptions {
+        quick: true,
+        out: "reports".into(),
+        json: None,
+    };
+    let machine = Machine {
+        cores: Some(2),
+        model: Some("Test CPU".into()),
+    };
+    let figures = markdown::figures(&m);
+    let labels: Vec<&str> = figures.iter().map(|f| f.label.as_str()).collect();
+    assert_eq!(
+        labels,
+        ["perf-work-precision", "perf-hard-r0.05", "perf-scaling"]
+    );
+    for f in &figures {
+        assert!(f.svg().unwrap().starts_with("<svg"));
+    }
+    let md = markdown::render(&m, &options, &machine, &figures);
+    assert!(md.starts_with("# Performance"));
+    assert!(md.contains("2 cores") && md.contains("Test CPU"));
+    assert!(md.contains("3 repetitions instead of 5"));
+    assert!(md.contains("![") && md.contains("figures/perf-work-precision.svg"));
+    // The peer never reaches 1e-11; Verlet is faster than ours at 1e-8 and the text says so.
+    assert!(md.contains("| 1e-11 | ode_solvers-dop853 (name) | not reached |"), "{md}");
+    assert!(md.contains("ours is 2.00x slower"), "{md}");
+    assert!(md.contains("agrees with ours at rtol 1e-12 to 3.00e-13"));
+    assert!(md.contains("stopped (wall-time budget)"));
+    // Every line holding a wall time is marked volatile.
+    for line in md.lines().filter(|l| l.contains(" ms") && !l.starts_with('!')) {
+        assert!(line.contains("<!-- volatile -->"), "not marked: {line}");
+    }
+    // Deterministic for the same measurement.
+    assert_eq!(md, markdown::render(&m, &options, &machine, &figures));
+}
+
+#[test]
+fn bench_out_pointing_at_a_file_is_bad_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("not-a-dir");
+    std::fs::write(&file, "x").unwrap();
+    let json = dir.path().join("b.json");
+    let out = Command::new(env!("CARGO_BIN_EXE_decochain"))
+        .args(["bench", "--quick", "--out"])
+        .arg(&file)
+        .arg("--json")
+        .arg(&json)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    let lines: Vec<&str> = stderr.lines().filter(|l| !l.trim().is_empty()).collect();
+    assert_eq!(lines.len(), 1, "{stderr}");
+    assert!(lines[0].contains("out") && lines[0].contains("allowed"), "{stderr}");
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "x");
+    let names: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(names.len(), 1, "{names:?}");
+}

@@ -1,8 +1,14 @@
-//! Criterion benchmarks of the exact integrator: one right-hand side of the canonical chain
-//! and the canonical scene (decorated, N = 50, r = 0.3, n = 5/2, to t = 100) at rtol 1e-10.
+//! Criterion benchmarks of the exact integrator: one right-hand side of the canonical chain,
+//! adaptive steps, and the canonical scene (decorated, N = 50, r = 0.3, n = 5/2, to t = 100) at
+//! rtol 1e-10.
+//!
+//! "Adaptive steps": the integrator has no public single-step entry, so the proxy is a run of
+//! 64 step attempts (`max_steps = 64`, accepted or rejected) from the canonical state at t = 50
+//! (mid-pulse, wake active); criterion reports the time per attempt (throughput 64 elements),
+//! the run's setup (allocations, first step size, active window) amortized over the 64.
 //! Wall times live here and in `decochain bench`, never in tests.
 
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use decochain::chain::Chain;
 use decochain::integrate::{integrate, Settings, State, System, Until};
 use std::hint::black_box;
@@ -47,5 +53,25 @@ fn canonical_scene(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, right_hand_side, canonical_scene);
+fn adaptive_steps(c: &mut Criterion) {
+    let (system, state) = canonical();
+    let to_mid = Settings::dop853(1e-10, Until::Time(50.0));
+    let mid = integrate(&system, &state, &to_mid, &mut ())
+        .expect("canonical run to t = 50")
+        .state;
+    const ATTEMPTS: u64 = 64;
+    let settings = Settings {
+        max_steps: ATTEMPTS,
+        ..Settings::dop853(1e-10, Until::Time(100.0))
+    };
+    let mut group = c.benchmark_group("adaptive steps");
+    group.throughput(Throughput::Elements(ATTEMPTS));
+    group.bench_function(
+        "64 step attempts from the canonical state at t = 50, rtol 1e-10 (per attempt)",
+        |b| b.iter(|| integrate(&system, black_box(&mid), &settings, &mut ()).expect("run")),
+    );
+    group.finish();
+}
+
+criterion_group!(benches, right_hand_side, adaptive_steps, canonical_scene);
 criterion_main!(benches);

@@ -21,7 +21,7 @@
 //! - [`units`]: physical units <-> rescaled units (Sec. II).
 //! - [`output`]: the run JSON, the granules and trajectory CSV, atomic writes.
 //! - [`cli`]: the command-line tool `decochain`.
-//! - [`bench`]: `decochain bench`, speed against error, peers and scaling (performance.md).
+//! - [`bench`](mod@bench): `decochain bench`, speed against error, peers and scaling (performance.md).
 //! - [`work_precision`]: the canonical scene's ladder and its reference.
 //!
 //! Physics (`chain`, `effective`, `bca`) knows nothing of integration; the integrator knows

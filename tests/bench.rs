@@ -16,7 +16,9 @@ use std::process::Command;
 /// A random compressed-and-moving state of the canonical chain: overlaps of both signs.
 fn random_state(n: usize) -> Vec<f64> {
     let mut rng = ChaCha8Rng::seed_from_u64(20_261_215);
-    let mut y: Vec<f64> = (0..n).map(|i| -1e-3 * i as f64 + rng.random_range(-2e-3..2e-3)).collect();
+    let mut y: Vec<f64> = (0..n)
+        .map(|i| -1e-3 * i as f64 + rng.random_range(-2e-3..2e-3))
+        .collect();
     y.extend((0..n).map(|_| rng.random_range(-1.0..1.0)));
     y
 }
@@ -43,10 +45,17 @@ fn the_peers_see_exactly_our_right_hand_side() {
         let right = if i + 1 < n { forces[i] } else { 0.0 };
         let a = (left - right) / system.masses()[i];
         let rel = (a - ours[n + i]).abs() / a.abs().max(f64::MIN_POSITIVE);
-        assert!(rel <= 1e-15 || a == ours[n + i], "grain {i}: {a} vs {}", ours[n + i]);
+        assert!(
+            rel <= 1e-15 || a == ours[n + i],
+            "grain {i}: {a} vs {}",
+            ours[n + i]
+        );
         closed += usize::from(i + 1 < n && forces[i] > 0.0);
     }
-    assert!(closed > 10 && closed < n - 10, "{closed} closed contacts: not a mixed state");
+    assert!(
+        closed > 10 && closed < n - 10,
+        "{closed} closed contacts: not a mixed state"
+    );
 
     let mut plain = vec![0.0; 2 * n];
     derivatives(&system, &y, &mut plain);
@@ -90,7 +99,13 @@ fn fake_rows() -> Vec<Row> {
         // Not monotone in cost: the cheapest point at 1e-8 is the second one.
         fake_row("canonical", "ode_solvers-dop853", "rtol=1e-8", 5e-7, 0.030),
         fake_row("canonical", "ode_solvers-dop853", "rtol=1e-10", 2e-9, 0.025),
-        fake_row("canonical", "ode_solvers-dop853", "rtol=1e-12", 4e-10, 0.200),
+        fake_row(
+            "canonical",
+            "ode_solvers-dop853",
+            "rtol=1e-12",
+            4e-10,
+            0.200,
+        ),
         // Faster than ours at 1e-6 and 1e-8.
         fake_row("canonical", "verlet", "dt=1e-4", 6e-9, 0.005),
     ]
@@ -102,9 +117,15 @@ fn at_error_takes_the_cheapest_point_that_reaches_the_level() {
     let r = cheapest_at(&rows, "ode_solvers-dop853", 1e-8).unwrap();
     assert_eq!(r.setting, "rtol=1e-10");
     assert!(cheapest_at(&rows, "ode_solvers-dop853", 1e-11).is_none());
-    assert_eq!(cheapest_at(&rows, "ours-dop853", 1e-12).unwrap().setting, "rtol=1e-12");
+    assert_eq!(
+        cheapest_at(&rows, "ours-dop853", 1e-12).unwrap().setting,
+        "rtol=1e-12"
+    );
     // A level met exactly counts.
-    assert_eq!(cheapest_at(&rows, "ours-dop853", 3e-9).unwrap().setting, "rtol=1e-8");
+    assert_eq!(
+        cheapest_at(&rows, "ours-dop853", 3e-9).unwrap().setting,
+        "rtol=1e-8"
+    );
 
     let table = at_error_table(&rows, "ours-dop853", &[1e-8, 1e-11]);
     let cell = |level: f64, m: &str| {
@@ -214,7 +235,11 @@ fn fake_measured() -> Measured {
     };
     let points = vec![
         point(OURS, 100, None),
-        point("ode_solvers-dop853", 100, Some("stopped (wall-time budget)")),
+        point(
+            "ode_solvers-dop853",
+            100,
+            Some("stopped (wall-time budget)"),
+        ),
     ];
     Measured {
         canonical: SceneResult {
@@ -270,12 +295,18 @@ fn the_markdown_renders_fake_rows_honestly() {
     assert!(md.contains("3 repetitions instead of 5"));
     assert!(md.contains("![") && md.contains("figures/perf-work-precision.svg"));
     // The peer never reaches 1e-11; Verlet is faster than ours at 1e-8 and the text says so.
-    assert!(md.contains("| 1e-11 | ode_solvers-dop853 (name) | not reached |"), "{md}");
+    assert!(
+        md.contains("| 1e-11 | ode_solvers-dop853 (name) | not reached |"),
+        "{md}"
+    );
     assert!(md.contains("ours is 2.00x slower"), "{md}");
     assert!(md.contains("agrees with ours at rtol 1e-12 to 3.00e-13"));
     assert!(md.contains("stopped (wall-time budget)"));
     // Every line holding a wall time is marked volatile.
-    for line in md.lines().filter(|l| l.contains(" ms") && !l.starts_with('!')) {
+    for line in md
+        .lines()
+        .filter(|l| l.contains(" ms") && !l.starts_with('!'))
+    {
         assert!(line.contains("<!-- volatile -->"), "not marked: {line}");
     }
     // Deterministic for the same measurement.
@@ -299,7 +330,10 @@ fn bench_out_pointing_at_a_file_is_bad_input() {
     assert_eq!(out.status.code(), Some(2), "{stderr}");
     let lines: Vec<&str> = stderr.lines().filter(|l| !l.trim().is_empty()).collect();
     assert_eq!(lines.len(), 1, "{stderr}");
-    assert!(lines[0].contains("out") && lines[0].contains("allowed"), "{stderr}");
+    assert!(
+        lines[0].contains("out") && lines[0].contains("allowed"),
+        "{stderr}"
+    );
     assert_eq!(std::fs::read_to_string(&file).unwrap(), "x");
     let names: Vec<_> = std::fs::read_dir(dir.path())
         .unwrap()

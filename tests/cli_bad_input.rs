@@ -307,12 +307,10 @@ fn unreadable_scene_and_bad_targets() {
 
 #[test]
 fn unimplemented_commands_say_so() {
-    for command in ["verify"] {
-        let out = Command::new(env!("CARGO_BIN_EXE_decochain"))
-            .arg(command)
-            .output()
-            .unwrap();
-        assert_eq!(out.status.code(), Some(2));
-        assert!(String::from_utf8_lossy(&out.stderr).contains("not implemented yet"));
-    }
+    let out = Command::new(env!("CARGO_BIN_EXE_decochain"))
+        .arg("verify")
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("not implemented yet"));
 }

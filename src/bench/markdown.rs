@@ -88,7 +88,11 @@ fn precision_table(out: &mut String, s: &SceneResult) {
 
 /// The "at error <= E" table and the honest comparison lines under it.
 fn at_error_section(out: &mut String, s: &SceneResult) {
-    let table = at_error_table(&s.rows, super::precision::variant_key(crate::work_precision::Variant::Dop853), &ERROR_LEVELS);
+    let table = at_error_table(
+        &s.rows,
+        super::precision::variant_key(crate::work_precision::Variant::Dop853),
+        &ERROR_LEVELS,
+    );
     out.push_str(
         "\"At error <= E\": the cheapest ladder point (least median wall time) of each method \
          whose max velocity error is at most E; ratio = its time / our default's time at the \
@@ -111,7 +115,11 @@ fn at_error_section(out: &mut String, s: &SceneResult) {
                 );
             }
             None => {
-                let _ = writeln!(out, "| {:.0e} | {name} | not reached | - | - | - |", cell.level);
+                let _ = writeln!(
+                    out,
+                    "| {:.0e} | {name} | not reached | - | - | - |",
+                    cell.level
+                );
             }
         }
     }
@@ -187,14 +195,23 @@ fn goals(out: &mut String, s: &SceneResult) {
         out,
         "- error <= 1e-12 reached: best error {}: {}; stretch 1e-13: {}",
         sci(best),
-        if best.is_some_and(|b| b <= 1e-12) { "met" } else { "NOT met" },
-        if best.is_some_and(|b| b <= 1e-13) { "met" } else { "not met" }
+        if best.is_some_and(|b| b <= 1e-12) {
+            "met"
+        } else {
+            "NOT met"
+        },
+        if best.is_some_and(|b| b <= 1e-13) {
+            "met"
+        } else {
+            "not met"
+        }
     );
     out.push('\n');
 }
 
 fn scaling_section(out: &mut String, s: &ScalingResult, options: &BenchOptions) {
-    let _ = writeln!(
+    let _ =
+        writeln!(
         out,
         "Decorated chains (r = {SCALING_SMALL_RADIUS}, n = 5/2), N large granules, rtol = atol = \
          {SCALING_RTOL:e}. Ours runs until the last contact opens (the pulse carried to the last \
@@ -318,7 +335,12 @@ pub fn figures(m: &Measured) -> Vec<Figure> {
                     .filter_map(|r| Some((r.error?.log10(), f(r)?.log10())))
                     .collect()
             };
-            time = time.with(Series::new(name.clone(), style, i, pts(&|r| r.wall_seconds)));
+            time = time.with(Series::new(
+                name.clone(),
+                style,
+                i,
+                pts(&|r| r.wall_seconds),
+            ));
             energy = energy.with(Series::new(name, style, i, pts(&|r| r.energy_error)));
         }
         push_figure(&mut out, label, caption, vec![time, energy]);
@@ -353,12 +375,13 @@ pub fn figures(m: &Measured) -> Vec<Figure> {
     }
     let mut rate = Panel::new("ours: contact events", "log10 t", "events per unit time");
     for (i, p) in s.points.iter().filter(|p| p.method == OURS).enumerate() {
-        let pts = p
-            .event_rate
-            .iter()
-            .map(|&(t, r)| (t.log10(), r))
-            .collect();
-        rate = rate.with(Series::new(format!("N = {}", p.large), Style::Solid, i, pts));
+        let pts = p.event_rate.iter().map(|&(t, r)| (t.log10(), r)).collect();
+        rate = rate.with(Series::new(
+            format!("N = {}", p.large),
+            Style::Solid,
+            i,
+            pts,
+        ));
     }
     push_figure(
         &mut out,
@@ -436,7 +459,12 @@ pub fn headline(m: &Measured) -> Vec<String> {
 }
 
 /// The text of `performance.md`.
-pub fn render(m: &Measured, options: &BenchOptions, machine: &Machine, figures: &[Figure]) -> String {
+pub fn render(
+    m: &Measured,
+    options: &BenchOptions,
+    machine: &Machine,
+    figures: &[Figure],
+) -> String {
     let mut out = String::new();
     out.push_str("# Performance\n\n");
     out.push_str(
@@ -447,9 +475,17 @@ pub fn render(m: &Measured, options: &BenchOptions, machine: &Machine, figures: 
     let _ = writeln!(
         out,
         "- mode: {}; each time is the median of {} repetitions (min and max beside it){}",
-        if options.quick { "`--quick` (every other ladder rung, N up to 10^4, 10 s budgets)" } else { "full" },
+        if options.quick {
+            "`--quick` (every other ladder rung, N up to 10^4, 10 s budgets)"
+        } else {
+            "full"
+        },
         options.repetitions(),
-        if options.quick { "; `--quick` uses 3 repetitions instead of 5" } else { "" }
+        if options.quick {
+            "; `--quick` uses 3 repetitions instead of 5"
+        } else {
+            ""
+        }
     );
     let _ = writeln!(
         out,
@@ -457,7 +493,11 @@ pub fn render(m: &Measured, options: &BenchOptions, machine: &Machine, figures: 
         machine.cores.map_or("unknown".into(), |c| c.to_string()),
         machine.model.as_deref().unwrap_or("CPU model unknown")
     );
-    let _ = writeln!(out, "- total bench wall time: {:.1} s {VOLATILE}", m.wall_seconds);
+    let _ = writeln!(
+        out,
+        "- total bench wall time: {:.1} s {VOLATILE}",
+        m.wall_seconds
+    );
     out.push_str(
         "- error: max over granules of |v - v_ref| at t = 100 (the metric of every ratio); \
          energy error: |E - E0| / E0 at the end; RHS evaluations as each method counts them \

@@ -403,11 +403,7 @@ fn diffeq_run(
     let result =
         differential_equations::ode::solve_ode(&mut method, &rhs, t0, t_end, &y0, &mut last);
     let (steps, rhs_evals, error) = match result {
-        Ok(sol) => (
-            sol.steps.accepted as u64,
-            sol.evals.function as u64,
-            None,
-        ),
+        Ok(sol) => (sol.steps.accepted as u64, sol.evals.function as u64, None),
         Err(e) => (0, 0, Some(format!("failed: {e:?}"))),
     };
     RawRun {

@@ -200,7 +200,11 @@ fn measure_scene(
         }
         eprintln!(
             "  {} {} {}: error {:.2e}, {:.4} s",
-            scene.key, row.method, row.setting, row.error.unwrap_or(f64::NAN), timing.median
+            scene.key,
+            row.method,
+            row.setting,
+            row.error.unwrap_or(f64::NAN),
+            timing.median
         );
         rows.push(row);
     }
@@ -217,7 +221,13 @@ fn measure_scene(
                     Budget::new(PEER_LADDER_BUDGET, PEER_MEMORY_BUDGET),
                 )
             });
-            let mut row = Row::timed(scene.key, peer.key(), format!("rtol={tol:e}"), grains, timing);
+            let mut row = Row::timed(
+                scene.key,
+                peer.key(),
+                format!("rtol={tol:e}"),
+                grains,
+                timing,
+            );
             row.energy_error = Some(run.energy_error);
             row.rhs_evals = (run.rhs_evals > 0).then_some(run.rhs_evals);
             row.steps = (run.steps > 0).then_some(run.steps);
@@ -230,7 +240,11 @@ fn measure_scene(
             row.extra.stopped = run.stopped;
             eprintln!(
                 "  {} {} {}: error {:.2e}, {:.4} s",
-                scene.key, row.method, row.setting, row.error.unwrap_or(f64::NAN), timing.median
+                scene.key,
+                row.method,
+                row.setting,
+                row.error.unwrap_or(f64::NAN),
+                timing.median
             );
             rows.push(row);
         }

@@ -47,6 +47,7 @@ fn sci(x: Option<f64>) -> String {
 fn secs(x: Option<f64>) -> String {
     match x {
         Some(v) if v.is_finite() && v >= 10.0 => format!("{v:.1} s"),
+        Some(v) if v.is_finite() && v >= 1.0 => format!("{v:.3} s"),
         Some(v) if v.is_finite() => format!("{:.3} ms", v * 1e3),
         _ => "-".into(),
     }
@@ -233,7 +234,9 @@ fn scaling_section(out: &mut String, s: &ScalingResult, options: &BenchOptions) 
     for (r, p) in s.rows.iter().zip(&s.points) {
         let n = p.large as f64;
         let wall = r.wall_seconds;
-        let per_event = match (wall, p.events) {
+        // A stopped run's time is its budget: nothing per granule or per event.
+        let done = if p.stopped.is_none() { wall } else { None };
+        let per_event = match (done, p.events) {
             (Some(w), Some(e)) if e > 0 => Some(w / e as f64),
             _ => None,
         };
@@ -253,7 +256,7 @@ fn scaling_section(out: &mut String, s: &ScalingResult, options: &BenchOptions) 
             secs(r.wall_seconds_min),
             secs(r.wall_seconds_max),
             r.repetitions,
-            secs(wall.map(|w| w / n)),
+            secs(done.map(|w| w / n)),
             p.events.map_or("-".into(), |e| format!("{:.1}", e as f64 / n)),
             secs(per_event),
             p.steps,
@@ -294,6 +297,71 @@ fn scaling_section(out: &mut String, s: &ScalingResult, options: &BenchOptions) 
             .to_string()
     };
     let _ = writeln!(out, "{line}\n");
+    // Where a peer completes faster than ours at the same N (ours completed too), say so.
+    let mut slower = Vec::new();
+    for p in s
+        .points
+        .iter()
+        .filter(|p| p.method == OURS && p.stopped.is_none())
+    {
+        let Some(ours) = super::Timing::of(&p.wall_seconds).map(|t| t.median) else {
+            continue;
+        };
+        for q in s
+            .points
+            .iter()
+            .filter(|q| q.large == p.large && q.method != OURS && q.stopped.is_none())
+        {
+            if let Some(t) = super::Timing::of(&q.wall_seconds).map(|t| t.median) {
+                if t < ours {
+                    slower.push(format!(
+                        "- N = {}: {} completes in {} where ours takes {}: ours is {:.2}x \
+                         slower (energy error: ours {}, peer {}). {VOLATILE}",
+                        p.large,
+                        name_of(&s.rows, &q.method),
+                        secs(Some(t)),
+                        secs(Some(ours)),
+                        ours / t,
+                        sci(Some(p.energy_error)),
+                        sci(Some(q.energy_error))
+                    ));
+                }
+            }
+        }
+    }
+    // Where ours was stopped and a peer completed the same stretch.
+    for p in s
+        .points
+        .iter()
+        .filter(|p| p.method == OURS && p.stopped.is_some())
+    {
+        for q in s
+            .points
+            .iter()
+            .filter(|q| q.large == p.large && q.method != OURS && q.stopped.is_none())
+        {
+            slower.push(format!(
+                "- N = {}: ours was stopped by its budget at t = {:.1}; {} integrated the full \
+                 chain to that t in {}. {VOLATILE}",
+                p.large,
+                p.t_reached,
+                name_of(&s.rows, &q.method),
+                secs(super::Timing::of(&q.wall_seconds).map(|t| t.median)),
+            ));
+        }
+    }
+    if slower.is_empty() {
+        out.push_str(
+            "Where ours is slower: no peer completed a chain faster than ours in this run.\n\n",
+        );
+    } else {
+        out.push_str("Where ours is slower (this run):\n\n");
+        for l in slower {
+            out.push_str(&l);
+            out.push('\n');
+        }
+        out.push('\n');
+    }
 }
 
 /// Every figure of `performance.md`.
@@ -531,12 +599,13 @@ pub fn render(
             "Decorated chain, N = 50, r = 0.05 (mass ratio 1.25e-4), to t = 100. Reference: ours \
              at rtol = atol = 1e-13. It agrees with ours at rtol 1e-12 to {} (max |dv|) and with \
              Richardson-extrapolated velocity Verlet (4 v(dt/2) - v(dt)) / 3, dt = {:e}, to {} \
-             (Verlet at dt/2 alone: {}). Errors below 1e-12 or so are therefore not resolved \
-             by this reference.\n",
+             (Verlet at dt/2 alone: {}). Errors below the rtol-1e-12 agreement ({}) are not \
+             resolved by this reference.\n",
             sci(Some(c.vs_check_rtol)),
             c.dt,
             sci(Some(c.vs_richardson)),
-            sci(Some(c.vs_verlet_half))
+            sci(Some(c.vs_verlet_half)),
+            sci(Some(c.vs_check_rtol))
         );
     }
     figure_link(&mut out, figures, "perf-hard-r0.05");
@@ -566,6 +635,7 @@ mod tests {
     fn seconds_render_as_ms_below_ten_seconds() {
         assert_eq!(secs(Some(0.0123)), "12.300 ms");
         assert_eq!(secs(Some(12.34)), "12.3 s");
+        assert_eq!(secs(Some(1.5)), "1.500 s");
         assert_eq!(secs(None), "-");
     }
 }

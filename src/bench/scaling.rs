@@ -28,7 +28,7 @@ pub const LENGTHS: [usize; 4] = [100, 1_000, 10_000, 100_000];
 /// Chain lengths with `--quick`.
 pub const QUICK_LENGTHS: [usize; 3] = [100, 1_000, 10_000];
 /// Wall-time budget of one of our runs (s); `--quick`: [`QUICK_BUDGET_SECONDS`].
-pub const OURS_BUDGET_SECONDS: f64 = 300.0;
+pub const OURS_BUDGET_SECONDS: f64 = 600.0;
 /// Wall-time budget of one peer run (s).
 pub const PEER_BUDGET_SECONDS: f64 = 60.0;
 /// Wall-time budget of any run with `--quick` (s).

@@ -90,7 +90,7 @@ pub fn canonical(quick: bool, reps: usize) -> Result<SceneResult, BenchError> {
         reference,
     };
     let rungs = ladder(quick);
-    measure_scene(&scene, &rungs, reps, None)
+    measure_scene(&scene, &rungs, quick, reps, None)
 }
 
 /// The hard case r = 0.05 (decorated, N = 50, to t = 100): the reference, its check, the ladder.
@@ -147,17 +147,25 @@ pub fn hard_case(quick: bool, reps: usize) -> Result<SceneResult, BenchError> {
         .into_iter()
         .filter(|&(v, p)| !(v == Variant::Dop853 && p <= HARD_REFERENCE_RTOL))
         .collect();
-    measure_scene(&scene, &rungs, reps, Some(check))
+    measure_scene(&scene, &rungs, quick, reps, Some(check))
 }
 
-/// The peers' tolerances: those of our default's ladder rungs.
-fn peer_tolerances(quick: bool) -> Vec<f64> {
-    ladder(quick)
+/// The peers' tolerances: those of our default's ladder rungs, and (full runs) one decade
+/// tighter, [`PEER_EXTRA_RTOL`], to give them their best accuracy.
+pub fn peer_tolerances(quick: bool) -> Vec<f64> {
+    let mut tols: Vec<f64> = ladder(quick)
         .into_iter()
         .filter(|&(v, _)| v == Variant::Dop853)
         .map(|(_, p)| p)
-        .collect()
+        .collect();
+    if !quick {
+        tols.push(PEER_EXTRA_RTOL);
+    }
+    tols
 }
+
+/// The peers' extra rung of full runs.
+pub const PEER_EXTRA_RTOL: f64 = 1e-14;
 
 fn setting_of(variant: Variant, p: f64) -> String {
     match variant {
@@ -169,6 +177,7 @@ fn setting_of(variant: Variant, p: f64) -> String {
 fn measure_scene(
     scene: &Scene,
     rungs: &[(Variant, f64)],
+    quick: bool,
     reps: usize,
     reference: Option<ReferenceCheck>,
 ) -> Result<SceneResult, BenchError> {
@@ -208,7 +217,6 @@ fn measure_scene(
         );
         rows.push(row);
     }
-    let quick = rungs.len() < ladder(false).len();
     for peer in Peer::ALL {
         for tol in peer_tolerances(quick) {
             let (timing, run) = timed(reps, || {

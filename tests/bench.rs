@@ -341,3 +341,111 @@ fn bench_out_pointing_at_a_file_is_bad_input() {
         .collect();
     assert_eq!(names.len(), 1, "{names:?}");
 }
+
+#[test]
+fn write_puts_every_file_in_place_and_leaves_no_temporary() {
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("b.json");
+    let options = BenchOptions {
+        quick: true,
+        out: dir.path().join("reports"),
+        json: Some(json.clone()),
+    };
+    let summary = decochain::bench::write(&options, &fake_measured()).unwrap();
+    assert_eq!(summary.files.len(), 3 * 2 + 2, "{:?}", summary.files);
+    let md = std::fs::read_to_string(options.out.join("performance.md")).unwrap();
+    assert!(md.starts_with("# Performance"));
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    // 7 canonical + 7 hard + 2 scaling rows.
+    assert_eq!(doc["rows"].as_array().unwrap().len(), 16);
+    let mut names: Vec<String> = std::fs::read_dir(options.out.join("figures"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(
+        names,
+        [
+            "perf-hard-r0.05.csv",
+            "perf-hard-r0.05.svg",
+            "perf-scaling.csv",
+            "perf-scaling.svg",
+            "perf-work-precision.csv",
+            "perf-work-precision.svg"
+        ]
+    );
+    let top: Vec<String> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(top.iter().all(|n| !n.ends_with(".tmp")), "{top:?}");
+}
+
+#[test]
+fn a_scale_point_child_carries_the_pulse_to_the_last_granule() {
+    use decochain::bench::scaling::{child, ChildArgs};
+    let line = child(&ChildArgs {
+        large: 8,
+        method: OURS.into(),
+        t_end: None,
+        repetitions: 2,
+        budget_seconds: 60.0,
+    })
+    .unwrap();
+    let ours: ScalePoint = serde_json::from_str(&line).unwrap();
+    assert_eq!(ours.stopped, None);
+    assert_eq!((ours.front, ours.grains), (8, 15));
+    assert_eq!(ours.wall_seconds.len(), 2);
+    assert!(ours.events.unwrap() > 0 && !ours.event_rate.is_empty());
+    assert!(ours.peak_rss_bytes.unwrap() > 0);
+    // A peer on the same chain to the time ours reached.
+    let line = child(&ChildArgs {
+        large: 8,
+        method: "ode_solvers-dop853".into(),
+        t_end: Some(ours.t_reached),
+        repetitions: 1,
+        budget_seconds: 60.0,
+    })
+    .unwrap();
+    let peer: ScalePoint = serde_json::from_str(&line).unwrap();
+    assert_eq!(peer.stopped, None);
+    assert_eq!(peer.t_reached, ours.t_reached);
+    assert!(peer.steps > 0 && peer.rhs_evals > peer.steps);
+    assert!(child(&ChildArgs {
+        large: 8,
+        method: "no-such-method".into(),
+        t_end: Some(1.0),
+        repetitions: 1,
+        budget_seconds: 1.0,
+    })
+    .is_err());
+}
+
+#[test]
+fn a_spent_budget_stops_every_peer_and_says_so() {
+    use decochain::bench::peers::{run, Budget, Peer};
+    let (system, state) = canonical_system().unwrap();
+    for peer in Peer::ALL {
+        let r = run(
+            peer,
+            &system,
+            &state,
+            100.0,
+            1e-8,
+            Budget::new(std::time::Duration::ZERO, u64::MAX),
+        );
+        assert_eq!(
+            r.stopped.as_deref(),
+            Some("stopped (wall-time budget)"),
+            "{peer:?}"
+        );
+        assert!(r.state.t < 100.0, "{peer:?}: {}", r.state.t);
+    }
+    // Unlimited: each reaches the end.
+    for peer in Peer::ALL {
+        let r = run(peer, &system, &state, 5.0, 1e-8, Budget::unlimited());
+        assert_eq!(r.stopped, None, "{peer:?}");
+        assert!((r.state.t - 5.0).abs() < 1e-12, "{peer:?}: {}", r.state.t);
+    }
+}

@@ -161,7 +161,7 @@ fn best_error(rows: &[Row], method: &str) -> Option<f64> {
         .min_by(f64::total_cmp)
 }
 
-fn goals(out: &mut String, s: &SceneResult) {
+fn goals(out: &mut String, s: &SceneResult, quick: bool) {
     let ours = super::precision::variant_key(crate::work_precision::Variant::Dop853);
     let at = |level: f64, method: &str| super::precision::cheapest_at(&s.rows, method, level);
     out.push_str("Goals of issue 7 on this scene, as measured in this run:\n\n");
@@ -207,6 +207,12 @@ fn goals(out: &mut String, s: &SceneResult) {
             "not met"
         }
     );
+    if quick {
+        out.push_str(
+            "- (`--quick` ladder: rtol 1e-6, 1e-8, 1e-10, 1e-12 only; the full ladder goes to \
+             1e-13)\n",
+        );
+    }
     out.push('\n');
 }
 
@@ -221,7 +227,9 @@ fn scaling_section(out: &mut String, s: &ScalingResult, options: &BenchOptions) 
          past its budget is stopped, and the table says how far it got (front: large granules \
          set moving). Each point ran in its own process (peak memory: VmHWM of that process). \
          Repetitions stop early once a point's runs exceed its budget. Mean active grains = \
-         grain_stage_updates / rhs_evals (integrated grains averaged over RHS evaluations).{}\n",
+         grain_stage_updates / rhs_evals (integrated grains averaged over RHS evaluations). \
+         The tolerance is the same for all; the accuracy is not (compare the energy errors: the \
+         peers step across contact onsets and releases).{}\n",
         s.budgets.0,
         s.budgets.1,
         MEMORY_BUDGET >> 30,
@@ -590,7 +598,7 @@ pub fn render(
     precision_table(&mut out, &m.canonical);
     out.push('\n');
     at_error_section(&mut out, &m.canonical);
-    goals(&mut out, &m.canonical);
+    goals(&mut out, &m.canonical, options.quick);
 
     out.push_str("## Hard case r = 0.05\n\n");
     if let Some(c) = &m.hard.reference {

@@ -236,8 +236,8 @@ fn scaling_section(out: &mut String, s: &ScalingResult, options: &BenchOptions) 
         if options.quick { " `--quick`: N up to 10^4, 10 s budgets." } else { "" }
     );
     out.push_str(
-        "| N | method | status | t reached | front | wall (median) | min | max | reps | wall / large granule | events / large granule | wall / event | mean active grains | steps | RHS evals | energy error | peak memory |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "| N | method | status | t reached | front | wall (median) | min | max | reps | wall / large granule | events / large granule | wall / event | mean active grains | steps | rejected | RHS evals | energy error | peak memory |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for (r, p) in s.rows.iter().zip(&s.points) {
         let n = p.large as f64;
@@ -254,7 +254,7 @@ fn scaling_section(out: &mut String, s: &ScalingResult, options: &BenchOptions) 
         };
         let _ = writeln!(
             out,
-            "| {} | {} | {} | {:.1} | {} | {} | {} | {} | {} | {} | {} | {} | {active} | {} | {} | {} | {} {VOLATILE} |",
+            "| {} | {} | {} | {:.1} | {} | {} | {} | {} | {} | {} | {} | {} | {active} | {} | {} | {} | {} | {} {VOLATILE} |",
             p.large,
             r.extra.method_name,
             p.stopped.as_deref().unwrap_or("completed"),
@@ -268,6 +268,7 @@ fn scaling_section(out: &mut String, s: &ScalingResult, options: &BenchOptions) 
             p.events.map_or("-".into(), |e| format!("{:.1}", e as f64 / n)),
             secs(per_event),
             p.steps,
+            int(p.rejected_steps),
             p.rhs_evals,
             sci(Some(p.energy_error)),
             p.peak_rss_bytes

@@ -58,6 +58,8 @@ pub struct ScalePoint {
     pub steps: u64,
     /// RHS evaluations.
     pub rhs_evals: u64,
+    /// Rejected step attempts (ours).
+    pub rejected_steps: Option<u64>,
     /// Contact events (ours).
     pub events: Option<u64>,
     /// Integrated grains summed over RHS evaluations (ours).
@@ -182,6 +184,7 @@ pub fn child(args: &ChildArgs) -> Result<String, BenchError> {
                 t_reached: run.state.t,
                 steps: run.counters.steps,
                 rhs_evals: run.counters.rhs_evals,
+                rejected_steps: Some(run.counters.rejected_steps),
                 events: Some(run.counters.events),
                 grain_stage_updates: Some(run.counters.grain_stage_updates),
                 energy_error: run.energy_error,
@@ -213,6 +216,7 @@ pub fn child(args: &ChildArgs) -> Result<String, BenchError> {
                 t_reached: run.state.t,
                 steps: run.steps,
                 rhs_evals: run.rhs_evals,
+                rejected_steps: None,
                 events: None,
                 grain_stage_updates: None,
                 energy_error: run.energy_error,
@@ -399,6 +403,7 @@ mod tests {
             t_reached: 20.0,
             steps: 5,
             rhs_evals: 60,
+            rejected_steps: Some(1),
             events: Some(3),
             grain_stage_updates: Some(100),
             energy_error: 1e-14,

@@ -89,7 +89,7 @@ pub fn canonical(quick: bool, reps: usize) -> Result<SceneResult, BenchError> {
         t_end: CANONICAL_T_END,
         reference,
     };
-    let rungs = ladder(quick);
+    let rungs = bench_ladder(quick);
     measure_scene(&scene, &rungs, quick, reps, None)
 }
 
@@ -143,11 +143,24 @@ pub fn hard_case(quick: bool, reps: usize) -> Result<SceneResult, BenchError> {
         reference,
     };
     // Our default at the reference's own tolerance would measure the reference against itself.
-    let rungs: Vec<(Variant, f64)> = ladder(quick)
+    let rungs: Vec<(Variant, f64)> = bench_ladder(quick)
         .into_iter()
         .filter(|&(v, p)| !(v == Variant::Dop853 && p <= HARD_REFERENCE_RTOL))
         .collect();
     measure_scene(&scene, &rungs, quick, reps, Some(check))
+}
+
+/// Verlet steps the bench adds to the report's ladder in full runs: down to where Verlet's
+/// error stops falling (round-off, about dt = 1e-5 on the canonical scene).
+pub const VERLET_EXTRA_DTS: [f64; 2] = [2.5e-5, 1e-5];
+
+/// The report's ladder ([`ladder`]) and, in full runs, [`VERLET_EXTRA_DTS`].
+pub fn bench_ladder(quick: bool) -> Vec<(Variant, f64)> {
+    let mut rungs = ladder(quick);
+    if !quick {
+        rungs.extend(VERLET_EXTRA_DTS.iter().map(|&dt| (Variant::Verlet, dt)));
+    }
+    rungs
 }
 
 /// The peers' tolerances: those of our default's ladder rungs, and (full runs) one decade

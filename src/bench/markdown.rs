@@ -226,7 +226,7 @@ fn scaling_section(out: &mut String, s: &ScalingResult, options: &BenchOptions) 
          run reached. Budgets per run: ours {} s, peers {} s, and {} GiB of resident memory; a run \
          past its budget is stopped, and the table says how far it got (front: large granules \
          set moving). Each point ran in its own process (peak memory: VmHWM of that process). \
-         Repetitions stop early once a point's runs exceed its budget. Mean active grains = \
+         Repetitions stop early where the next one would take a point's runs past its budget. Mean active grains = \
          grain_stage_updates / rhs_evals (integrated grains averaged over RHS evaluations). \
          The tolerance is the same for all; the accuracy is not (compare the energy errors: the \
          peers step across contact onsets and releases).{}\n",

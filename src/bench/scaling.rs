@@ -7,7 +7,8 @@
 //! peak memory from `VmHWM` in `/proc/self/status` (peak memory only grows, so a shared process
 //! would report the largest point's peak for every later one). Every run has a wall-time and a
 //! memory budget; a run that exhausts it is "stopped", and the table says how far it got.
-//! Repetitions stop early once a point's runs exceed its budget (the table gives the count).
+//! Repetitions stop early where the next one would take the point's runs past its budget (the
+//! table gives the count).
 //!
 //! Mean active grains is `grain_stage_updates / rhs_evals`: the integrated grains averaged over
 //! right-hand-side evaluations (exact, from the integrator's public counters).
@@ -226,11 +227,13 @@ pub fn child(args: &ChildArgs) -> Result<String, BenchError> {
                 peak_rss_bytes: None,
             }
         };
-        wall.push(t0.elapsed().as_secs_f64());
+        let took = t0.elapsed();
+        wall.push(took.as_secs_f64());
         let stopped = p.stopped.is_some();
         point = Some(p);
-        // A stopped run measures its budget, not the method: no repetition of it.
-        if stopped || start.elapsed() > budget {
+        // A stopped run measures its budget, not the method: no repetition of it. Nor one
+        // that would take the point's runs past the budget.
+        if stopped || start.elapsed() + took > budget {
             break;
         }
     }

@@ -24,12 +24,15 @@
 //! - [`output`]: the run JSON, the granules and trajectory CSV, atomic writes.
 //! - [`cli`]: the command-line tool `decochain`.
 //! - [`alloc_count`]: a counting global allocator for the tests that pin "allocates nothing".
+//! - [`bench`](mod@bench): `decochain bench`, speed against error, peers and scaling (performance.md).
+//! - [`work_precision`]: the canonical scene's ladder and its reference.
 //!
 //! Physics (`chain`, `effective`, `bca`) knows nothing of integration; the integrator knows
 //! nothing of the paper.
 
 pub mod alloc_count;
 pub mod bca;
+pub mod bench;
 pub mod chain;
 pub mod claims;
 pub mod cli;

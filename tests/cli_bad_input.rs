@@ -304,13 +304,3 @@ fn unreadable_scene_and_bad_targets() {
     assert_eq!(stderr.lines().count(), 1, "{stderr}");
     assert!(stderr.contains("json"), "{stderr}");
 }
-
-#[test]
-fn unimplemented_commands_say_so() {
-    let out = Command::new(env!("CARGO_BIN_EXE_decochain"))
-        .arg("bench")
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("not implemented yet"));
-}

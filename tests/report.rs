@@ -2,9 +2,11 @@
 //! nothing.
 
 use decochain::report::markdown::PAPER_FIGURES;
+use decochain::report::{self, Contents, ReportOptions};
 use std::fs;
 use std::path::Path;
 use std::process::{Command, Output};
+use std::time::Instant;
 
 fn decochain(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_decochain"))
@@ -31,13 +33,132 @@ fn without_volatile(md: &str) -> String {
         .join("\n")
 }
 
-/// Two full `report --quick` runs (each runs every claim), shared by the checks below: the
-/// second into a folder that already holds a `performance.md` the report does not own.
-fn checked_runs() -> (tempfile::TempDir, String, tempfile::TempDir, String) {
+/// Two `report --quick` runs (each runs every claim), shared by the checks below: the first
+/// through the library (so the checks can compare figures with the claims' outcomes), the
+/// second through the command line into a folder that already holds a `performance.md` the
+/// report does not own.
+fn checked_runs() -> (
+    tempfile::TempDir,
+    String,
+    Contents,
+    tempfile::TempDir,
+    String,
+) {
     let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let options = ReportOptions {
+        out: a.path().to_path_buf(),
+        quick: true,
+    };
+    let contents = report::contents(&options).expect("the report computes");
+    report::write_contents(&options, &contents, Instant::now()).expect("the report writes");
+    let ma = fs::read_to_string(a.path().join("REPORT.md")).unwrap();
     fs::write(b.path().join("performance.md"), "bench output\n").unwrap();
-    let (ma, mb) = (report_into(a.path()), report_into(b.path()));
-    (a, ma, b, mb)
+    let mb = report_into(b.path());
+    (a, ma, contents, b, mb)
+}
+
+/// The rows of a figure's CSV (`panel,series,style,x,y`; series names may be quoted).
+fn csv_rows(dir: &Path, label: &str) -> Vec<(String, String, f64, f64)> {
+    let text = fs::read_to_string(dir.join("figures").join(format!("{label}.csv"))).unwrap();
+    text.lines()
+        .skip(1)
+        .map(|line| {
+            let mut fields = Vec::new();
+            let (mut field, mut quoted) = (String::new(), false);
+            for ch in line.chars() {
+                match ch {
+                    '"' => quoted = !quoted,
+                    ',' if !quoted => fields.push(std::mem::take(&mut field)),
+                    _ => field.push(ch),
+                }
+            }
+            fields.push(field);
+            let num = |i: usize| fields[i].parse::<f64>().unwrap();
+            (fields[1].clone(), fields[2].clone(), num(3), num(4))
+        })
+        .collect()
+}
+
+fn series(rows: &[(String, String, f64, f64)], name: &str) -> Vec<(f64, f64)> {
+    rows.iter()
+        .filter(|r| r.0 == name)
+        .map(|r| (r.2, r.3))
+        .collect()
+}
+
+fn claim_data<'a>(contents: &'a Contents, id: &str) -> &'a serde_json::Value {
+    &contents
+        .claims
+        .iter()
+        .find(|r| r.id == id)
+        .unwrap_or_else(|| panic!("claim {id}"))
+        .details["data"]
+}
+
+/// Fig. 8: the least-squares slope through each plotted exact series is the slope the claim
+/// `arrival-linear` judged. Fig. 9: the marked crossings are the claim's, r1 first. Fig. 3:
+/// the plotted omega_fit are the claim's.
+fn figures_show_the_numbers_their_claims_judged(dir: &Path, contents: &Contents) {
+    let rows = csv_rows(dir, "figure6");
+    for fit in claim_data(contents, "arrival-linear").as_array().unwrap() {
+        let r = fit["r"].as_f64().unwrap();
+        let pts = series(&rows, &format!("exact, r = {r}"));
+        let (k, t): (Vec<f64>, Vec<f64>) = pts.into_iter().unzip();
+        let slope = decochain::stats::line_fit(&k, &t).unwrap().slope;
+        let judged = fit["fit"]["slope"].as_f64().unwrap();
+        assert!(
+            (slope - judged).abs() <= 1e-12 * judged,
+            "r = {r}: {slope} vs {judged}"
+        );
+    }
+    let rows = csv_rows(dir, "error");
+    let marked = series(&rows, "refined 1% crossings (r1 first)");
+    let sweep = claim_data(contents, "validity-limit");
+    let crossings: Vec<f64> = sweep["crossings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["r"].as_f64().unwrap())
+        .collect();
+    assert_eq!(marked.iter().map(|p| p.0).collect::<Vec<_>>(), crossings);
+    assert_eq!(Some(crossings[0]), sweep["r1"].as_f64());
+    let rows = csv_rows(dir, "figure2");
+    let plotted: Vec<f64> = series(&rows, "exact: omega_fit (constant 0.5, the paper's fit)")
+        .iter()
+        .map(|p| p.1)
+        .collect();
+    let judged: Vec<f64> = claim_data(contents, "frequency-vs-exact")
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["omega_fit"].as_f64().unwrap())
+        .collect();
+    assert_eq!(plotted, judged);
+}
+
+/// A report that fails half way (one figure made to fail on purpose) leaves the previous
+/// report as it was and no staging folder.
+fn a_failed_report_leaves_the_old_one(dir: &Path) {
+    let before = fs::read(dir.join("REPORT.md")).unwrap();
+    let figure = fs::read(dir.join("figures").join("figure3.svg")).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_decochain"))
+        .args(["report", "--quick", "--out", dir.to_str().unwrap()])
+        .env(report::FAIL_FIGURE_ENV, "figure4")
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("figure4"));
+    assert_eq!(fs::read(dir.join("REPORT.md")).unwrap(), before);
+    assert_eq!(
+        fs::read(dir.join("figures").join("figure3.svg")).unwrap(),
+        figure
+    );
+    let leftovers = fs::read_dir(dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().starts_with('.'))
+        .count();
+    assert_eq!(leftovers, 0);
 }
 
 fn names_every_paper_figure_and_writes_each_drawn_one_with_its_data(dir: &Path, md: &str) {
@@ -65,9 +186,18 @@ fn names_every_paper_figure_and_writes_each_drawn_one_with_its_data(dir: &Path, 
         "figure2",
         "figure3",
         "figure4",
+        "figure6",
+        "error",
+        "figure7",
+        "figure8",
         "schematic1",
         "schematic2",
         "schematic3",
+        "validity-map-taper",
+        "validity-map-exponent",
+        "error-decomposition",
+        "work-precision",
+        "energy-error",
     ] {
         assert!(
             dir.join("figures").join(format!("{drawn}.svg")).exists(),
@@ -126,11 +256,13 @@ fn keeps_files_it_does_not_own(dir: &Path, md: &str) {
 
 #[test]
 fn report_is_complete_reproducible_and_leaves_other_files_alone() {
-    let (a, ma, b, mb) = checked_runs();
+    let (a, ma, contents, b, mb) = checked_runs();
     names_every_paper_figure_and_writes_each_drawn_one_with_its_data(a.path(), &ma);
+    figures_show_the_numbers_their_claims_judged(a.path(), &contents);
     lists_every_claim_with_a_verdict(&ma);
     byte_identical_but_for_volatile_lines(a.path(), &ma, b.path(), &mb);
     keeps_files_it_does_not_own(b.path(), &mb);
+    a_failed_report_leaves_the_old_one(b.path());
 }
 
 #[test]

@@ -44,6 +44,9 @@ pub enum ReportError {
     /// A run stopped on a failure.
     #[error("scene {scene}: the run failed ({stop})")]
     RunFailed { scene: String, stop: &'static str },
+    /// A failure asked for by [`FAIL_FIGURE_ENV`] (tests of atomic writes).
+    #[error("figure {0}: failure injected by {FAIL_FIGURE_ENV}")]
+    InjectedFailure(String),
     /// A scene expected to give physical units gives none.
     #[error("scene {scene}: no [units] section")]
     NoUnits { scene: String },
@@ -159,11 +162,28 @@ fn claims(options: &ReportOptions) -> Result<Vec<crate::claims::ClaimReport>, Re
 pub fn write(options: &ReportOptions) -> Result<ReportSummary, ReportError> {
     let start = Instant::now();
     let contents = contents(options)?;
+    write_contents(options, &contents, start)
+}
+
+/// The environment variable that makes the figure it names fail to render: the test of
+/// atomic writes uses it to fail a report half way (a failed report leaves the old one).
+pub const FAIL_FIGURE_ENV: &str = "DECOCHAIN_REPORT_FAIL_FIGURE";
+
+/// Writes already computed `contents` into `options.out` (staged, then published); `start`
+/// is when the computation began, for the reported wall time.
+///
+/// # Errors
+/// [`ReportError`] for a failed render or write; the previous report is then untouched.
+pub fn write_contents(
+    options: &ReportOptions,
+    contents: &Contents,
+    start: Instant,
+) -> Result<ReportSummary, ReportError> {
     fs::create_dir_all(&options.out).map_err(io_err(&options.out))?;
     let staging = options
         .out
         .join(format!(".report-staging-{}", std::process::id()));
-    let result = stage(&staging, &contents, options, start).and_then(|files| {
+    let result = stage(&staging, contents, options, start).and_then(|files| {
         publish(&staging, &options.out)?;
         Ok(files)
     });
@@ -173,6 +193,14 @@ pub fn write(options: &ReportOptions) -> Result<ReportSummary, ReportError> {
         files,
         wall_seconds: start.elapsed().as_secs_f64(),
     })
+}
+
+/// [`ReportError::InjectedFailure`] when [`FAIL_FIGURE_ENV`] names `label`.
+fn injected_failure(label: &str) -> Result<(), ReportError> {
+    match std::env::var(FAIL_FIGURE_ENV) {
+        Ok(name) if name == label => Err(ReportError::InjectedFailure(label.to_string())),
+        _ => Ok(()),
+    }
 }
 
 fn write_file(path: &Path, text: &str) -> Result<(), ReportError> {
@@ -190,6 +218,7 @@ fn stage(
     fs::create_dir_all(&figures_dir).map_err(io_err(&figures_dir))?;
     let mut files = Vec::new();
     for f in contents.all_figures() {
+        injected_failure(&f.label)?;
         write_file(&figures_dir.join(format!("{}.svg", f.label)), &f.svg()?)?;
         write_file(&figures_dir.join(format!("{}.csv", f.label)), &f.csv())?;
         files.push(format!("figures/{}.svg", f.label));

@@ -217,24 +217,22 @@ fn stage(
     let figures_dir = staging.join("figures");
     fs::create_dir_all(&figures_dir).map_err(io_err(&figures_dir))?;
     let mut files = Vec::new();
+    let mut put = |label: &str, svg: String, csv: String| -> Result<(), ReportError> {
+        write_file(&figures_dir.join(format!("{label}.svg")), &svg)?;
+        write_file(&figures_dir.join(format!("{label}.csv")), &csv)?;
+        files.push(format!("figures/{label}.svg"));
+        files.push(format!("figures/{label}.csv"));
+        Ok(())
+    };
     for f in contents.all_figures() {
         injected_failure(&f.label)?;
-        write_file(&figures_dir.join(format!("{}.svg", f.label)), &f.svg()?)?;
-        write_file(&figures_dir.join(format!("{}.csv", f.label)), &f.csv())?;
-        files.push(format!("figures/{}.svg", f.label));
-        files.push(format!("figures/{}.csv", f.label));
+        put(&f.label, f.svg()?, f.csv())?;
     }
     for m in [&contents.maps.taper, &contents.maps.exponent] {
-        write_file(&figures_dir.join(format!("{}.svg", m.label)), &m.svg()?)?;
-        write_file(&figures_dir.join(format!("{}.csv", m.label)), &m.csv())?;
-        files.push(format!("figures/{}.svg", m.label));
-        files.push(format!("figures/{}.csv", m.label));
+        put(&m.label, m.svg()?, m.csv())?;
     }
     for s in &contents.schematics {
-        write_file(&figures_dir.join(format!("{}.svg", s.label)), &s.svg()?)?;
-        write_file(&figures_dir.join(format!("{}.csv", s.label)), &s.csv())?;
-        files.push(format!("figures/{}.svg", s.label));
-        files.push(format!("figures/{}.csv", s.label));
+        put(&s.label, s.svg()?, s.csv())?;
     }
     let md = markdown::render(
         contents,

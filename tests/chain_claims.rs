@@ -67,7 +67,7 @@ fn validity_difference_vanishes_for_small_r_and_grows() {
     }
     let first = &sweep.curve[0];
     assert_eq!(first.r, 0.05);
-    assert_eq!(sweep.curve.len(), 14);
+    assert_eq!(sweep.curve.iter().filter(|p| p.on_grid).count(), 14);
     assert!(first.mean_percent < 0.05, "{}", first.mean_percent);
     let at = |r: f64| sweep.curve.iter().find(|p| p.r == r).unwrap().mean_percent;
     assert!(at(0.05) < at(0.1) && at(0.1) < at(0.2) && at(0.2) < at(0.3));
@@ -135,8 +135,11 @@ fn quick_and_full_validity_agree_on_every_verdict_number() {
     assert!(first.r <= full.r1.unwrap());
     assert!((first.point.mean_percent - 1.0).abs() < 1e-3);
     assert!(quick.curve_brackets.is_empty() && quick.first_curve_crossing.is_none());
-    let grid: Vec<_> = full.curve.iter().filter(|p| p.on_grid).cloned().collect();
-    assert_eq!(grid, quick.curve);
+    let on_grid = |c: &[decochain::claims::chain::ValidityPoint]| -> Vec<_> {
+        c.iter().filter(|p| p.on_grid).cloned().collect()
+    };
+    assert_eq!(on_grid(&full.curve), on_grid(&quick.curve));
+    assert_eq!(quick.curve.len(), 27, "grid points and their midpoints");
     assert_eq!(quick.r1, full.r1);
     assert_eq!(quick.crossings, full.crossings);
     assert_eq!(quick.slope_ratio, full.slope_ratio);

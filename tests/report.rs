@@ -136,6 +136,49 @@ fn figures_show_the_numbers_their_claims_judged(dir: &Path, contents: &Contents)
     assert_eq!(plotted, judged);
 }
 
+/// Every series of a figure's CSV that has a name is named in its SVG's legend, and every
+/// curve (solid or dashed line) of the paper's data figures has at least 20 finite points.
+/// Exempt from the count, by what they are: markers of measured sweeps (Fig. 3 has one
+/// point per small radius, 10 like the paper's), reference lines (two points), and the
+/// figures beyond the paper whose series are ladders or runs (8 tolerances, 11 runs).
+fn svg_and_csv_agree_and_curves_are_dense(dir: &Path) {
+    let beyond = ["work-precision", "error-decomposition"];
+    for entry in fs::read_dir(dir.join("figures")).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_none_or(|e| e != "csv") {
+            continue;
+        }
+        let label = path.file_stem().unwrap().to_string_lossy().into_owned();
+        let text = fs::read_to_string(&path).unwrap();
+        if !text.starts_with("panel,series,style,x,y") {
+            continue; // schematics and heat maps: not series
+        }
+        let svg = fs::read_to_string(path.with_extension("svg")).unwrap();
+        let rows = csv_rows(dir, &label);
+        let mut names: Vec<(&str, &str)> =
+            rows.iter().map(|r| (r.0.as_str(), r.1.as_str())).collect();
+        names.sort();
+        names.dedup();
+        for (name, style) in names {
+            if !name.is_empty() {
+                let escaped = name.replace('&', "&amp;").replace('\'', "&apos;");
+                assert!(
+                    svg.contains(&escaped),
+                    "{label}: series {name:?} not in the SVG"
+                );
+            }
+            let curve = style == "Solid" || style == "Dashed";
+            if curve && !beyond.contains(&label.as_str()) {
+                let finite = rows
+                    .iter()
+                    .filter(|r| r.0 == name && r.1 == style && r.2.is_finite() && r.3.is_finite())
+                    .count();
+                assert!(finite >= 20, "{label}: {name:?} has {finite} finite points");
+            }
+        }
+    }
+}
+
 /// A report that fails half way (one figure made to fail on purpose) leaves the previous
 /// report as it was and no staging folder.
 fn a_failed_report_leaves_the_old_one(dir: &Path) {
@@ -259,6 +302,7 @@ fn report_is_complete_reproducible_and_leaves_other_files_alone() {
     let (a, ma, contents, b, mb) = checked_runs();
     names_every_paper_figure_and_writes_each_drawn_one_with_its_data(a.path(), &ma);
     figures_show_the_numbers_their_claims_judged(a.path(), &contents);
+    svg_and_csv_agree_and_curves_are_dense(a.path());
     lists_every_claim_with_a_verdict(&ma);
     byte_identical_but_for_volatile_lines(a.path(), &ma, b.path(), &mb);
     keeps_files_it_does_not_own(b.path(), &mb);

@@ -18,6 +18,8 @@ pub const THRESHOLD_PERCENT: f64 = 1.0;
 pub const GRID_STEP: f64 = 0.05;
 /// Number of grid points: r = 0.05, 0.10, ..., 0.70.
 pub const GRID_POINTS: usize = 14;
+/// Spacing of the quick-mode curve (grid points and their midpoints).
+pub const QUICK_CURVE_STEP: f64 = 0.025;
 /// Spacing of the full-mode curve: r = 0.05, 0.06, ..., 0.70 (the grid is every fifth point).
 /// Fine enough to see the bump of D above 1% near r = 0.36-0.37 that the grid steps over.
 pub const CURVE_STEP: f64 = 0.01;
@@ -107,7 +109,7 @@ impl SlopeWindow {
 /// The Fig. 9 sweep and its crossings of 1%.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ValiditySweep {
-    /// Quick mode: the curve has the grid points only (full: spacing [`CURVE_STEP`]).
+    /// Quick mode: the curve has spacing [`QUICK_CURVE_STEP`] (full: [`CURVE_STEP`]).
     pub quick: bool,
     /// Integrator tolerance.
     pub rtol: f64,
@@ -160,8 +162,14 @@ pub struct ValiditySweep {
 /// A [`ChainClaimError`] if a scene or run fails.
 pub fn validity_limit(quick: bool) -> Result<ValiditySweep, ChainClaimError> {
     let radii: Vec<(f64, bool)> = if quick {
+        // The grid points (computed exactly as in full mode) and the midpoints between them:
+        // 27 curve points, enough to draw Fig. 9, at spacing [`QUICK_CURVE_STEP`].
         (1..=GRID_POINTS)
-            .map(|i| ((5 * i) as f64 / 100.0, true))
+            .flat_map(|i| {
+                let grid = ((5 * i) as f64 / 100.0, true);
+                let mid = ((5 * i) as f64 + 2.5) / 100.0;
+                std::iter::once(grid).chain((i < GRID_POINTS).then_some((mid, false)))
+            })
             .collect()
     } else {
         (5..=5 * GRID_POINTS)

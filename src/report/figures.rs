@@ -269,6 +269,13 @@ pub fn schematics() -> Result<Vec<Schematic>, ReportError> {
             "the effective chain: large granules only, renormalized masses mu_k, interaction zeta_k",
             effective.radii(),
             &effective_kinds,
+        )
+        .with_labels(
+            effective
+                .masses()
+                .iter()
+                .map(|m| format!("mu = {m:.4}"))
+                .collect(),
         ),
         Schematic::new("schematic3", "Fig. 10", "a tapered decorated chain, R_k = 1 - S(k-1), S = 0.1, r = 0.3", tapered.radii(), tapered.kinds()),
     ])

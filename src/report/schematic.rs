@@ -18,6 +18,8 @@ pub struct Schematic {
     pub radii: Vec<f64>,
     /// Kinds in chain order.
     pub kinds: Vec<Kind>,
+    /// A label under each granule (its mass, say); empty for none.
+    pub labels: Vec<String>,
 }
 
 /// Pixels per unit of length (the large radius is 1).
@@ -34,7 +36,14 @@ impl Schematic {
             caption: caption.into(),
             radii: radii.to_vec(),
             kinds: kinds.to_vec(),
+            labels: Vec::new(),
         }
+    }
+
+    /// The same with `labels` written under the granules.
+    pub fn with_labels(mut self, labels: Vec<String>) -> Self {
+        self.labels = labels;
+        self
     }
 
     /// Centre positions of touching granules, the first touching x = 0.
@@ -71,8 +80,12 @@ impl Schematic {
             .zip(self.radii.last())
             .map_or(0.0, |(c, r)| c + r);
         let height_units = 2.0 * self.radii.iter().copied().fold(0.0, f64::max);
-        let width = (2.0 * MARGIN + SCALE * length).ceil() as u32;
-        let height = (2.0 * MARGIN + TITLE + SCALE * height_units).ceil() as u32;
+        let title = format!("{} ({}): {}", self.printed, self.label, self.caption);
+        // Wide enough for the chain and for the title (about 7 px per character at 14 px).
+        let title_width = 2.0 * MARGIN + 7.0 * title.chars().count() as f64;
+        let width = (2.0 * MARGIN + SCALE * length).max(title_width).ceil() as u32;
+        let label_room = if self.labels.is_empty() { 0.0 } else { 24.0 };
+        let height = (2.0 * MARGIN + TITLE + SCALE * height_units + label_room).ceil() as u32;
         let mut buffer = String::new();
         let err = |e: &dyn std::fmt::Display| PlotError::Draw {
             figure: self.label.clone(),
@@ -82,7 +95,6 @@ impl Schematic {
             let root =
                 SVGBackend::with_string(&mut buffer, (width.max(400), height)).into_drawing_area();
             root.fill(&WHITE).map_err(|e| err(&e))?;
-            let title = format!("{} ({}): {}", self.printed, self.label, self.caption);
             root.draw(&Text::new(
                 title,
                 (MARGIN as i32, (MARGIN / 2.0) as i32),
@@ -100,6 +112,12 @@ impl Schematic {
                 root.draw(&Circle::new(centre, radius, colour.mix(0.35).filled()))
                     .map_err(|e| err(&e))?;
                 root.draw(&Circle::new(centre, radius, colour.stroke_width(1)))
+                    .map_err(|e| err(&e))?;
+            }
+            let below = (axis + SCALE * height_units / 2.0 + 8.0).round() as i32;
+            for (c, label) in centres.iter().zip(&self.labels) {
+                let x = (MARGIN + SCALE * c - 3.0 * label.chars().count() as f64).round() as i32;
+                root.draw(&Text::new(label.as_str(), (x, below), ("sans-serif", 12)))
                     .map_err(|e| err(&e))?;
             }
             root.present().map_err(|e| err(&e))?;

@@ -134,6 +134,43 @@ fn figures_show_the_numbers_their_claims_judged(dir: &Path, contents: &Contents)
         .map(|p| p["omega_fit"].as_f64().unwrap())
         .collect();
     assert_eq!(plotted, judged);
+    // Figs. 11 and 12: the plotted exact curves are the claims' measured ones.
+    let rows = csv_rows(dir, "figure7");
+    for t in claim_data(contents, "tapered-amplitude")
+        .as_array()
+        .unwrap()
+    {
+        let s = t["taper"].as_f64().unwrap();
+        let plotted: Vec<f64> = series(&rows, &format!("exact, S = {s}"))
+            .iter()
+            .map(|p| p.1)
+            .collect();
+        let judged: Vec<f64> = t["peak_exact"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        assert_eq!(plotted, judged, "S = {s}");
+    }
+    let rows = csv_rows(dir, "figure8");
+    for c in claim_data(contents, "tapered-residence")["curves"]
+        .as_array()
+        .unwrap()
+    {
+        let r = c["r"].as_f64().unwrap();
+        let plotted: Vec<f64> = series(&rows, &format!("exact, r = {r}"))
+            .iter()
+            .map(|p| p.1)
+            .collect();
+        let judged: Vec<f64> = c["t_exact"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        assert_eq!(plotted, judged, "r = {r}");
+    }
 }
 
 /// Every series of a figure's CSV that has a name is named in its SVG's legend, and every

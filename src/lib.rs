@@ -21,6 +21,9 @@
 //! - [`units`]: physical units <-> rescaled units (Sec. II).
 //! - [`prec`]: every tolerance and verdict rule (DESIGN.md section 5), named.
 //! - [`claims`]: every claim of the paper as data plus a check; the registry behind `verify`.
+//! - [`report`]: `decochain report`: REPORT.md and the SVG figures (plotters), from the claims'
+//!   outcomes and the scenes.
+//! - [`stats`]: the least-squares line shared by claims, report and tests.
 //! - [`output`]: the run JSON, the granules and trajectory CSV, atomic writes.
 //! - [`cli`]: the command-line tool `decochain`.
 //! - [`alloc_count`]: a counting global allocator for the tests that pin "allocates nothing".

@@ -186,28 +186,40 @@ impl CliError {
 
 /// `decochain report`: regenerates the report in `--out`.
 fn report(args: &ReportArgs) -> Result<(), CliError> {
-    if args.out.exists() && !args.out.is_dir() {
-        return Err(CliError::OutNotDirectory(args.out.clone()));
-    }
+    check_out_dir(&args.out)?;
     let options = crate::report::ReportOptions {
         out: args.out.clone(),
         quick: args.quick,
     };
     let summary = crate::report::write(&options)?;
-    println!(
-        "report: {} files written to {} in {:.1} s",
+    print_written(
+        "report",
         summary.files.len(),
-        args.out.display(),
-        summary.wall_seconds
+        &args.out,
+        summary.wall_seconds,
     );
+    Ok(())
+}
+
+/// The closing line of `report` and `bench`.
+fn print_written(command: &str, files: usize, out: &std::path::Path, seconds: f64) {
+    println!(
+        "{command}: {files} files written to {} in {seconds:.1} s",
+        out.display()
+    );
+}
+
+/// `out` of `report` and `bench`: a directory, created if missing.
+fn check_out_dir(out: &std::path::Path) -> Result<(), CliError> {
+    if out.exists() && !out.is_dir() {
+        return Err(CliError::OutNotDirectory(out.to_path_buf()));
+    }
     Ok(())
 }
 
 /// `decochain bench`: measures and writes `performance.md`, its figures and the JSON rows.
 fn bench(args: &BenchArgs) -> Result<(), CliError> {
-    if args.out.exists() && !args.out.is_dir() {
-        return Err(CliError::OutNotDirectory(args.out.clone()));
-    }
+    check_out_dir(&args.out)?;
     if let Some(json) = &args.json {
         check_target("json", json)?;
     }
@@ -220,11 +232,11 @@ fn bench(args: &BenchArgs) -> Result<(), CliError> {
     for line in &summary.headline {
         println!("{line}");
     }
-    println!(
-        "bench: {} files written to {} in {:.1} s",
+    print_written(
+        "bench",
         summary.files.len(),
-        args.out.display(),
-        summary.wall_seconds
+        &args.out,
+        summary.wall_seconds,
     );
     Ok(())
 }

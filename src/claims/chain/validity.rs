@@ -7,6 +7,7 @@ use super::{
     Stability, RTOL,
 };
 use crate::scene::StartName;
+use crate::units::HERTZ_EXPONENT;
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -286,17 +287,15 @@ impl OtherMeasures {
 /// start), and on curve points (`on_grid` or a full-mode midpoint: `curve`) also the
 /// momentum-matched effective run.
 fn point(r: f64, on_grid: bool, curve: bool, rtol: f64) -> Result<ValidityPoint, ChainClaimError> {
-    let exact = scene_with(VALIDITY_SCENE, rtol, |f| f.chain.small_radius = Some(r))?;
-    let effective = |start| {
-        scene_with(VALIDITY_SCENE, rtol, |f| {
-            f.chain.small_radius = Some(r);
-            f.chain.effective = Some(true);
-            f.chain.effective_start = Some(start);
-        })
+    let at = MapPoint {
+        r,
+        taper: 0.0,
+        exponent: HERTZ_EXPONENT,
     };
-    let paper = effective(StartName::Paper)?;
+    let exact = sweep_scene(at, None, rtol)?;
+    let paper = sweep_scene(at, Some(StartName::Paper), rtol)?;
     let matched = curve
-        .then(|| effective(StartName::MomentumMatched))
+        .then(|| sweep_scene(at, Some(StartName::MomentumMatched), rtol))
         .transpose()?;
     let (e, (p, m)) = rayon::join(
         || run(&exact),
@@ -335,6 +334,27 @@ pub struct MapPoint {
     pub exponent: f64,
 }
 
+/// The swept scene at `at`: the exact decorated chain (`start` = `None`) or its effective
+/// chain with the given start.
+fn sweep_scene(
+    at: MapPoint,
+    start: Option<StartName>,
+    rtol: f64,
+) -> Result<crate::scene::Scene, ChainClaimError> {
+    scene_with(VALIDITY_SCENE, rtol, |f| {
+        if at.taper > 0.0 {
+            f.chain.kind = Some(crate::scene::ChainKind::Tapered);
+            f.chain.taper = Some(at.taper);
+        }
+        f.chain.small_radius = Some(at.r);
+        f.chain.exponent = Some(at.exponent);
+        if let Some(start) = start {
+            f.chain.effective = Some(true);
+            f.chain.effective_start = Some(start);
+        }
+    })
+}
+
 /// The average amplitude difference (DESIGN.md section 3: mean over large granules of
 /// 100 |vpeak_exact - vpeak_effective| / vpeak_exact, paper start) of the chain `at`, at
 /// tolerance `rtol`: one point of the validity map beyond the paper (r-S and r-n planes).
@@ -342,20 +362,8 @@ pub struct MapPoint {
 /// # Errors
 /// A [`ChainClaimError`] if a scene does not resolve or a run fails.
 pub fn mean_amplitude_difference(at: MapPoint, rtol: f64) -> Result<f64, ChainClaimError> {
-    let edit = |f: &mut crate::scene::SceneFile, effective: bool| {
-        if at.taper > 0.0 {
-            f.chain.kind = Some(crate::scene::ChainKind::Tapered);
-            f.chain.taper = Some(at.taper);
-        }
-        f.chain.small_radius = Some(at.r);
-        f.chain.exponent = Some(at.exponent);
-        if effective {
-            f.chain.effective = Some(true);
-            f.chain.effective_start = Some(StartName::Paper);
-        }
-    };
-    let exact = scene_with(VALIDITY_SCENE, rtol, |f| edit(f, false))?;
-    let paper = scene_with(VALIDITY_SCENE, rtol, |f| edit(f, true))?;
+    let exact = sweep_scene(at, None, rtol)?;
+    let paper = sweep_scene(at, Some(StartName::Paper), rtol)?;
     let (e, p) = rayon::join(|| run(&exact), || run(&paper));
     let per = percent_differences(&large_peaks(&exact, &e?)?, &large_peaks(&paper, &p?)?);
     Ok(mean(&per))

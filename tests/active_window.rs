@@ -127,10 +127,10 @@ fn chain_length_ahead_of_the_pulse_costs_nothing() {
     // Pinned to detect changes in work: any change of the stepper that alters how many steps,
     // right-hand sides or grain-stage updates this run needs shows here (update the numbers
     // deliberately, with the reason in the commit message).
-    assert_eq!(s.steps, 4302, "steps (pinned)");
-    assert_eq!(s.rhs_evals, 84240, "RHS evaluations (pinned)");
+    assert_eq!(s.steps, 4309, "steps (pinned)");
+    assert_eq!(s.rhs_evals, 84430, "RHS evaluations (pinned)");
     assert_eq!(
-        s.grain_stage_updates, 3_580_806,
+        s.grain_stage_updates, 3_589_206,
         "grain-stage updates (pinned)"
     );
 }

@@ -257,3 +257,49 @@ fn monodisperse_chain_carries_a_steady_solitary_wave() {
         "arrival residual {worst:e} vs mean T_k {b}"
     );
 }
+
+/// Ahead of the pulse the grains wait exactly at rest; they must still feel every non-zero
+/// force. For n < 2 the precursor does not fall below round-off within one grain (the bug this
+/// test guards: the first waiting grain joined one step late and the force of that step acted
+/// on one side only, losing momentum 7.4e-8 at N = 10 and 2.6 in the decorated chain). Below
+/// n = 1.5 the force d^{n-1} approaches a step: at n = 1.2 the event-located run ends in a
+/// named failure (`step_underflow` or `step_budget`), with momentum still exact; so does the
+/// decorated r = 0.05 chain at n = 1.5 (window on or off: its precursor wakes every grain at
+/// once and the contacts of the 1.25e-4 small masses chatter at round-off overlaps).
+#[test]
+fn grains_ahead_of_the_pulse_feel_every_force_for_every_exponent() {
+    let chains = [
+        Chain::monodisperse(10, 1.5).unwrap(),
+        Chain::monodisperse(10, 1.8).unwrap(),
+        Chain::decorated(10, 0.3, 1.5).unwrap(),
+        Chain::decorated(10, 0.3, 2.5).unwrap(),
+    ];
+    for chain in &chains {
+        let sys = System::of_chain(chain).unwrap();
+        let init = State::impact(chain.len(), 1.0);
+        for window in [true, false] {
+            let mut settings = Settings::dop853(1e-12, Until::Time(20.0));
+            settings.active_window = window;
+            let run = integrate(&sys, &init, &settings, &mut ()).unwrap();
+            assert_eq!(run.stop, StopReason::TimeReached);
+            println!(
+                "{:?} window {window}: momentum error {:.2e}, energy error {:.2e}",
+                chain.recipe(),
+                run.momentum_error,
+                run.energy_error
+            );
+            // Energy is asserted with the window (the integrator); without it (the debug
+            // switch) contacts between grains outside the window are not searched for events,
+            // and at n = 1.5 (force slope infinite at contact) that costs accuracy: 4.3e-10 on
+            // the decorated chain, measured.
+            let energy_bound = if window { 1e-10 } else { 1e-9 };
+            assert!(
+                run.momentum_error <= 1e-12 && run.energy_error <= energy_bound,
+                "{:?} window {window}: momentum error {:e}, energy error {:e}",
+                chain.recipe(),
+                run.momentum_error,
+                run.energy_error
+            );
+        }
+    }
+}

@@ -154,15 +154,23 @@ pub struct MeanPosition {
 /// Analyses the small granule `s` (from 0) of a sampled trajectory with the mean position
 /// `xbar(x_left, x_right)`.
 ///
+/// A contact counts as closed on a sample when its overlap exceeds `resolution`, the run's
+/// absolute tolerance: below it the integration does not resolve the sign of an overlap. (Ahead
+/// of the pulse the exact precursor overlaps are real but tiny, about 1e-37 three contacts
+/// ahead in the five-grain chain, and the dense output gives them either sign; counted as
+/// contact, they would end W at once.)
+///
 /// # Errors
 /// [`ClaimError::Measurement`] if the contacts are never closed together or W holds fewer than
 /// two full periods.
 pub fn mean_position(
     rows: &[TrajectoryRow],
     s: usize,
+    resolution: f64,
     xbar: impl Fn(f64, f64) -> Result<f64, ClaimError>,
 ) -> Result<MeanPosition, ClaimError> {
-    let closed = |r: &TrajectoryRow| r.x[s - 1] - r.x[s] > 0.0 && r.x[s] - r.x[s + 1] > 0.0;
+    let closed =
+        |r: &TrajectoryRow| r.x[s - 1] - r.x[s] > resolution && r.x[s] - r.x[s + 1] > resolution;
     let first = rows.iter().position(closed).ok_or_else(|| {
         ClaimError::Measurement(format!("granule {}: contacts never closed together", s + 1))
     })?;
@@ -226,7 +234,8 @@ fn midpoint(xl: f64, xr: f64) -> Result<f64, ClaimError> {
 fn three_grain_mean_position(rtol: f64) -> Result<MeanPosition, ClaimError> {
     let scene = scene_at("figure0", rtol, Some(XBAR_SAMPLE_DT))?;
     let (_, rows) = trajectory(&scene)?;
-    mean_position(&rows, 1, midpoint)
+    // The scene's atol is its rtol.
+    mean_position(&rows, 1, rtol, midpoint)
 }
 
 /// `xbar-equal` (label `eq-1aa`; Fig. 1 (figure0)): on the exact three-grain trajectory
@@ -266,7 +275,7 @@ fn xbar_weights(_: &Mode) -> Result<Outcome, ClaimError> {
             .iter()
             .map(|&s| {
                 let alpha = effective::xbar_alpha(k[s - 1], k[s], chain.exponent())?;
-                mean_position(&rows, s, |xl, xr| {
+                mean_position(&rows, s, rtol, |xl, xr| {
                     Ok(effective::mean_small_position(xl, xr, alpha)?)
                 })
             })

@@ -263,8 +263,9 @@ fn maps_section(md: &mut String, contents: &Contents) {
         "The measure of Fig. 9 (mean over large granules of 100 |vpeak_exact - vpeak_effective| / \
          vpeak_exact, paper start, N = 50, rtol {:.0e}) over the plane of the small radius r and \
          the taper S (n = 5/2), and over r and the exponent n >= 2 (untapered; chains with n < 2 \
-         are left out because the exact integrator currently violates momentum conservation on \
-         them, a known bug). The white line is the 1% contour (between cells).\n",
+         are left out: there the force has an infinite slope at contact, and the decorated chains \
+         with small r do not finish in the exact integrator, n = 1.5 and r = 0.05 ending at its \
+         step budget; the BCA itself needs n > 2). The white line is the 1% contour (between cells).\n",
         crate::claims::chain::RTOL
     );
     for m in [&maps.taper, &maps.exponent] {

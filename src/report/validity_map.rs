@@ -14,9 +14,9 @@ const MAP_RTOL: f64 = chain::RTOL;
 
 /// The grids, full mode: r = 0.05..0.60 by 0.05; S = 0..0.01 by 0.002; n = 2..4 by 0.5.
 ///
-/// n starts at 2: chains with n < 2 currently violate momentum conservation in the exact
-/// integrator (for example n = 1.5, r = 0.05: momentum error 2.6 at t = 13), a known bug
-/// recorded in the integrator issue, so the map does not show them.
+/// n starts at 2: below it the force d^{n-1} has an infinite slope at contact, the precursor
+/// wakes the whole chain at once, and the decorated chains with small r do not finish (n = 1.5,
+/// r = 0.05: `step_budget`, with the window on or off); the BCA itself needs n > 2.
 fn grids(quick: bool) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     let r: Vec<f64> = (1..=12).map(|i| 0.05 * i as f64).collect();
     let s: Vec<f64> = (0..=5).map(|i| 0.002 * i as f64).collect();

@@ -51,6 +51,32 @@ pub(super) fn find_crossing(
     None
 }
 
+/// When an open contact between a grain in free flight and an integrated grain, which still
+/// overlaps by round-off (a release leaves that, see `Stepper::compressed`), closes: where its
+/// grains stop separating, at once if they do not separate, else at the first sign change of
+/// the relative velocity before `bound`. Such a contact carries no force (`rk::rhs`): without
+/// this, two grains whose separation reverses inside the round-off overlap would pass through
+/// each other. (Between two integrated grains the force acts whatever the contact's state.)
+pub(super) fn reapproach(seg: &Segment<'_>, j: usize, bound: f64) -> Option<f64> {
+    let gd = |th: f64| seg.velocity(j, th) - seg.velocity(j + 1, th);
+    let mut prev = (0.0, gd(0.0));
+    if prev.1 >= 0.0 {
+        return Some(0.0);
+    }
+    for i in 1..=EVENT_SAMPLES {
+        if prev.0 >= bound {
+            return None;
+        }
+        let th = i as f64 / EVENT_SAMPLES as f64;
+        let di = gd(th);
+        if di > 0.0 {
+            return Some(root(&gd, prev.0, th, seg));
+        }
+        prev = (th, di);
+    }
+    None
+}
+
 /// An upper bound of `|d(theta) - d(0)|` over the step from the interpolant's coefficients:
 /// in the nested form `theta (F0 + (1-theta)(F1 + theta (...)))` every factor is in [0, 1].
 fn overlap_variation_bound(seg: &Segment<'_>, coeffs: &[f64], j: usize) -> f64 {

@@ -34,7 +34,7 @@ use super::dense::{ContactEvent, EventKind, FreeFlight, Interpolant, Segment, NO
 use super::dop853 as tab;
 use super::{conservation_errors, Counters, Flow, Observer, Run, Settings, State, StopReason};
 use super::{System, Until};
-use events::{find_crossing, ulp, EVENT_SAMPLES};
+use events::{find_crossing, reapproach, ulp, EVENT_SAMPLES};
 use rk::{combine, rhs, Ctx};
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
@@ -96,6 +96,8 @@ const FAC_MAX: f64 = 5.0;
 /// A contact event is weak when its force over a step changes no velocity by more than this
 /// fraction of the absolute tolerance (see `Stepper::is_weak`).
 const WEAK_FRACTION: f64 = 1e-3;
+/// The shortest step of a special mode toward its target, as a fraction of the distance left.
+const MIN_SPECIAL_FRACTION: f64 = 1e-3;
 /// After an onset, sigma steps continue while their error norm stays below this.
 const ROOT_LEAVE_ERROR: f64 = 0.1;
 /// Zero-length event applications in a row before `event_stall`.
@@ -140,6 +142,9 @@ pub struct Stepper<'a> {
     h: f64,
     hs_special: f64,
     mode: Mode,
+    /// Whether a stage of the last attempt met a non-zero force across the first dormant
+    /// contact (see `rk::rhs`): the attempt is then redone with that contact awake.
+    dormant_force: bool,
 }
 
 impl<'a> Stepper<'a> {
@@ -178,6 +183,7 @@ impl<'a> Stepper<'a> {
             h: (1e-2 * settings.rtol.powf(CONTROL_EXPONENT)).min(settings.max_step),
             hs_special: 0.0,
             mode: Mode::Time,
+            dormant_force: false,
         };
         let first_onset = s.classify_contacts();
         if !s.window {
@@ -279,6 +285,9 @@ impl<'a> Stepper<'a> {
             };
             self.gather();
             let err = self.attempt(s0, hs);
+            if self.redo_with_front_awake() {
+                continue;
+            }
             let m = self.act.len();
             let span = self.y1[2 * m] - self.t;
             if self.mode != Mode::Time && span > self.settings.max_step {
@@ -295,6 +304,13 @@ impl<'a> Stepper<'a> {
             if err.is_nan() || err > 1.0 {
                 self.counters.rejected_steps += 1;
                 forced = None;
+                if self.at_special_floor(s0, hs) {
+                    // The change of variable cannot take a shorter step: give it up for this
+                    // contact until the next accepted step (the event is then located in time).
+                    self.treat_blocked = self.mode.special_contact();
+                    self.leave_special_mode();
+                    continue;
+                }
                 let proposed = self.h;
                 self.shrink(err);
                 // The attempt failed, but its dense output still predicts the events it
@@ -325,6 +341,9 @@ impl<'a> Stepper<'a> {
                 continue;
             }
             self.dense(s0, hs);
+            if self.redo_with_front_awake() {
+                continue;
+            }
             let t1 = self.y1[2 * m];
             let pending = forced.map(|(_, f)| f);
             if let Some(f) = self.earliest_event(pending.map(|f| f.contact), t1, limit) {
@@ -389,14 +408,20 @@ impl<'a> Stepper<'a> {
         }
     }
 
+    /// Whether a step of a special mode toward its target is already the shortest allowed.
+    fn at_special_floor(&self, s0: f64, hs: f64) -> bool {
+        self.remaining(s0)
+            .is_some_and(|rem| hs.abs() <= MIN_SPECIAL_FRACTION * rem.abs())
+    }
+
     /// Step size for the next attempt in the current mode's independent variable.
     fn next_step_size(&mut self, s0: f64, t_lim: f64) -> Option<f64> {
         if let Some(rem) = self.remaining(s0) {
             // Go the whole way if the controller allows it, never a negligible fraction.
             let h = self.hs_special;
             let h = if h.abs() >= rem.abs() { rem } else { h };
-            return Some(if h.abs() < 1e-3 * rem.abs() {
-                1e-3 * rem
+            return Some(if h.abs() < MIN_SPECIAL_FRACTION * rem.abs() {
+                MIN_SPECIAL_FRACTION * rem
             } else {
                 h
             });
@@ -460,17 +485,17 @@ impl<'a> Stepper<'a> {
             act: &self.act,
             slot: &self.slot,
             x_ref: &self.x_ref,
-            t_ref: &self.t_ref,
-            v: &self.v,
             mode: self.mode,
+            front: self.front,
         };
         let (y0, ys, k) = (&self.y0[..nc], &mut self.ys[..nc], &mut self.k);
-        rhs(ctx, s0, y0, &mut k[..nc]);
+        let mut dormant_force = rhs(ctx, s0, y0, &mut k[..nc]);
         for s in 1..=tab::STAGES {
             let (done, rest) = k.split_at_mut(s * nc);
             combine(y0, hs, tab::A[s], done, nc, ys);
-            rhs(ctx, s0 + tab::C[s] * hs, ys, &mut rest[..nc]);
+            dormant_force |= rhs(ctx, s0 + tab::C[s] * hs, ys, &mut rest[..nc]);
         }
+        self.dormant_force = dormant_force;
         // Row STAGES of the tableau is the 8th-order solution (first same as last).
         self.y1[..nc].copy_from_slice(ys);
         if self.mode == Mode::Time {
@@ -534,16 +559,17 @@ impl<'a> Stepper<'a> {
             act: &self.act,
             slot: &self.slot,
             x_ref: &self.x_ref,
-            t_ref: &self.t_ref,
-            v: &self.v,
             mode: self.mode,
+            front: self.front,
         };
         let (y0, ys, k) = (&self.y0[..nc], &mut self.ys[..nc], &mut self.k);
+        let mut dormant_force = false;
         for s in tab::STAGES + 1..tab::STAGES_DENSE {
             let (done, rest) = k.split_at_mut(s * nc);
             combine(y0, hs, tab::A[s], done, nc, ys);
-            rhs(ctx, s0 + tab::C[s] * hs, ys, &mut rest[..nc]);
+            dormant_force |= rhs(ctx, s0 + tab::C[s] * hs, ys, &mut rest[..nc]);
         }
+        self.dormant_force |= dormant_force;
         let extra = tab::STAGES_DENSE - tab::STAGES - 1;
         self.counters.rhs_evals += extra as u64;
         self.counters.grain_stage_updates += (extra * m) as u64;
@@ -613,12 +639,17 @@ impl<'a> Stepper<'a> {
                 Contact::Dormant => return,
             };
             let bound = best.map_or(1.0, |b| b.theta);
-            if let Some(theta) = find_crossing(&seg, &self.coeffs, j, kind, bound) {
+            let both = self.member[j] && self.member[j + 1];
+            let crossing = if kind == EventKind::Onset && !both && seg.overlap(j, 0.0) > 0.0 {
+                reapproach(&seg, j, bound)
+            } else {
+                find_crossing(&seg, &self.coeffs, j, kind, bound)
+            };
+            if let Some(theta) = crossing {
                 // A weak crossing (see `is_weak`) between two grains of the window, or a weak
                 // release, needs no step to end there: the force law stays exact through
                 // θ(d) while both grains are integrated, and its kink is below the tolerance.
                 let dv = seg.velocity(j, theta) - seg.velocity(j + 1, theta);
-                let both = self.member[j] && self.member[j + 1];
                 let skip = (kind == EventKind::Release || both) && self.is_weak(j, dv, h);
                 if !skip && theta < 1.0 - 1e-12 && best.is_none_or(|b| theta < b.theta) {
                     best = Some(Found {

@@ -11,9 +11,10 @@ pub(super) struct Ctx<'a> {
     pub act: &'a [usize],
     pub slot: &'a [u32],
     pub x_ref: &'a [f64],
-    pub t_ref: &'a [f64],
-    pub v: &'a [f64],
     pub mode: Mode,
+    /// The first dormant contact (contacts from here on are touching at rest, ahead of the
+    /// pulse).
+    pub front: usize,
 }
 
 /// `ys = y0 + hs sum_j a_j k_j` over the sparse row `row`.
@@ -38,15 +39,18 @@ pub(super) fn combine(
 
 /// `dy/ds` in the step's independent variable `s`, over the integrated grains.
 ///
-/// `y = [x.., v.., t]` over the integrated grains (slots); grains in free flight enter through
-/// their exact position `x_ref + v (t - t_ref)`. The force law is the one of
+/// `y = [x.., v.., t]` over the integrated grains (slots); contacts with grains outside the
+/// integration carry no force (see the loop). The force law is the one of
 /// [`System::contact_force`], except for the contact of a change of variable: in `Gap` mode its
 /// force is zero (the overlap is the variable, negative), in `Root` mode it is
 /// `c sigma^{2(n-1)}` computed from the variable `sigma = s`. The derivatives are scaled by
 /// `w = dt/ds` (1, `1/d'` or `2 sigma / d'`), and `dt/ds = w` is the last component.
-pub(super) fn rhs(c: Ctx<'_>, s: f64, y: &[f64], dy: &mut [f64]) {
+///
+/// Returns whether the first dormant contact would carry a non-zero force: the grain ahead, at
+/// rest and outside the integration, must then join it, and the attempt is redone.
+#[must_use]
+pub(super) fn rhs(c: Ctx<'_>, s: f64, y: &[f64], dy: &mut [f64]) -> bool {
     let m = c.act.len();
-    let t = y[2 * m];
     let n = c.sys.len();
     let special = c.mode.special_contact();
     let force = |j: usize, d: f64| -> f64 {
@@ -59,28 +63,30 @@ pub(super) fn rhs(c: Ctx<'_>, s: f64, y: &[f64], dy: &mut [f64]) {
             c.sys.contact_force(j, d)
         }
     };
-    let pos = |g: usize| -> f64 {
-        let sl = c.slot[g];
-        if sl == NO_SLOT {
-            c.x_ref[g] + c.v[g] * (t - c.t_ref[g])
-        } else {
-            y[sl as usize]
-        }
-    };
+    let integrated = |g: usize| c.slot[g] != NO_SLOT;
     let inv = c.sys.inv_masses();
     let mut carry: Option<(usize, f64)> = None;
+    let mut dormant_force = false;
     for (sidx, &g) in c.act.iter().enumerate() {
         let xg = y[sidx];
+        // A contact with a grain outside the integration carries no force on either side: that
+        // grain is in free flight (the contact is open: a closing gap is an event that ends
+        // the step) or dormant ahead of the pulse (a non-zero force there wakes it and the
+        // attempt is redone). Applied to one side only, round-off overlaps would break the
+        // conservation of momentum, visibly so for n < 2, where the force d^{n-1} has an
+        // infinite slope at d = 0.
         let left = match (g, carry) {
-            (0, _) => 0.0,
             (_, Some((j, f))) if j + 1 == g => f,
-            _ => force(g - 1, pos(g - 1) - xg),
+            _ => 0.0,
         };
-        let right = if g + 1 < n {
-            let f = force(g, xg - pos(g + 1));
+        let right = if g + 1 >= n {
+            0.0
+        } else if integrated(g + 1) {
+            let f = force(g, xg - y[c.slot[g + 1] as usize]);
             carry = Some((g, f));
             f
         } else {
+            dormant_force |= g >= c.front && force(g, xg - c.x_ref[g + 1]) != 0.0;
             0.0
         };
         dy[sidx] = y[m + sidx];
@@ -98,4 +104,5 @@ pub(super) fn rhs(c: Ctx<'_>, s: f64, y: &[f64], dy: &mut [f64]) {
         }
     }
     dy[2 * m] = w;
+    dormant_force
 }

@@ -78,25 +78,41 @@ impl Stepper<'_> {
         }
         let d = self.position_now(j) - self.position_now(j + 1);
         let dv = self.v[j] - self.v[j + 1];
-        let woke = if d > 0.0 || (d == 0.0 && dv > 0.0) {
-            self.contacts[j] = Contact::Closed;
-            self.closed += 1;
-            true
+        if d > 0.0 || (d == 0.0 && dv > 0.0) {
+            self.wake_front(Contact::Closed);
         } else if d < 0.0 || dv < 0.0 {
-            self.contacts[j] = Contact::Open;
-            true
-        } else {
-            false
-        };
-        if woke {
-            self.front += 1;
-            if !self.window && self.slot[j + 1] == NO_SLOT {
-                self.set_integrated(j + 1, true);
-            }
-            self.refresh(j);
-            self.refresh(j + 1);
-            self.schedule(j);
+            self.wake_front(Contact::Open);
         }
+    }
+
+    /// An attempt whose stages met a non-zero force across the first dormant contact is not
+    /// exact (the grain ahead did not feel it): that contact wakes, closed, and the attempt is
+    /// redone (counted as rejected). Dormant grains thus feel exactly zero force in every
+    /// accepted step, whatever the exponent: for n < 2 the precursor ahead of the pulse does
+    /// not fall below round-off within one grain.
+    pub(super) fn redo_with_front_awake(&mut self) -> bool {
+        if !std::mem::take(&mut self.dormant_force) {
+            return false;
+        }
+        self.counters.rejected_steps += 1;
+        self.wake_front(Contact::Closed);
+        true
+    }
+
+    /// The first dormant contact takes the state `c`; the grain ahead of it joins.
+    fn wake_front(&mut self, c: Contact) {
+        let j = self.front;
+        self.contacts[j] = c;
+        if c == Contact::Closed {
+            self.closed += 1;
+        }
+        self.front += 1;
+        if !self.window && self.slot[j + 1] == NO_SLOT {
+            self.set_integrated(j + 1, true);
+        }
+        self.refresh(j);
+        self.refresh(j + 1);
+        self.schedule(j);
     }
 
     /// Whether grain `g` belongs to the window: one of its contacts is closed, or it takes part

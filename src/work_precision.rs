@@ -150,6 +150,76 @@ pub fn ladder(quick: bool) -> Vec<(Variant, f64)> {
     rungs
 }
 
+/// The rtol range over which an effective order is fitted (the report's and the bench's).
+pub const ORDER_RTOLS: (f64, f64) = (1e-12, 1e-7);
+/// Fewest ladder rungs in [`ORDER_RTOLS`] an effective order is fitted through.
+pub const ORDER_MIN_POINTS: usize = 3;
+
+/// One rung of a ladder as the order fit sees it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct OrderSample {
+    /// The rung's rtol.
+    pub rtol: f64,
+    /// Its right-hand-side evaluations.
+    pub rhs_evals: u64,
+    /// Its error (max absolute velocity error).
+    pub error: f64,
+}
+
+/// Why no effective order could be fitted.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum OrderError {
+    /// Too few rungs inside [`ORDER_RTOLS`].
+    #[error("effective order: {found} rungs with rtol in [{lo:e}, {hi:e}], allowed: at least {needed}", lo = ORDER_RTOLS.0, hi = ORDER_RTOLS.1)]
+    TooFewPoints { found: usize, needed: usize },
+    /// A rung whose error or RHS count has no logarithm.
+    #[error("effective order: rung rtol {rtol:e} has error {error:e} and {rhs_evals} RHS evaluations, allowed: both finite and > 0")]
+    NotPositive {
+        rtol: f64,
+        error: f64,
+        rhs_evals: u64,
+    },
+    /// Every rung has the same RHS count.
+    #[error(
+        "effective order: all rungs have the same RHS evaluations, allowed: at least two different"
+    )]
+    Degenerate,
+}
+
+/// The least-squares line of ln(error) against ln(RHS evaluations) over the samples with rtol
+/// in [`ORDER_RTOLS`] (at least [`ORDER_MIN_POINTS`] of them); the effective order is minus its
+/// slope.
+///
+/// # Errors
+/// [`OrderError`] for too few rungs in the range, a non-positive or non-finite error or RHS
+/// count, or rungs that all cost the same.
+pub fn fit_order(samples: &[OrderSample]) -> Result<crate::stats::LineFit, OrderError> {
+    let inside: Vec<&OrderSample> = samples
+        .iter()
+        .filter(|s| s.rtol >= ORDER_RTOLS.0 * 0.999 && s.rtol <= ORDER_RTOLS.1 * 1.001)
+        .collect();
+    if inside.len() < ORDER_MIN_POINTS {
+        return Err(OrderError::TooFewPoints {
+            found: inside.len(),
+            needed: ORDER_MIN_POINTS,
+        });
+    }
+    let mut x = Vec::with_capacity(inside.len());
+    let mut y = Vec::with_capacity(inside.len());
+    for s in inside {
+        if !(s.error.is_finite() && s.error > 0.0 && s.rhs_evals > 0) {
+            return Err(OrderError::NotPositive {
+                rtol: s.rtol,
+                error: s.error,
+                rhs_evals: s.rhs_evals,
+            });
+        }
+        x.push((s.rhs_evals as f64).ln());
+        y.push(s.error.ln());
+    }
+    crate::stats::line_fit(&x, &y).ok_or(OrderError::Degenerate)
+}
+
 /// The metric of every ratio: `max_i |a_i - b_i|` (NaN if any difference is NaN).
 pub fn max_abs_error(a: &[f64], b: &[f64]) -> f64 {
     a.iter()

@@ -3,11 +3,14 @@
 //! row contract, the markdown renderer on fake rows, and bad input on the command line. No
 //! timing is asserted anywhere.
 
+use decochain::bench::hard::{CappedRun, EventCheck, HardCase, LONG_CHAIN};
 use decochain::bench::markdown::{self, Machine};
+use decochain::bench::order::effective_orders;
 use decochain::bench::peers::{derivatives, PeerRhs};
 use decochain::bench::precision::{at_error_table, cheapest_at, ReferenceCheck, SceneResult};
 use decochain::bench::scaling::{row_of, ScalePoint, ScalingResult, OURS};
 use decochain::bench::{json_text, BenchOptions, Measured, Row, Timing};
+use decochain::integrate::Counters;
 use decochain::work_precision::canonical_system;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -85,10 +88,65 @@ fn fake_row(scene: &str, method: &str, setting: &str, error: f64, wall: f64) -> 
     let mut r = Row::timed(scene, method, setting.to_string(), 99, t);
     r.error = Some(error);
     r.energy_error = Some(error * 1e-3);
-    r.rhs_evals = Some(1000);
+    // Costs that grow with the wall time (the effective-order fit needs distinct ones).
+    r.rhs_evals = Some((wall * 1e5).round() as u64);
     r.steps = Some(80);
     r.extra.method_name = format!("{method} (name)");
+    r.extra.parameter = setting.split_once('=').and_then(|(_, p)| p.parse().ok());
     r
+}
+
+/// A hard case as the bench would measure it; `capped` gives it a capped run.
+fn fake_hard_case(scene: &str, energy: f64, capped: bool, stopped: Option<&str>) -> HardCase {
+    HardCase {
+        scene: scene.into(),
+        description: None,
+        grains: 99,
+        rtol: 1e-12,
+        atol: 1e-12,
+        stop: if stopped.is_some() {
+            "observable_known".into()
+        } else {
+            "last_contact_opened".into()
+        },
+        stopped: stopped.map(String::from),
+        budget_seconds: stopped.map(|_| 10.0),
+        t_reached: 123.4,
+        front: 40,
+        large: 50,
+        counters: Counters {
+            steps: 1000,
+            rejected_steps: 10,
+            rhs_evals: 20000,
+            events: 321,
+            grain_stage_updates: 400_000,
+        },
+        timing: Timing::of(&[0.02, 0.021, 0.025]).unwrap(),
+        energy_error: energy,
+        momentum_error: 3e-14,
+        events: EventCheck {
+            max_approach: 1.0,
+            shortest_contact: 0.2,
+            cap: 0.01,
+            longest_step: if capped { 0.5 } else { 0.005 },
+            physical_events: 300,
+            round_off: 21,
+            capped: capped.then(|| CappedRun {
+                stop: "last_contact_opened".into(),
+                stopped: None,
+                t_reached: 123.4,
+                steps: 20000,
+                longest_step: 0.01,
+                physical_events: 301,
+                round_off: 3,
+                agree_until: Some(77.5),
+                matched: 250,
+                missed: None,
+            }),
+            stop: "last_contact_opened".into(),
+            budget_stopped: stopped.is_some(),
+        },
+    }
 }
 
 fn fake_rows() -> Vec<Row> {
@@ -243,6 +301,7 @@ fn fake_measured() -> Measured {
             Some("stopped (wall-time budget)"),
         ),
     ];
+    let orders = effective_orders(&rows);
     Measured {
         canonical: SceneResult {
             scene: "canonical".into(),
@@ -266,6 +325,12 @@ fn fake_measured() -> Measured {
             points,
             budgets: (300.0, 60.0),
         },
+        hard_cases: vec![
+            fake_hard_case("hard/r0.02", 2e-10, true, None),
+            fake_hard_case("hard/n4.0", 1e-13, false, None),
+            fake_hard_case(LONG_CHAIN, 5e-13, true, Some("stopped (wall-time budget)")),
+        ],
+        orders,
         wall_seconds: 12.0,
     }
 }
@@ -304,6 +369,36 @@ fn the_markdown_renders_fake_rows_honestly() {
     assert!(md.contains("ours is 2.00x slower"), "{md}");
     assert!(md.contains("agrees with ours at rtol 1e-12 to 3.00e-13"));
     assert!(md.contains("stopped (wall-time budget)"));
+    // The hard-case table, its goals and the unmet one with its number.
+    assert!(md.contains("## Hard cases (issue 7 item 3)"), "{md}");
+    assert!(md.contains("| hard/r0.02 | last_contact_opened | 123.4 | 40/50 | 1000 | 10 | 321 |"));
+    assert!(
+        md.contains("hard/r0.02: energy error 2.00e-10 > 1e-10"),
+        "{md}"
+    );
+    assert!(!md.contains("hard/n4.0: energy error"));
+    assert!(
+        md.contains("| 300 (+21) / 301 (+3) | t = 77.500 | 250 |"),
+        "{md}"
+    );
+    assert!(md.contains("hard/N1e5: did not complete"), "{md}");
+    assert!(
+        md.contains("| hard/N1e5 | stopped (wall-time budget) | 123.4 |"),
+        "{md}"
+    );
+    // The effective order: three fake rungs of ours in rtol 1e-7..1e-12 (1e-8, 1e-10, 1e-12).
+    assert!(md.contains("## Effective order"));
+    assert!(
+        md.contains("| DOP853, events + onset/release treatment | 1e-8, 1e-10, 1e-12 |"),
+        "{md}"
+    );
+    assert!(md.contains("effective order >= 6 for the default on the canonical scene"));
+    // What is measured is no longer listed as not measured.
+    let not = &md[md.find("## Not measured").unwrap()..];
+    assert!(
+        !not.contains("hard-case") && !not.contains("effective order"),
+        "{not}"
+    );
     // Every line holding a wall time is marked volatile.
     for line in md
         .lines()
@@ -359,8 +454,22 @@ fn write_puts_every_file_in_place_and_leaves_no_temporary() {
     assert!(md.starts_with("# Performance"));
     let doc: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
-    // 7 canonical + 7 hard + 2 scaling rows.
-    assert_eq!(doc["rows"].as_array().unwrap().len(), 16);
+    // 7 canonical + 7 hard + 2 scaling rows + 3 hard cases.
+    let rows = doc["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 19);
+    assert_eq!(rows[16]["scene"], "hard-r0.02");
+    assert_eq!(rows[18]["scene"], "hard-N1e5");
+    assert_eq!(rows[16]["repetitions"], 3);
+    let hard = doc["hard_cases"].as_array().unwrap();
+    assert_eq!(hard.len(), 3);
+    assert_eq!(hard[0]["momentum_error"], 3e-14);
+    assert_eq!(hard[0]["events"]["capped"]["agree_until"], 77.5);
+    assert!(hard[1]["events"]["capped"].is_null());
+    let orders = doc["effective_order"].as_array().unwrap();
+    assert_eq!(orders.len(), 3);
+    assert_eq!(orders[0]["method"], "ours-dop853");
+    assert!(orders[0]["order"].as_f64().unwrap().is_finite());
+    assert!(orders[2]["order"].is_null());
     let mut names: Vec<String> = std::fs::read_dir(options.out.join("figures"))
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())

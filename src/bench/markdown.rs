@@ -8,7 +8,7 @@ use super::{BenchOptions, Measured, Row};
 use crate::report::plot::{Figure, Panel, Series, Style};
 use std::fmt::Write as _;
 
-const VOLATILE: &str = "<!-- volatile -->";
+pub(crate) const VOLATILE: &str = "<!-- volatile -->";
 
 /// The machine the bench ran on.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -35,7 +35,7 @@ impl Machine {
     }
 }
 
-fn sci(x: Option<f64>) -> String {
+pub(crate) fn sci(x: Option<f64>) -> String {
     match x {
         Some(v) if v.is_finite() => format!("{v:.2e}"),
         Some(v) => format!("{v}"),
@@ -44,7 +44,7 @@ fn sci(x: Option<f64>) -> String {
 }
 
 /// Seconds as milliseconds (3 significant digits) or seconds above 10 s.
-fn secs(x: Option<f64>) -> String {
+pub(crate) fn secs(x: Option<f64>) -> String {
     match x {
         Some(v) if v.is_finite() && v >= 10.0 => format!("{v:.1} s"),
         Some(v) if v.is_finite() && v >= 1.0 => format!("{v:.3} s"),
@@ -601,6 +601,9 @@ pub fn render(
     at_error_section(&mut out, &m.canonical);
     goals(&mut out, &m.canonical, options.quick);
 
+    out.push_str("## Effective order\n\n");
+    super::order::section(&mut out, &m.orders, options.quick);
+
     out.push_str("## Hard case r = 0.05\n\n");
     if let Some(c) = &m.hard.reference {
         let _ = writeln!(
@@ -622,16 +625,17 @@ pub fn render(
     out.push('\n');
     at_error_section(&mut out, &m.hard);
 
+    out.push_str("## Hard cases (issue 7 item 3)\n\n");
+    super::hard::section(&mut out, &m.hard_cases, options.quick);
+
     out.push_str("## Scaling with chain length\n\n");
     scaling_section(&mut out, &m.scaling, options);
     figure_link(&mut out, figures, "perf-scaling");
 
     out.push_str(
         "## Not measured by this bench\n\n\
-         - the hard-case table of issue 7 item 3 (r = 0.02, r = 0.7, n = 2.05 and 4.0, tapered \
-         R_N < r, N = 10^5, the 3-grain chain continued), the effective order, the right-hand \
-         side against the cost of each active contact force, and \"model only what a scene \
-         needs\": not part of this run.\n",
+         - the right-hand side against the cost of each active contact force, and \"model only \
+         what a scene needs\": not part of this run.\n",
     );
     out
 }

@@ -8,6 +8,10 @@
 //!   steps and RHS evaluations; "at error <= E" the cheapest point per method.
 //! - The same for the hard case r = 0.05, against our own run at rtol 1e-13, whose agreement
 //!   with rtol 1e-12 and with Richardson-extrapolated Verlet is measured and stated.
+//! - The hard cases of issue 7 item 3 ([`hard`]): each scene of `verification/scenes/hard/` at
+//!   rtol 1e-12, with the no-missed-event check; N = 10^5 under a wall-time budget.
+//! - The effective order of our DOP853 configurations ([`order`]), fitted on the canonical
+//!   ladder's rows.
 //! - Scaling with chain length ([`scaling`]): each point in its own process (this executable,
 //!   re-invoked with the hidden command `bench-scale-point`), peak memory from `VmHWM`.
 //!
@@ -15,7 +19,9 @@
 //! where a scaling point's runs exceed its budget: the table then gives the repetitions done.
 //! Nothing is asserted about speed in tests; the numbers are whatever this run measured.
 
+pub mod hard;
 pub mod markdown;
+pub mod order;
 pub mod peers;
 pub mod precision;
 pub mod scaling;
@@ -45,6 +51,12 @@ pub enum BenchError {
     /// A system could not be built.
     #[error(transparent)]
     System(#[from] crate::integrate::SystemError),
+    /// A scene could not be loaded.
+    #[error(transparent)]
+    Scene(#[from] crate::scene::SceneError),
+    /// A closed form was asked outside its domain.
+    #[error(transparent)]
+    Bca(#[from] crate::bca::BcaError),
     /// A figure could not be drawn.
     #[error(transparent)]
     Plot(#[from] crate::report::plot::PlotError),
@@ -169,6 +181,8 @@ pub struct Row {
 pub struct Extra {
     /// The legend name of the method.
     pub method_name: String,
+    /// The ladder parameter of the row (rtol, or dt for Verlet), where there is one.
+    pub parameter: Option<f64>,
     /// Contact events (ours only).
     pub events: Option<u64>,
     /// Integrated grains summed over RHS evaluations (ours only).
@@ -222,6 +236,33 @@ pub fn json_text(rows: &[Row]) -> Result<String, crate::output::OutputError> {
         })
 }
 
+/// Everything `bench --json` writes: `{ "rows": [...], "hard_cases": [...],
+/// "effective_order": [...] }`. The rows keep the contract of DESIGN.md section 6 (the hard
+/// cases among them as scenes `hard-<name>`); the other two keys hold what the rows cannot
+/// (momentum errors, the no-missed-event check, the fitted orders).
+///
+/// # Errors
+/// Not expected (every field serializes); a serde error otherwise.
+pub fn measured_json(m: &Measured) -> Result<String, crate::output::OutputError> {
+    #[derive(Serialize)]
+    struct Doc<'a> {
+        rows: &'a [Row],
+        hard_cases: &'a [hard::HardCase],
+        effective_order: &'a [order::EffectiveOrder],
+    }
+    let rows = m.rows();
+    serde_json::to_string_pretty(&Doc {
+        rows: &rows,
+        hard_cases: &m.hard_cases,
+        effective_order: &m.orders,
+    })
+    .map(|t| t + "\n")
+    .map_err(|source| crate::output::OutputError::Json {
+        what: "json",
+        source,
+    })
+}
+
 /// Options of `decochain bench`.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct BenchOptions {
@@ -253,6 +294,10 @@ pub struct Measured {
     pub hard: precision::SceneResult,
     /// Scaling rows.
     pub scaling: scaling::ScalingResult,
+    /// The hard cases of issue 7 item 3.
+    pub hard_cases: Vec<hard::HardCase>,
+    /// The effective orders on the canonical ladder.
+    pub orders: Vec<order::EffectiveOrder>,
     /// Wall time of the whole bench (s).
     pub wall_seconds: f64,
 }
@@ -263,6 +308,7 @@ impl Measured {
         let mut rows = self.canonical.rows.clone();
         rows.extend(self.hard.rows.iter().cloned());
         rows.extend(self.scaling.rows.iter().cloned());
+        rows.extend(self.hard_cases.iter().map(hard::HardCase::row));
         rows
     }
 }
@@ -296,12 +342,17 @@ pub fn run(options: &BenchOptions) -> Result<BenchSummary, BenchError> {
     let canonical = precision::canonical(options.quick, reps)?;
     eprintln!("bench: hard case r = 0.05");
     let hard = precision::hard_case(options.quick, reps)?;
+    eprintln!("bench: hard cases (issue 7 item 3) at rtol 1e-12");
+    let hard_cases = hard::measure(options.quick, reps)?;
+    let orders = order::effective_orders(&canonical.rows);
     eprintln!("bench: scaling (one process per point)");
     let scaling = scaling::measure(options.quick, reps)?;
     let measured = Measured {
         canonical,
         hard,
         scaling,
+        hard_cases,
+        orders,
         wall_seconds: start.elapsed().as_secs_f64(),
     };
     write(options, &measured)
@@ -331,7 +382,7 @@ pub fn write(options: &BenchOptions, measured: &Measured) -> Result<BenchSummary
     crate::output::write_atomic("out", &options.out.join("performance.md"), &md)?;
     files.push("performance.md".into());
     if let Some(path) = &options.json {
-        crate::output::write_atomic("json", path, &json_text(&measured.rows())?)?;
+        crate::output::write_atomic("json", path, &measured_json(measured)?)?;
         files.push(path.display().to_string());
     }
     Ok(BenchSummary {

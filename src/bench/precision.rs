@@ -214,6 +214,7 @@ fn measure_scene(
         row.rhs_evals = Some(run.counters.rhs_evals);
         row.steps = Some(run.counters.steps);
         row.extra.method_name = variant.name().to_string();
+        row.extra.parameter = Some(p);
         row.extra.events = Some(run.counters.events);
         row.extra.grain_stage_updates = Some(run.counters.grain_stage_updates);
         row.extra.t_reached = Some(run.state.t);
@@ -253,6 +254,7 @@ fn measure_scene(
             row.rhs_evals = (run.rhs_evals > 0).then_some(run.rhs_evals);
             row.steps = (run.steps > 0).then_some(run.steps);
             row.extra.method_name = peer.name().to_string();
+            row.extra.parameter = Some(tol);
             row.extra.t_reached = Some(run.state.t);
             // An error is only an error at the scene's end time.
             if run.stopped.is_none() {

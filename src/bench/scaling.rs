@@ -317,6 +317,7 @@ pub fn row_of(p: &ScalePoint, name: &str) -> Row {
     row.peak_rss_bytes = p.peak_rss_bytes;
     row.extra = Extra {
         method_name: name.to_string(),
+        parameter: Some(SCALING_RTOL),
         events: p.events,
         grain_stage_updates: p.grain_stage_updates,
         t_reached: Some(p.t_reached),

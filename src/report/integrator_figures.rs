@@ -3,8 +3,9 @@
 
 use super::plot::{Figure, Panel, Series, Style};
 use super::ReportError;
-use crate::stats::line_fit;
-use crate::work_precision::{measure, measure_ladder, EnergyTrace, Point, Variant};
+use crate::work_precision::{
+    fit_order, measure, measure_ladder, EnergyTrace, OrderSample, Point, Variant,
+};
 
 /// The measured ladder and the figures made from it.
 pub struct IntegratorEvidence {
@@ -26,19 +27,18 @@ const VARIANTS: [Variant; 4] = [
     Variant::Verlet,
 ];
 
-/// The rtol range over which orders are fitted.
-const ORDER_RTOLS: (f64, f64) = (1e-12, 1e-7);
-
+/// Minus the slope of [`fit_order`] over `variant`'s points (`None` when it cannot be fitted).
 fn fitted_order(points: &[Point], variant: Variant) -> Option<f64> {
-    let (x, y): (Vec<f64>, Vec<f64>) = points
+    let samples: Vec<OrderSample> = points
         .iter()
         .filter(|p| p.variant == variant)
-        .filter(|p| p.parameter >= ORDER_RTOLS.0 * 0.999 && p.parameter <= ORDER_RTOLS.1 * 1.001)
-        .map(|p| ((p.counters.rhs_evals as f64).ln(), p.error.ln()))
-        .unzip();
-    (x.len() >= 3)
-        .then(|| line_fit(&x, &y).map(|f| -f.slope))
-        .flatten()
+        .map(|p| OrderSample {
+            rtol: p.parameter,
+            rhs_evals: p.counters.rhs_evals,
+            error: p.error,
+        })
+        .collect();
+    fit_order(&samples).ok().map(|f| -f.slope)
 }
 
 fn log_series(

@@ -707,14 +707,15 @@ pub fn section(out: &mut String, cases: &[HardCase], quick: bool) {
                 k.matched.to_string(),
             ),
         };
+        // A budget-stopped run's counts depend on the machine's speed.
         let vol = if e.budget_stopped {
-            super::markdown::VOLATILE
+            format!(" {}", super::markdown::VOLATILE)
         } else {
-            ""
+            String::new()
         };
         let _ = writeln!(
             out,
-            "| {} | {} | {} | {} | {capped} | {counts} | {until} | {matched} | {vol}",
+            "| {} | {} | {} | {} | {capped} | {counts} | {until} | {matched}{vol} |",
             c.scene,
             sci(Some(e.shortest_contact)),
             sci(Some(e.cap)),

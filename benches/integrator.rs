@@ -1,4 +1,5 @@
 //! Criterion benchmarks of the exact integrator: one right-hand side of the canonical chain,
+//! the stepper's own right-hand side and stage combination at the canonical state at t = 50,
 //! adaptive steps, and the canonical scene (decorated, N = 50, r = 0.3, n = 5/2, to t = 100) at
 //! rtol 1e-10.
 //!
@@ -10,7 +11,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use decochain::chain::Chain;
-use decochain::integrate::{integrate, Settings, State, System, Until};
+use decochain::integrate::{integrate, RhsProbe, Settings, State, System, Until};
 use std::hint::black_box;
 
 fn canonical() -> (System, State) {
@@ -42,6 +43,51 @@ fn right_hand_side(c: &mut Criterion) {
     );
 }
 
+/// The canonical state at t = 50 (mid-pulse, wake active).
+fn mid_pulse(system: &System, state: &State) -> State {
+    let to_mid = Settings::dop853(1e-10, Until::Time(50.0));
+    integrate(system, state, &to_mid, &mut ())
+        .expect("canonical run to t = 50")
+        .state
+}
+
+/// The stepper's right-hand side and stage combination over every grain the pulse has reached
+/// at t = 50 (`decochain bench` times the same, against the floor of the contact forces).
+fn stepper_rhs_and_stage_combination(c: &mut Criterion) {
+    let (system, state) = canonical();
+    let mid = mid_pulse(&system, &state);
+    let mut probe = RhsProbe::new(&system, &mid, true, 1e-2);
+    let m = probe.grains().len();
+    let nc = probe.components();
+    let widest = RhsProbe::widest_row();
+    let terms = RhsProbe::row_len(widest);
+    let mut group = c.benchmark_group("stepper at the canonical state t = 50");
+    group.bench_function(format!("rhs over the {m} grains reached"), |b| {
+        b.iter(|| {
+            black_box(black_box(&mut probe).rhs());
+        })
+    });
+    group.bench_function(
+        format!("stage combination, widest DOP853 row ({widest}, {terms} terms), {nc} components"),
+        |b| {
+            b.iter(|| {
+                black_box(black_box(&mut probe).combine(black_box(widest)));
+            })
+        },
+    );
+    group.bench_function(
+        format!("the stage combinations of one step attempt, {nc} components"),
+        |b| {
+            b.iter(|| {
+                for row in RhsProbe::stage_rows() {
+                    black_box(black_box(&mut probe).combine(black_box(row)));
+                }
+            })
+        },
+    );
+    group.finish();
+}
+
 fn canonical_scene(c: &mut Criterion) {
     let (system, state) = canonical();
     let settings = Settings::dop853(1e-10, Until::Time(100.0));
@@ -55,10 +101,7 @@ fn canonical_scene(c: &mut Criterion) {
 
 fn adaptive_steps(c: &mut Criterion) {
     let (system, state) = canonical();
-    let to_mid = Settings::dop853(1e-10, Until::Time(50.0));
-    let mid = integrate(&system, &state, &to_mid, &mut ())
-        .expect("canonical run to t = 50")
-        .state;
+    let mid = mid_pulse(&system, &state);
     const ATTEMPTS: u64 = 64;
     let settings = Settings {
         max_steps: ATTEMPTS,
@@ -73,5 +116,11 @@ fn adaptive_steps(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, right_hand_side, adaptive_steps, canonical_scene);
+criterion_group!(
+    benches,
+    right_hand_side,
+    stepper_rhs_and_stage_combination,
+    adaptive_steps,
+    canonical_scene
+);
 criterion_main!(benches);

@@ -6,6 +6,7 @@
 use decochain::bench::markdown::{self, Machine};
 use decochain::bench::peers::{derivatives, PeerRhs};
 use decochain::bench::precision::{at_error_table, cheapest_at, ReferenceCheck, SceneResult};
+use decochain::bench::rhs_cost::RhsCost;
 use decochain::bench::scaling::{row_of, ScalePoint, ScalingResult, OURS};
 use decochain::bench::{json_text, BenchOptions, Measured, Row, Timing};
 use decochain::work_precision::canonical_system;
@@ -204,6 +205,30 @@ fn json_rows_have_exactly_the_contract_fields() {
     assert_eq!(rows[1]["scene"], "scaling-N100");
 }
 
+fn fake_rhs_cost() -> RhsCost {
+    let t = |median: f64| Timing {
+        median,
+        min: 0.9 * median,
+        max: 1.1 * median,
+        repetitions: 5,
+    };
+    RhsCost {
+        grains: 99,
+        integrated: 60,
+        window: 20,
+        contacts: 59,
+        components: 121,
+        widest_row: (11, 9),
+        step_combinations: (12, 53),
+        rhs_per_attempt: 13,
+        calls: [1000, 2000, 3000, 400],
+        rhs: t(250.0),
+        floor: t(100.0),
+        combine: t(150.0),
+        step_combine: t(2600.0),
+    }
+}
+
 fn fake_measured() -> Measured {
     let rows = fake_rows();
     let hard_rows: Vec<Row> = rows
@@ -266,6 +291,7 @@ fn fake_measured() -> Measured {
             points,
             budgets: (300.0, 60.0),
         },
+        rhs_cost: fake_rhs_cost(),
         wall_seconds: 12.0,
     }
 }
@@ -311,6 +337,23 @@ fn the_markdown_renders_fake_rows_honestly() {
     {
         assert!(line.contains("<!-- volatile -->"), "not marked: {line}");
     }
+    // The right-hand-side section: floor, ratios and verdicts; gone from "not measured".
+    assert!(
+        md.contains("## Right-hand side against the cost of the contact forces"),
+        "{md}"
+    );
+    assert!(md.contains("within 2x of the floor: 250.0 ns / 100.0 ns = 2.50: NOT met"));
+    let not_measured = md.split("## Not measured by this bench").nth(1).unwrap();
+    assert!(!not_measured.contains("right-hand"), "{not_measured}");
+    assert!(not_measured.contains("the effective order"));
+    let rhs_rows: Vec<Row> = m
+        .rows()
+        .into_iter()
+        .filter(|r| r.scene == "canonical-rhs-cost")
+        .collect();
+    assert_eq!(rhs_rows.len(), 4);
+    assert_eq!(rhs_rows[1].method, "contact-force-floor");
+    assert!((rhs_rows[1].wall_seconds.unwrap() - 100.0e-9).abs() < 1e-20);
     // Deterministic for the same measurement.
     assert_eq!(md, markdown::render(&m, &options, &machine, &figures));
 }
@@ -359,8 +402,8 @@ fn write_puts_every_file_in_place_and_leaves_no_temporary() {
     assert!(md.starts_with("# Performance"));
     let doc: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
-    // 7 canonical + 7 hard + 2 scaling rows.
-    assert_eq!(doc["rows"].as_array().unwrap().len(), 16);
+    // 7 canonical + 7 hard + 2 scaling + 4 right-hand-side cost rows.
+    assert_eq!(doc["rows"].as_array().unwrap().len(), 20);
     let mut names: Vec<String> = std::fs::read_dir(options.out.join("figures"))
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())

@@ -532,6 +532,17 @@ pub fn headline(m: &Measured) -> Vec<String> {
             p.t_reached
         ));
     }
+    let c = &m.rhs_cost;
+    out.push(format!(
+        "right-hand side over {} grains: {} ns, floor {} ns (ratio {}), stage combinations per \
+         attempt / right-hand sides per attempt {}",
+        c.integrated,
+        super::rhs_cost::ns(c.rhs.median),
+        super::rhs_cost::ns(c.floor.median),
+        c.rhs_over_floor().map_or("-".into(), |r| format!("{r:.2}")),
+        c.step_combine_over_rhs()
+            .map_or("-".into(), |r| format!("{r:.2}")),
+    ));
     out
 }
 
@@ -626,12 +637,13 @@ pub fn render(
     scaling_section(&mut out, &m.scaling, options);
     figure_link(&mut out, figures, "perf-scaling");
 
+    super::rhs_cost::section(&mut out, &m.rhs_cost);
+
     out.push_str(
         "## Not measured by this bench\n\n\
          - the hard-case table of issue 7 item 3 (r = 0.02, r = 0.7, n = 2.05 and 4.0, tapered \
-         R_N < r, N = 10^5, the 3-grain chain continued), the effective order, the right-hand \
-         side against the cost of each active contact force, and \"model only what a scene \
-         needs\": not part of this run.\n",
+         R_N < r, N = 10^5, the 3-grain chain continued), the effective order, and \"model only \
+         what a scene needs\": not part of this run.\n",
     );
     out
 }

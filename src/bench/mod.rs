@@ -10,6 +10,9 @@
 //!   with rtol 1e-12 and with Richardson-extrapolated Verlet is measured and stated.
 //! - Scaling with chain length ([`scaling`]): each point in its own process (this executable,
 //!   re-invoked with the hidden command `bench-scale-point`), peak memory from `VmHWM`.
+//! - The right-hand side against the cost of each active contact force once, and the stage
+//!   arithmetic against the right-hand side ([`rhs_cost`]), in ns per call on the canonical
+//!   mid-pulse state (its own repetition counts, at least 5).
 //!
 //! Every time is a median of [`REPETITIONS`] runs (`--quick`: [`QUICK_REPETITIONS`]), except
 //! where a scaling point's runs exceed its budget: the table then gives the repetitions done.
@@ -18,6 +21,7 @@
 pub mod markdown;
 pub mod peers;
 pub mod precision;
+pub mod rhs_cost;
 pub mod scaling;
 
 use serde::Serialize;
@@ -253,6 +257,8 @@ pub struct Measured {
     pub hard: precision::SceneResult,
     /// Scaling rows.
     pub scaling: scaling::ScalingResult,
+    /// The right-hand side, its floor and the stage arithmetic.
+    pub rhs_cost: rhs_cost::RhsCost,
     /// Wall time of the whole bench (s).
     pub wall_seconds: f64,
 }
@@ -263,6 +269,7 @@ impl Measured {
         let mut rows = self.canonical.rows.clone();
         rows.extend(self.hard.rows.iter().cloned());
         rows.extend(self.scaling.rows.iter().cloned());
+        rows.extend(self.rhs_cost.rows());
         rows
     }
 }
@@ -298,10 +305,13 @@ pub fn run(options: &BenchOptions) -> Result<BenchSummary, BenchError> {
     let hard = precision::hard_case(options.quick, reps)?;
     eprintln!("bench: scaling (one process per point)");
     let scaling = scaling::measure(options.quick, reps)?;
+    eprintln!("bench: right-hand side against the contact forces");
+    let rhs_cost = rhs_cost::measure(options.quick)?;
     let measured = Measured {
         canonical,
         hard,
         scaling,
+        rhs_cost,
         wall_seconds: start.elapsed().as_secs_f64(),
     };
     write(options, &measured)

@@ -33,6 +33,10 @@ pub use dense::{ContactEvent, EventKind, Segment};
 /// For the observers' unit tests, which build segments from analytic motions.
 #[cfg(test)]
 pub(crate) use dense::{FreeFlight, Interpolant, NO_SLOT};
+/// For `decochain bench` and the criterion benches only: the stepper's right-hand side and stage
+/// combination at a state, timed against the cost of the contact forces.
+#[doc(hidden)]
+pub use stepper::RhsProbe;
 pub use system::{System, SystemError};
 
 use serde::Serialize;

@@ -27,8 +27,12 @@
 //! grains is computed exactly and scheduled. No grain is frozen or dropped by a threshold.
 
 mod events;
+mod probe;
 mod rk;
 mod window;
+
+#[doc(hidden)]
+pub use probe::RhsProbe;
 
 use super::dense::{ContactEvent, EventKind, FreeFlight, Interpolant, Segment, NO_SLOT};
 use super::dop853 as tab;

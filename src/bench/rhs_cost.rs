@@ -255,17 +255,18 @@ impl Bench<'_> {
         start.elapsed().as_secs_f64()
     }
 
-    /// Calls per batch of about `seconds`, from a doubling warm-up.
+    /// Calls per batch of about `seconds`: a doubling warm-up up to a tenth of that, then the
+    /// fastest of three batches of that size sets the time per call (a slow first batch, or a
+    /// moment of load on the machine, must not shrink the batches).
     fn calibrate(&mut self, kind: Kind, seconds: f64) -> u64 {
         let mut calls = 16u64;
-        loop {
-            let t = self.batch(kind, calls);
-            if t >= 0.1 * seconds || calls >= 1 << 40 {
-                let per = t / calls as f64;
-                return ((seconds / per.max(1e-12)) as u64).clamp(16, 1 << 40);
-            }
+        while calls < 1 << 40 && self.batch(kind, calls) < 0.1 * seconds {
             calls *= 2;
         }
+        let per = (0..3)
+            .map(|_| self.batch(kind, calls) / calls as f64)
+            .fold(f64::INFINITY, f64::min);
+        ((seconds / per.max(1e-12)) as u64).clamp(16, 1 << 40)
     }
 }
 

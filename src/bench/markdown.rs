@@ -532,6 +532,17 @@ pub fn headline(m: &Measured) -> Vec<String> {
             p.t_reached
         ));
     }
+    let c = &m.rhs_cost;
+    out.push(format!(
+        "right-hand side over {} grains: {} ns, floor {} ns (ratio {}), stage combinations per \
+         attempt / right-hand sides per attempt {}",
+        c.integrated,
+        super::rhs_cost::ns(c.rhs.median),
+        super::rhs_cost::ns(c.floor.median),
+        c.rhs_over_floor().map_or("-".into(), |r| format!("{r:.2}")),
+        c.step_combine_over_rhs()
+            .map_or("-".into(), |r| format!("{r:.2}")),
+    ));
     out
 }
 
@@ -632,9 +643,11 @@ pub fn render(
     scaling_section(&mut out, &m.scaling, options);
     figure_link(&mut out, figures, "perf-scaling");
 
+    super::rhs_cost::section(&mut out, &m.rhs_cost);
+
     out.push_str(
         "## Not measured by this bench\n\n\
-         - the right-hand side against the cost of each active contact force, and \"model only \
+         - \"model only \
          what a scene needs\": not part of this run.\n",
     );
     out

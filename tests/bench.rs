@@ -440,7 +440,8 @@ fn the_markdown_renders_fake_rows_honestly() {
     assert!(md.contains("within 2x of the floor: 250.0 ns / 100.0 ns = 2.50: NOT met"));
     let not_measured = md.split("## Not measured by this bench").nth(1).unwrap();
     assert!(!not_measured.contains("right-hand"), "{not_measured}");
-    assert!(not_measured.contains("the effective order"));
+    assert!(!not_measured.contains("the effective order"));
+    assert!(not_measured.contains("model only what a scene needs"));
     let rhs_rows: Vec<Row> = m
         .rows()
         .into_iter()

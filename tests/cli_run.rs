@@ -491,3 +491,25 @@ fn without_scene_or_chain_the_canonical_scene_runs() {
     let scene = scene_of(&parse_run(&["figure6-r0.4"])).unwrap();
     assert_eq!(scene.chain.radii()[1], 0.4);
 }
+
+/// This effective-chain run at the validity sweep's crossing radius was reported as ending in
+/// `step_underflow` (by the chain claims, worked around in the sweep). It does not reproduce
+/// on the command line, neither at commit 0a825a1 nor now (it completes in 1399 steps): kept
+/// so that the command the report names keeps completing.
+#[test]
+fn the_effective_chain_at_the_crossing_radius_completes() {
+    let out = decochain(&[
+        "run",
+        "error",
+        "--small-radius",
+        "0.4205964467849784",
+        "--effective",
+        "--effective-start",
+        "momentum_matched",
+        "--rtol",
+        "1.0000000000000001e-11",
+    ]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{text}");
+    assert!(text.contains("(last_contact_opened)"), "{text}");
+}

@@ -348,7 +348,7 @@ fn fake_measured() -> Measured {
         scaling: ScalingResult {
             rows: points.iter().map(|p| row_of(p, &p.method)).collect(),
             points,
-            budgets: (300.0, 60.0),
+            budgets: (600.0, 300.0, 60.0),
         },
         hard_cases: vec![
             fake_hard_case("hard/r0.02", 2e-10, true, None),

@@ -61,7 +61,7 @@ pub const HARD_SCENES: [&str; 7] = [
 /// The long chain (N = 10^5), run under a wall-time budget.
 pub const LONG_CHAIN: &str = "hard/N1e5";
 /// The long chain's wall-time budget per run (s), for the run and for the capped run each.
-pub const LONG_BUDGET_SECONDS: f64 = 300.0;
+pub const LONG_BUDGET_SECONDS: f64 = 120.0;
 /// The same with `--quick`.
 pub const QUICK_LONG_BUDGET_SECONDS: f64 = 10.0;
 /// Goal of issue 7: relative energy error at rtol 1e-12 on every hard case but N = 10^5.

@@ -223,7 +223,7 @@ fn scaling_section(out: &mut String, s: &ScalingResult, options: &BenchOptions) 
         "Decorated chains (r = {SCALING_SMALL_RADIUS}, n = 5/2), N large granules, rtol = atol = \
          {SCALING_RTOL:e}. Ours runs until the last contact opens (the pulse carried to the last \
          granule); each peer integrates the full chain (every grain, every step) to the time our \
-         run reached. Budgets per run: ours {} s, peers {} s, and {} GiB of resident memory; a run \
+         run reached. Budgets per run: ours {} s up to N = 10^3 and {} s beyond, peers {} s, and {} GiB of resident memory; a run \
          past its budget is stopped, and the table says how far it got (front: large granules \
          set moving). Each point ran in its own process (peak memory: VmHWM of that process). \
          Repetitions stop early where the next one would take a point's runs past its budget. Mean active grains = \
@@ -232,6 +232,7 @@ fn scaling_section(out: &mut String, s: &ScalingResult, options: &BenchOptions) 
          peers step across contact onsets and releases).{}\n",
         s.budgets.0,
         s.budgets.1,
+        s.budgets.2,
         MEMORY_BUDGET >> 30,
         if options.quick { " `--quick`: N up to 10^4, 10 s budgets." } else { "" }
     );

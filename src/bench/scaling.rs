@@ -28,8 +28,13 @@ pub const SCALING_SMALL_RADIUS: f64 = 0.3;
 pub const LENGTHS: [usize; 4] = [100, 1_000, 10_000, 100_000];
 /// Chain lengths with `--quick`.
 pub const QUICK_LENGTHS: [usize; 3] = [100, 1_000, 10_000];
-/// Wall-time budget of one of our runs (s); `--quick`: [`QUICK_BUDGET_SECONDS`].
+/// Wall-time budget of one of our runs up to N = 10^3 (s); `--quick`: [`QUICK_BUDGET_SECONDS`].
 pub const OURS_BUDGET_SECONDS: f64 = 600.0;
+/// Wall-time budget of one of our runs beyond N = 10^3 (s): those runs stop at the budget (the
+/// wake's cost grows faster than t), they measure the wall time per event, not completion.
+pub const OURS_LONG_BUDGET_SECONDS: f64 = 300.0;
+/// The longest chain our short budget applies to.
+pub const OURS_SHORT_BUDGET_MAX_LARGE: usize = 1_000;
 /// Wall-time budget of one peer run (s).
 pub const PEER_BUDGET_SECONDS: f64 = 60.0;
 /// Wall-time budget of any run with `--quick` (s).
@@ -259,8 +264,8 @@ pub struct ScalingResult {
     pub rows: Vec<Row>,
     /// The points as the children reported them.
     pub points: Vec<ScalePoint>,
-    /// Our budget and the peers' (s).
-    pub budgets: (f64, f64),
+    /// Our budget up to N = 10^3, beyond it, and the peers' (s).
+    pub budgets: (f64, f64, f64),
 }
 
 /// Runs `args` in a child process (this executable) and parses its line.
@@ -334,11 +339,20 @@ pub fn row_of(p: &ScalePoint, name: &str) -> Row {
 /// [`BenchError::Child`] when a child fails.
 pub fn measure(quick: bool, reps: usize) -> Result<ScalingResult, BenchError> {
     let lengths: &[usize] = if quick { &QUICK_LENGTHS } else { &LENGTHS };
-    let (ours_budget, peer_budget) = if quick {
-        (QUICK_BUDGET_SECONDS, QUICK_BUDGET_SECONDS)
+    let budgets = if quick {
+        (
+            QUICK_BUDGET_SECONDS,
+            QUICK_BUDGET_SECONDS,
+            QUICK_BUDGET_SECONDS,
+        )
     } else {
-        (OURS_BUDGET_SECONDS, PEER_BUDGET_SECONDS)
+        (
+            OURS_BUDGET_SECONDS,
+            OURS_LONG_BUDGET_SECONDS,
+            PEER_BUDGET_SECONDS,
+        )
     };
+    let peer_budget = budgets.2;
     let mut rows = Vec::new();
     let mut points = Vec::new();
     for &large in lengths {
@@ -347,7 +361,11 @@ pub fn measure(quick: bool, reps: usize) -> Result<ScalingResult, BenchError> {
             method: OURS.into(),
             t_end: None,
             repetitions: reps,
-            budget_seconds: ours_budget,
+            budget_seconds: if large <= OURS_SHORT_BUDGET_MAX_LARGE {
+                budgets.0
+            } else {
+                budgets.1
+            },
         })?;
         eprintln!(
             "  N = {large} ours: t = {:.1}, {:?} s{}",
@@ -380,7 +398,7 @@ pub fn measure(quick: bool, reps: usize) -> Result<ScalingResult, BenchError> {
     Ok(ScalingResult {
         rows,
         points,
-        budgets: (ours_budget, peer_budget),
+        budgets,
     })
 }
 

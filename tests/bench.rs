@@ -604,3 +604,61 @@ fn a_spent_budget_stops_every_peer_and_says_so() {
         assert!((r.state.t - 5.0).abs() < 1e-12, "{peer:?}: {}", r.state.t);
     }
 }
+
+/// The per-event goal counts runs stopped by their budget with the events they did, and says
+/// so; it is met only when N = 10^5 is among them and the spread is within 1.5x.
+#[test]
+fn the_per_event_goal_counts_stopped_runs_and_says_so() {
+    let mut m = fake_measured();
+    let point = |large: usize, wall: f64, events: u64, stopped: Option<&str>| ScalePoint {
+        method: OURS.into(),
+        large,
+        grains: 2 * large - 1,
+        wall_seconds: vec![wall],
+        t_reached: 2000.0,
+        steps: 100,
+        rhs_evals: 1200,
+        rejected_steps: Some(7),
+        events: Some(events),
+        grain_stage_updates: Some(60_000),
+        energy_error: 1e-13,
+        stopped: stopped.map(String::from),
+        front: 1000,
+        event_rate: vec![],
+        peak_rss_bytes: Some(8 << 20),
+    };
+    let budget = Some("stopped (wall-time budget)");
+    m.scaling.points = vec![
+        point(1_000, 200.0, 500_000, None),
+        point(10_000, 300.0, 600_000, budget),
+        point(100_000, 300.0, 500_000, budget),
+    ];
+    m.scaling.rows = m.scaling.points.iter().map(|p| row_of(p, "ours")).collect();
+    let options = BenchOptions {
+        quick: false,
+        out: std::path::PathBuf::from("/nonexistent"),
+        json: None,
+    };
+    let machine = Machine {
+        cores: Some(2),
+        model: None,
+    };
+    let figures = markdown::figures(&m);
+    let md = markdown::render(&m, &options, &machine, &figures);
+    // 0.4, 0.5 and 0.6 ms per event: max/min 1.5.
+    assert!(
+        md.contains(
+            "max/min = 1.50 over N = [1000, 10000, 100000] (N = [10000, 100000] stopped at their \
+             budget: per event over the time they reached): met on the part each run reached"
+        ),
+        "{md}"
+    );
+    m.scaling.points.pop();
+    m.scaling.rows.pop();
+    let md = markdown::render(&m, &options, &machine, &figures);
+    assert!(md.contains("over N = [1000, 10000]"), "{md}");
+    assert!(
+        md.contains("budget: per event over the time they reached): NOT met"),
+        "{md}"
+    );
+}

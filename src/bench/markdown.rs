@@ -141,16 +141,7 @@ fn at_error_section(out: &mut String, s: &SceneResult) {
             }
         }
     }
-    if slower.is_empty() {
-        out.push_str("Where ours is slower: at no level of this table, in this run.\n\n");
-    } else {
-        out.push_str("Where ours is slower (this run):\n\n");
-        for l in slower {
-            out.push_str(&l);
-            out.push('\n');
-        }
-        out.push('\n');
-    }
+    slower_list(out, &slower, "at no level of this table, in this run");
 }
 
 fn best_error(rows: &[Row], method: &str) -> Option<f64> {
@@ -373,18 +364,25 @@ fn scaling_section(out: &mut String, s: &ScalingResult, options: &BenchOptions) 
             ));
         }
     }
+    slower_list(
+        out,
+        &slower,
+        "no peer completed a chain faster than ours in this run",
+    );
+}
+
+/// The list "Where ours is slower", or the one line `none` says when it is empty.
+fn slower_list(out: &mut String, slower: &[String], none: &str) {
     if slower.is_empty() {
-        out.push_str(
-            "Where ours is slower: no peer completed a chain faster than ours in this run.\n\n",
-        );
-    } else {
-        out.push_str("Where ours is slower (this run):\n\n");
-        for l in slower {
-            out.push_str(&l);
-            out.push('\n');
-        }
+        let _ = writeln!(out, "Where ours is slower: {none}.\n");
+        return;
+    }
+    out.push_str("Where ours is slower (this run):\n\n");
+    for l in slower {
+        out.push_str(l);
         out.push('\n');
     }
+    out.push('\n');
 }
 
 /// Every figure of `performance.md`.

@@ -3,7 +3,7 @@
 //! against rtol 1e-12 and against Richardson-extrapolated Verlet).
 
 use super::peers::{self, Budget, Peer};
-use super::{timed, BenchError, Row};
+use super::{timed, BenchError, Row, Timing};
 use crate::chain::Chain;
 use crate::integrate::{integrate, Settings, State, System, Until};
 use crate::work_precision::{
@@ -187,6 +187,17 @@ fn setting_of(variant: Variant, p: f64) -> String {
     }
 }
 
+/// The progress line of one measured ladder point.
+fn progress(scene: &str, row: &Row, timing: &Timing) {
+    eprintln!(
+        "  {scene} {} {}: error {:.2e}, {:.4} s",
+        row.method,
+        row.setting,
+        row.error.unwrap_or(f64::NAN),
+        timing.median
+    );
+}
+
 fn measure_scene(
     scene: &Scene,
     rungs: &[(Variant, f64)],
@@ -221,14 +232,7 @@ fn measure_scene(
         if run.stop.is_failure() {
             row.extra.stopped = Some(run.stop.name().to_string());
         }
-        eprintln!(
-            "  {} {} {}: error {:.2e}, {:.4} s",
-            scene.key,
-            row.method,
-            row.setting,
-            row.error.unwrap_or(f64::NAN),
-            timing.median
-        );
+        progress(scene.key, &row, &timing);
         rows.push(row);
     }
     for peer in Peer::ALL {
@@ -261,14 +265,7 @@ fn measure_scene(
                 row.error = Some(max_abs_error(&run.state.v, &scene.reference));
             }
             row.extra.stopped = run.stopped;
-            eprintln!(
-                "  {} {} {}: error {:.2e}, {:.4} s",
-                scene.key,
-                row.method,
-                row.setting,
-                row.error.unwrap_or(f64::NAN),
-                timing.median
-            );
+            progress(scene.key, &row, &timing);
             rows.push(row);
         }
     }

@@ -39,7 +39,7 @@ use super::dop853 as tab;
 use super::{conservation_errors, Counters, Flow, Observer, Run, Settings, State, StopReason};
 use super::{System, Until};
 use events::{find_crossing, reapproach, ulp, EVENT_SAMPLES};
-use rk::{combine, rhs, Ctx};
+use rk::{rhs, stages, Ctx};
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 use window::Closing;
@@ -493,13 +493,8 @@ impl<'a> Stepper<'a> {
             front: self.front,
         };
         let (y0, ys, k) = (&self.y0[..nc], &mut self.ys[..nc], &mut self.k);
-        let mut dormant_force = rhs(ctx, s0, y0, &mut k[..nc]);
-        for s in 1..=tab::STAGES {
-            let (done, rest) = k.split_at_mut(s * nc);
-            combine(y0, hs, tab::A[s], done, nc, ys);
-            dormant_force |= rhs(ctx, s0 + tab::C[s] * hs, ys, &mut rest[..nc]);
-        }
-        self.dormant_force = dormant_force;
+        let first = rhs(ctx, s0, y0, &mut k[..nc]);
+        self.dormant_force = stages(ctx, s0, hs, y0, ys, k, nc, 1..tab::STAGES + 1) || first;
         // Row STAGES of the tableau is the 8th-order solution (first same as last).
         self.y1[..nc].copy_from_slice(ys);
         if self.mode == Mode::Time {
@@ -567,13 +562,8 @@ impl<'a> Stepper<'a> {
             front: self.front,
         };
         let (y0, ys, k) = (&self.y0[..nc], &mut self.ys[..nc], &mut self.k);
-        let mut dormant_force = false;
-        for s in tab::STAGES + 1..tab::STAGES_DENSE {
-            let (done, rest) = k.split_at_mut(s * nc);
-            combine(y0, hs, tab::A[s], done, nc, ys);
-            dormant_force |= rhs(ctx, s0 + tab::C[s] * hs, ys, &mut rest[..nc]);
-        }
-        self.dormant_force |= dormant_force;
+        let rows = tab::STAGES + 1..tab::STAGES_DENSE;
+        self.dormant_force |= stages(ctx, s0, hs, y0, ys, k, nc, rows);
         let extra = tab::STAGES_DENSE - tab::STAGES - 1;
         self.counters.rhs_evals += extra as u64;
         self.counters.grain_stage_updates += (extra * m) as u64;

@@ -8,7 +8,7 @@
 //! size `h`, so that the combinations work on real data. Nothing here is used by the
 //! integrator.
 
-use super::rk::{combine, rhs, Ctx};
+use super::rk::{combine, rhs, stages, Ctx};
 use super::{tab, Mode, Stepper};
 use crate::integrate::{Settings, State, System, Until};
 
@@ -86,18 +86,19 @@ impl<'a> RhsProbe<'a> {
     fn fill_stages(&mut self) {
         let nc = self.components();
         let (t, h) = (self.t, self.h);
-        let mut k = std::mem::take(&mut self.k);
-        let mut ys = std::mem::take(&mut self.ys);
         let ctx = self.grains.ctx(self.sys);
         // Whether a dormant contact met a force does not matter for timing.
-        let _ = rhs(ctx, t, &self.y0, &mut k[..nc]);
-        for s in 1..=tab::STAGES {
-            let (done, rest) = k.split_at_mut(s * nc);
-            combine(&self.y0, h, tab::A[s], done, nc, &mut ys);
-            let _ = rhs(ctx, t + tab::C[s] * h, &ys, &mut rest[..nc]);
-        }
-        self.k = k;
-        self.ys = ys;
+        let _ = rhs(ctx, t, &self.y0, &mut self.k[..nc]);
+        let _ = stages(
+            ctx,
+            t,
+            h,
+            &self.y0,
+            &mut self.ys,
+            &mut self.k,
+            nc,
+            Self::stage_rows(),
+        );
     }
 
     /// The integrated grains, in chain order.
@@ -123,8 +124,8 @@ impl<'a> RhsProbe<'a> {
     }
 
     /// The stage rows of one attempt, `1..=STAGES` (row `STAGES` is the 8th-order solution).
-    pub fn stage_rows() -> std::ops::RangeInclusive<usize> {
-        1..=tab::STAGES
+    pub fn stage_rows() -> std::ops::Range<usize> {
+        1..tab::STAGES + 1
     }
 
     /// Right-hand-side evaluations of one attempt, as `Stepper::attempt` does and counts them

@@ -1,5 +1,6 @@
 //! The right-hand side over the integrated grains, and the stage combination.
 
+use super::tab;
 use super::Mode;
 use crate::integrate::dense::NO_SLOT;
 use crate::integrate::System;
@@ -35,6 +36,29 @@ pub(super) fn combine(
             *y += w * kv;
         }
     }
+}
+
+/// Stages `rows` of one attempt of size `hs` from `y0` at `s0`: for each stage `s`,
+/// `ys = y0 + hs sum_j a_sj k_j`, then `k_s = dy/ds (ys)`. Returns whether any of them met a
+/// force across the first dormant contact (see [`rhs`]).
+#[allow(clippy::too_many_arguments)]
+pub(super) fn stages(
+    c: Ctx<'_>,
+    s0: f64,
+    hs: f64,
+    y0: &[f64],
+    ys: &mut [f64],
+    k: &mut [f64],
+    nc: usize,
+    rows: std::ops::Range<usize>,
+) -> bool {
+    let mut dormant_force = false;
+    for s in rows {
+        let (done, rest) = k.split_at_mut(s * nc);
+        combine(y0, hs, tab::A[s], done, nc, ys);
+        dormant_force |= rhs(c, s0 + tab::C[s] * hs, ys, &mut rest[..nc]);
+    }
+    dormant_force
 }
 
 /// `dy/ds` in the step's independent variable `s`, over the integrated grains.

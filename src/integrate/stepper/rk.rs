@@ -2,7 +2,6 @@
 
 use super::tab;
 use super::Mode;
-use crate::integrate::dense::NO_SLOT;
 use crate::integrate::System;
 
 /// Borrowed view of what the right-hand side needs.
@@ -87,10 +86,10 @@ pub(super) fn rhs(c: Ctx<'_>, s: f64, y: &[f64], dy: &mut [f64]) -> bool {
             c.sys.contact_force(j, d)
         }
     };
-    let integrated = |g: usize| c.slot[g] != NO_SLOT;
     let inv = c.sys.inv_masses();
-    let mut carry: Option<(usize, f64)> = None;
     let mut dormant_force = false;
+    // The force of the contact behind the current grain (zero unless that grain is integrated).
+    let mut left = 0.0;
     for (sidx, &g) in c.act.iter().enumerate() {
         let xg = y[sidx];
         // A contact with a grain outside the integration carries no force on either side: that
@@ -98,23 +97,17 @@ pub(super) fn rhs(c: Ctx<'_>, s: f64, y: &[f64], dy: &mut [f64]) -> bool {
         // the step) or dormant ahead of the pulse (a non-zero force there wakes it and the
         // attempt is redone). Applied to one side only, round-off overlaps would break the
         // conservation of momentum, visibly so for n < 2, where the force d^{n-1} has an
-        // infinite slope at d = 0.
-        let left = match (g, carry) {
-            (_, Some((j, f))) if j + 1 == g => f,
-            _ => 0.0,
-        };
-        let right = if g + 1 >= n {
-            0.0
-        } else if integrated(g + 1) {
-            let f = force(g, xg - y[c.slot[g + 1] as usize]);
-            carry = Some((g, f));
-            f
+        // infinite slope at d = 0. The integrated grains are in chain order, so grain `g + 1`
+        // is integrated exactly when it is the next one.
+        let right = if c.act.get(sidx + 1) == Some(&(g + 1)) {
+            force(g, xg - y[sidx + 1])
         } else {
-            dormant_force |= g >= c.front && force(g, xg - c.x_ref[g + 1]) != 0.0;
+            dormant_force |= g + 1 < n && g >= c.front && force(g, xg - c.x_ref[g + 1]) != 0.0;
             0.0
         };
         dy[sidx] = y[m + sidx];
         dy[m + sidx] = (left - right) * inv[g];
+        left = right;
     }
     let rel = |j: usize| y[m + c.slot[j] as usize] - y[m + c.slot[j + 1] as usize];
     let w = match c.mode {

@@ -303,3 +303,47 @@ fn grains_ahead_of_the_pulse_feel_every_force_for_every_exponent() {
         }
     }
 }
+
+/// Checks on every step that no sampled velocity exceeds `Segment::velocity_bound`.
+struct BoundCheck {
+    worst: f64,
+    checked: u64,
+}
+
+impl decochain::integrate::Observer for BoundCheck {
+    fn observe(&mut self, seg: &decochain::integrate::Segment<'_>) -> decochain::integrate::Flow {
+        for i in 0..seg.len() {
+            let bound = seg.velocity_bound(i);
+            for j in 0..=64 {
+                let v = seg.velocity(i, j as f64 / 64.0);
+                self.worst = self.worst.max(v - bound);
+                self.checked += 1;
+            }
+        }
+        decochain::integrate::Flow::Continue
+    }
+}
+
+#[test]
+fn the_velocity_bound_of_a_step_holds_at_every_sampled_point() {
+    // The peak observer skips a step whose bound does not exceed the running peak, so the
+    // bound must hold wherever the velocity is evaluated: DOP853 steps (in time, in the
+    // overlap and in its root) on the canonical scene, and Verlet's Hermite steps.
+    let (sys, init) = canonical_system();
+    for settings in [
+        Settings::dop853(1e-10, Until::Time(100.0)),
+        Settings::verlet(1e-3, Until::Time(30.0)),
+    ] {
+        let mut check = BoundCheck {
+            worst: f64::NEG_INFINITY,
+            checked: 0,
+        };
+        integrate(&sys, &init, &settings, &mut check).unwrap();
+        assert!(check.checked > 100_000, "checked {}", check.checked);
+        assert!(
+            check.worst <= 0.0,
+            "a velocity exceeds its bound by {:e}",
+            check.worst
+        );
+    }
+}

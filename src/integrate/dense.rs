@@ -188,6 +188,36 @@ impl<'a> Segment<'a> {
         }
     }
 
+    /// An upper bound of grain `i`'s velocity over the whole step, from the interpolant's
+    /// coefficients: `|v(theta) - v(0)| <= sum_r |F_r|` for DOP853's continuous extension
+    /// (every factor `theta`, `1 - theta` of its nested form lies in [0, 1]), and
+    /// `max(v0, v1) + 4/27 h (|a0| + |a1|)` for the cubic Hermite (its weights of the end values
+    /// are a convex pair, those of the derivatives at most 4/27 in size). The bound is widened
+    /// by 1e-13 of the terms' size, more than the round-off of evaluating the interpolant, so
+    /// that no evaluated velocity exceeds it.
+    pub fn velocity_bound(&self, i: usize) -> f64 {
+        let s = self.slot[i];
+        if s == NO_SLOT {
+            return self.free.v[i];
+        }
+        let s = s as usize;
+        let (base, spread) = match self.interp {
+            Interpolant::Rk { y0, coeffs, ncomp } => {
+                let k = (ncomp - 1) / 2 + s;
+                let spread: f64 = (0..7).map(|r| coeffs[r * ncomp + k].abs()).sum();
+                (y0[k], spread)
+            }
+            Interpolant::Hermite { v0, a0, v1, a1, .. } => {
+                let h = (self.t1 - self.t0).abs();
+                (
+                    v0[s].max(v1[s]),
+                    4.0 / 27.0 * h * (a0[s].abs() + a1[s].abs()),
+                )
+            }
+        };
+        base + spread + 1e-13 * (base.abs() + spread)
+    }
+
     /// Overlap `x_j - x_{j+1}` of contact `j` at `theta`.
     pub fn overlap(&self, j: usize, theta: f64) -> f64 {
         self.position(j, theta) - self.position(j + 1, theta)

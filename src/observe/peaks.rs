@@ -17,7 +17,9 @@
 //! [`roots::sign_boundary`] to [`roots::time_tolerance`], and the larger velocity of the final
 //! bracket's two ends is the candidate. A candidate replaces the running peak only if strictly
 //! larger, so the first time is kept. A grain not integrated in a step (at rest or in free
-//! flight) has a constant velocity there and is checked at the step start only.
+//! flight) has a constant velocity there and is checked at the step start only. A step whose
+//! velocity bound ([`Segment::velocity_bound`]) does not exceed the running peak is skipped:
+//! none of its candidates could replace the peak.
 
 use super::roots;
 use super::SAMPLES_PER_STEP;
@@ -26,53 +28,6 @@ use crate::integrate::Segment;
 /// The sample points theta = j / 8, j = 0..=8.
 pub(crate) fn sample_theta(j: usize) -> f64 {
     j as f64 / SAMPLES_PER_STEP as f64
-}
-
-/// Positions of the grains around the integrated ones at the sample points of one step,
-/// preallocated once: row `j` holds `x_i(theta_j)` for every grain (stale outside the range
-/// filled for the current step).
-#[derive(Debug, Clone)]
-pub(crate) struct StepPositions {
-    grains: usize,
-    x: Vec<f64>,
-}
-
-impl StepPositions {
-    pub fn new(grains: usize) -> Self {
-        StepPositions {
-            grains,
-            x: vec![0.0; (SAMPLES_PER_STEP + 1) * grains],
-        }
-    }
-
-    /// Fills the rows for the integrated grains and their neighbours. Returns false when no
-    /// grain is integrated in this step (nothing to fill).
-    pub fn fill(&mut self, segment: &Segment<'_>) -> bool {
-        let n = self.grains.min(segment.len());
-        let Some(first) = (0..n).find(|&i| segment.is_integrated(i)) else {
-            return false;
-        };
-        let last = (first..n)
-            .rev()
-            .find(|&i| segment.is_integrated(i))
-            .unwrap_or(first);
-        let (lo, hi) = (first.saturating_sub(1), (last + 1).min(n - 1));
-        for j in 0..=SAMPLES_PER_STEP {
-            let theta = sample_theta(j);
-            let row = &mut self.x[j * self.grains..(j + 1) * self.grains];
-            for (i, x) in row.iter_mut().enumerate().take(hi + 1).skip(lo) {
-                *x = segment.position(i, theta);
-            }
-        }
-        true
-    }
-
-    /// The acceleration of integrated grain `i` at sample `j`, from the force law (the same
-    /// value as [`Segment::acceleration`] at `theta_j`).
-    pub fn acceleration(&self, segment: &Segment<'_>, j: usize, i: usize) -> f64 {
-        let row = &self.x[j * self.grains..(j + 1) * self.grains];
-        segment.system().acceleration(row, i)
-    }
 }
 
 /// The running peak of one grain's velocity.
@@ -102,20 +57,21 @@ impl Peak {
         }
     }
 
-    /// Takes one step into account; `positions` must have been filled for this segment when
-    /// the grain is integrated in it.
-    pub fn update(&mut self, segment: &Segment<'_>, positions: &StepPositions) {
+    /// Takes one step into account.
+    pub fn update(&mut self, segment: &Segment<'_>) {
         let i = self.grain;
-        if i >= segment.len() {
+        // A step whose velocity bound does not exceed the running peak holds no candidate that
+        // could replace it (a candidate must be strictly larger).
+        if i >= segment.len() || segment.velocity_bound(i) <= self.velocity {
             return;
         }
         self.offer(segment.t0(), segment.velocity(i, 0.0));
         if !segment.is_integrated(i) {
             return;
         }
-        let mut a_prev = positions.acceleration(segment, 0, i);
+        let mut a_prev = segment.acceleration(i, sample_theta(0));
         for j in 1..=SAMPLES_PER_STEP {
-            let a = positions.acceleration(segment, j, i);
+            let a = segment.acceleration(i, sample_theta(j));
             if a_prev > 0.0 && a <= 0.0 {
                 self.offer_interior(segment, sample_theta(j - 1), sample_theta(j), a_prev, a);
             }
@@ -151,14 +107,12 @@ mod tests {
 
     struct Peaks {
         peaks: Vec<Peak>,
-        positions: StepPositions,
     }
 
     impl Observer for Peaks {
         fn observe(&mut self, segment: &Segment<'_>) -> Flow {
-            self.positions.fill(segment);
             for p in &mut self.peaks {
-                p.update(segment, &self.positions);
+                p.update(segment);
             }
             Flow::Continue
         }
@@ -171,7 +125,6 @@ mod tests {
         let motion = Analytic::new(linear_system(3), &linear_three);
         let mut obs = Peaks {
             peaks: (0..3).map(Peak::new).collect(),
-            positions: StepPositions::new(3),
         };
         motion.feed(&mut obs, &grid(0.0, 2.5, 1e-3, &[]), &[]);
         let p = obs.peaks[1];

@@ -1,7 +1,7 @@
 //! The per-granule observables of a run: peaks, arrivals, residence times, final velocities.
 
 use super::arrivals::Arrival;
-use super::peaks::{Peak, StepPositions};
+use super::peaks::Peak;
 use super::ObserveError;
 use crate::chain::Kind;
 use crate::integrate::{Flow, Observer, Segment, State};
@@ -96,7 +96,6 @@ pub struct Recorder {
     arrivals: Option<Vec<Arrival>>,
     wait_for: Vec<bool>,
     stop_when_arrived: bool,
-    positions: StepPositions,
 }
 
 impl Recorder {
@@ -137,7 +136,6 @@ impl Recorder {
             arrivals: spec.arrivals.then_some(arrivals),
             wait_for,
             stop_when_arrived: spec.stop_when_arrived,
-            positions: StepPositions::new(kinds.len()),
         })
     }
 
@@ -224,9 +222,8 @@ impl Observer for Recorder {
             return Flow::Continue;
         }
         if let Some(peaks) = &mut self.peaks {
-            self.positions.fill(segment);
             for peak in peaks.iter_mut() {
-                peak.update(segment, &self.positions);
+                peak.update(segment);
             }
         }
         if let Some(arrivals) = &mut self.arrivals {

@@ -72,6 +72,8 @@ pub struct Segment<'a> {
     pub(crate) interp: Interpolant<'a>,
     /// Grain -> slot in the interpolant, `NO_SLOT` for grains in free flight.
     pub(crate) slot: &'a [u32],
+    /// The integrated grains, in chain order (grain `integrated[s]` has slot `s`).
+    pub(crate) integrated: &'a [usize],
     pub(crate) free: FreeFlight<'a>,
     pub(crate) events: &'a [ContactEvent],
 }
@@ -115,6 +117,11 @@ impl<'a> Segment<'a> {
     /// Whether grain `i` was integrated in this step (false: free flight or at rest).
     pub fn is_integrated(&self, i: usize) -> bool {
         self.slot[i] != NO_SLOT
+    }
+    /// The grains integrated in this step, in chain order; every other grain keeps its
+    /// velocity over the step.
+    pub fn integrated(&self) -> &[usize] {
+        self.integrated
     }
 
     fn rk_component(&self, k: usize, th: f64) -> f64 {

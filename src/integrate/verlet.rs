@@ -30,6 +30,7 @@ pub fn run(
         .map(|i| if i <= hi { i as u32 } else { NO_SLOT })
         .collect();
     let rest = vec![0.0; n];
+    let grains: Vec<usize> = (0..n).collect();
     accelerations(system, &x0, &mut a0, hi);
     let mut counters = Counters {
         rhs_evals: 1,
@@ -77,6 +78,7 @@ pub fn run(
                 a1: &a1,
             },
             slot: &slot,
+            integrated: &grains[..=hi],
             free: FreeFlight {
                 x_ref: &rest,
                 v: &rest,

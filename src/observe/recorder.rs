@@ -87,16 +87,33 @@ pub struct Granule {
 /// arrival (only large granule 1, or small granules only) never stops the run.
 ///
 /// All storage is allocated in [`Recorder::new`]; [`Observer::observe`] allocates nothing.
+///
+/// A step costs in proportion to the grains it integrates, not to the chain: a grain that is
+/// not integrated keeps its velocity over the step ([`Segment::integrated`]), so its peak and
+/// the arrivals it takes part in can only change in the step after the last one that
+/// integrated it (whose end values the dense output gives up to round-off, while the next step
+/// starts from the exact ones). The first step is taken into account for every grain.
 #[derive(Debug, Clone)]
 pub struct Recorder {
     kinds: Vec<Kind>,
     large_index: Vec<Option<usize>>,
     selected: Vec<usize>,
     peaks: Option<Vec<Peak>>,
+    /// Grain -> its entry in `peaks` (`NO_ENTRY` when not selected).
+    peak_of: Vec<u32>,
     arrivals: Option<Vec<Arrival>>,
     wait_for: Vec<bool>,
+    /// Awaited arrivals still unknown.
+    waiting: usize,
     stop_when_arrived: bool,
+    /// The grains integrated in the last step (every grain before the first).
+    previous: Vec<usize>,
+    /// The grains of this step: `previous` merged with the step's integrated grains.
+    touched: Vec<usize>,
 }
+
+/// No entry for this grain.
+const NO_ENTRY: u32 = u32::MAX;
 
 impl Recorder {
     /// A recorder for a chain of granules of `kinds` (in chain order).
@@ -126,16 +143,29 @@ impl Recorder {
                 }
             }
         }
+        let mut peak_of = vec![NO_ENTRY; kinds.len()];
+        for (e, &i) in selected.iter().enumerate() {
+            peak_of[i] = e as u32;
+        }
+        let waiting = if spec.arrivals {
+            wait_for.iter().filter(|&&w| w).count()
+        } else {
+            0
+        };
         Ok(Recorder {
             kinds: kinds.to_vec(),
             large_index,
             peaks: spec
                 .peaks
                 .then(|| selected.iter().map(|&i| Peak::new(i)).collect()),
+            peak_of,
             selected,
             arrivals: spec.arrivals.then_some(arrivals),
             wait_for,
+            waiting,
             stop_when_arrived: spec.stop_when_arrived,
+            previous: (0..kinds.len()).collect(),
+            touched: Vec::with_capacity(kinds.len()),
         })
     }
 
@@ -145,12 +175,12 @@ impl Recorder {
         let Some(arrivals) = &self.arrivals else {
             return false;
         };
-        let mut waited = arrivals
-            .iter()
-            .zip(&self.wait_for)
-            .filter(|(_, w)| **w)
-            .peekable();
-        waited.peek().is_some() && waited.all(|(a, _)| a.time.is_some())
+        let waited = arrivals.iter().zip(&self.wait_for).filter(|(_, w)| **w);
+        debug_assert_eq!(
+            self.waiting,
+            waited.clone().filter(|(a, _)| a.time.is_none()).count()
+        );
+        self.wait_for.iter().any(|&w| w) && self.waiting == 0
     }
 
     /// The arrival time of large granule `k` (from 1): `None` for `k = 1`, unknown, or not
@@ -190,6 +220,35 @@ impl Recorder {
     }
 }
 
+/// `out` = the union of the sorted lists `a` and `b`, sorted, without duplicates.
+fn merge_sorted(a: &[usize], b: &[usize], out: &mut Vec<usize>) {
+    out.clear();
+    let (mut i, mut j) = (0, 0);
+    while i < a.len() || j < b.len() {
+        let next = match (a.get(i), b.get(j)) {
+            (Some(&x), Some(&y)) if x == y => {
+                i += 1;
+                j += 1;
+                x
+            }
+            (Some(&x), Some(&y)) if x < y => {
+                i += 1;
+                x
+            }
+            (Some(&x), None) => {
+                i += 1;
+                x
+            }
+            (_, Some(&y)) => {
+                j += 1;
+                y
+            }
+            (None, None) => break,
+        };
+        out.push(next);
+    }
+}
+
 /// The selected indices, sorted, without duplicates.
 fn select(kinds: &[Kind], selection: &Selection) -> Result<Vec<usize>, ObserveError> {
     let grains = kinds.len();
@@ -221,16 +280,31 @@ impl Observer for Recorder {
         if segment.len() != self.kinds.len() {
             return Flow::Continue;
         }
+        merge_sorted(&self.previous, segment.integrated(), &mut self.touched);
         if let Some(peaks) = &mut self.peaks {
-            for peak in peaks.iter_mut() {
-                peak.update(segment);
+            for &g in &self.touched {
+                if let Some(peak) = peaks.get_mut(self.peak_of[g] as usize) {
+                    peak.update(segment);
+                }
             }
         }
         if let Some(arrivals) = &mut self.arrivals {
-            for arrival in arrivals.iter_mut() {
-                arrival.update(segment);
+            // Large granule k (from 1) takes part in arrival entries k - 2 and k - 1; the
+            // grains are in chain order, so the entries come in increasing order.
+            let mut next = 0;
+            for k in self.touched.iter().filter_map(|&g| self.large_index[g]) {
+                for e in k.saturating_sub(2).max(next)..k.min(arrivals.len()) {
+                    let known = arrivals[e].time.is_some();
+                    arrivals[e].update(segment);
+                    if !known && arrivals[e].time.is_some() && self.wait_for[e] {
+                        self.waiting -= 1;
+                    }
+                    next = e + 1;
+                }
             }
         }
+        self.previous.clear();
+        self.previous.extend_from_slice(segment.integrated());
         if self.stop_when_arrived && self.arrivals_known() {
             Flow::Stop
         } else {

@@ -320,6 +320,7 @@ fn arrival_on_a_step_whose_variable_is_not_time() {
             ncomp: 5,
         },
         slot: &[0, 1],
+        integrated: &[0, 1],
         free: FreeFlight {
             x_ref: &zeros,
             v: &zeros,
@@ -338,4 +339,65 @@ fn arrival_on_a_step_whose_variable_is_not_time() {
     // Peaks: v_1 is largest at the start, v_2 at the end (theta = 1, t = t0 + h).
     assert_eq!(out[0].peak_time, Some(t0));
     assert_eq!(out[1].peak_time, Some(t0 + h));
+}
+
+/// The recorder's bookkeeping without the shortcut: every peak and every arrival every step.
+struct EveryGrain {
+    peaks: Vec<Peak>,
+    arrivals: Vec<Arrival>,
+}
+
+impl Observer for EveryGrain {
+    fn observe(&mut self, segment: &Segment<'_>) -> Flow {
+        for p in &mut self.peaks {
+            p.update(segment);
+        }
+        for a in &mut self.arrivals {
+            a.update(segment);
+        }
+        Flow::Continue
+    }
+}
+
+#[test]
+fn taking_only_the_integrated_grains_changes_no_observable() {
+    // A decorated chain long enough that most grains wait at rest, and long enough in time
+    // that the wake has grains in free flight: the recorder, which visits only the grains a
+    // step integrates (and those of the step before), must give bit-identical peaks and
+    // arrivals to visiting every grain in every step.
+    use crate::chain::Chain;
+    use crate::integrate::{integrate, Settings, Until};
+    let Ok(chain) = Chain::decorated(60, 0.3, 2.5) else {
+        panic!("valid chain rejected")
+    };
+    let Ok(system) = System::of_chain(&chain) else {
+        panic!("valid system rejected")
+    };
+    let init = State::impact(system.len(), 1.0);
+    let settings = Settings::dop853(1e-10, Until::Time(80.0));
+    let mut rec = recorder(chain.kinds(), spec(Selection::All));
+    let Ok(run) = integrate(&system, &init, &settings, &mut rec) else {
+        panic!("run failed")
+    };
+    let large = chain.large_indices();
+    let mut every = EveryGrain {
+        peaks: (0..system.len()).map(Peak::new).collect(),
+        arrivals: large.windows(2).map(|w| Arrival::new(w[0], w[1])).collect(),
+    };
+    let Ok(again) = integrate(&system, &init, &settings, &mut every) else {
+        panic!("run failed")
+    };
+    assert_eq!(run.counters, again.counters);
+    let peaks = rec.peaks.as_deref().unwrap_or(&[]);
+    assert_eq!(peaks, every.peaks.as_slice());
+    let arrivals = rec.arrivals.as_deref().unwrap_or(&[]);
+    assert_eq!(arrivals, every.arrivals.as_slice());
+    // The scene is a real test: the pulse passed some grains, not all.
+    let moved = every.peaks.iter().filter(|p| p.time.is_some()).count();
+    let arrived = every.arrivals.iter().filter(|a| a.time.is_some()).count();
+    assert!(moved > 20 && moved < system.len(), "moved {moved}");
+    assert!(
+        arrived > 10 && arrived < large.len() - 1,
+        "arrived {arrived}"
+    );
 }

@@ -52,6 +52,7 @@ impl<'f> Analytic<'f> {
         let mut ends: [Vec<f64>; 6] = Default::default();
         let (mut x_ref, mut v_ref) = (vec![0.0; n], vec![0.0; n]);
         let mut next = 0u32;
+        let mut integrated = Vec::new();
         for i in 0..n {
             let s0 = (self.motion)(i, t0);
             let s1 = (self.motion)(i, t1);
@@ -60,6 +61,7 @@ impl<'f> Analytic<'f> {
             if !self.free[i] {
                 slot[i] = next;
                 next += 1;
+                integrated.push(i);
                 for (k, value) in s0.iter().chain(s1.iter()).enumerate() {
                     ends[k].push(*value);
                 }
@@ -81,6 +83,7 @@ impl<'f> Analytic<'f> {
                 a1: &ends[5],
             },
             slot: &slot,
+            integrated: &integrated,
             free: FreeFlight {
                 x_ref: &x_ref,
                 v: &v_ref,

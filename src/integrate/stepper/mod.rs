@@ -593,6 +593,7 @@ impl<'a> Stepper<'a> {
                 ncomp,
             },
             slot: &self.slot,
+            integrated: &self.act,
             free: FreeFlight {
                 x_ref: &self.x_ref,
                 v: &self.v,

@@ -16,10 +16,11 @@
 //! changes from `a > 0` to `a <= 0` between two of the samples theta = j/8; it is located by
 //! [`roots::sign_boundary`] to [`roots::time_tolerance`], and the larger velocity of the final
 //! bracket's two ends is the candidate. A candidate replaces the running peak only if strictly
-//! larger, so the first time is kept. A grain not integrated in a step (at rest or in free
-//! flight) has a constant velocity there and is checked at the step start only. A step whose
-//! velocity bound ([`Segment::velocity_bound`]) does not exceed the running peak is skipped:
-//! none of its candidates could replace the peak.
+//! larger, so the first time is kept. The sampled positions are computed once per grain and
+//! step, for the grains whose acceleration is sampled ([`StepPositions`]). A grain not
+//! integrated in a step (at rest or in free flight) has a constant velocity there and is
+//! checked at the step start only. A step whose velocity bound ([`Segment::velocity_bound`])
+//! does not exceed the running peak is skipped: none of its candidates could replace the peak.
 
 use super::roots;
 use super::SAMPLES_PER_STEP;
@@ -28,6 +29,54 @@ use crate::integrate::Segment;
 /// The sample points theta = j / 8, j = 0..=8.
 pub(crate) fn sample_theta(j: usize) -> f64 {
     j as f64 / SAMPLES_PER_STEP as f64
+}
+
+/// Positions of grains at the sample points theta = j/8 of the current step, computed on first
+/// use: row `j` holds `x_i(theta_j)` for the grains filled in this step. Preallocated once.
+#[derive(Debug, Clone)]
+pub(crate) struct StepPositions {
+    grains: usize,
+    x: Vec<f64>,
+    /// The step for which grain `i`'s column is filled.
+    filled: Vec<u64>,
+    step: u64,
+}
+
+impl StepPositions {
+    pub fn new(grains: usize) -> Self {
+        StepPositions {
+            grains,
+            x: vec![0.0; (SAMPLES_PER_STEP + 1) * grains],
+            filled: vec![0; grains],
+            step: 0,
+        }
+    }
+
+    /// Starts a new step: every column is stale.
+    pub fn next_step(&mut self) {
+        self.step += 1;
+    }
+
+    fn ensure(&mut self, segment: &Segment<'_>, i: usize) {
+        if self.filled[i] == self.step {
+            return;
+        }
+        self.filled[i] = self.step;
+        for j in 0..=SAMPLES_PER_STEP {
+            self.x[j * self.grains + i] = segment.position(i, sample_theta(j));
+        }
+    }
+
+    /// The acceleration of grain `i` at sample `j`, from the force law at the interpolated
+    /// positions (the same value as [`Segment::acceleration`] at `theta_j`).
+    pub fn acceleration(&mut self, segment: &Segment<'_>, j: usize, i: usize) -> f64 {
+        let n = self.grains.min(segment.len());
+        for g in i.saturating_sub(1)..(i + 2).min(n) {
+            self.ensure(segment, g);
+        }
+        let row = &self.x[j * self.grains..(j + 1) * self.grains];
+        segment.system().acceleration(row, i)
+    }
 }
 
 /// The running peak of one grain's velocity.
@@ -57,8 +106,9 @@ impl Peak {
         }
     }
 
-    /// Takes one step into account.
-    pub fn update(&mut self, segment: &Segment<'_>) {
+    /// Takes one step into account; `positions` must have been started for this step
+    /// ([`StepPositions::next_step`]).
+    pub fn update(&mut self, segment: &Segment<'_>, positions: &mut StepPositions) {
         let i = self.grain;
         // A step whose velocity bound does not exceed the running peak holds no candidate that
         // could replace it (a candidate must be strictly larger).
@@ -69,9 +119,9 @@ impl Peak {
         if !segment.is_integrated(i) {
             return;
         }
-        let mut a_prev = segment.acceleration(i, sample_theta(0));
+        let mut a_prev = positions.acceleration(segment, 0, i);
         for j in 1..=SAMPLES_PER_STEP {
-            let a = segment.acceleration(i, sample_theta(j));
+            let a = positions.acceleration(segment, j, i);
             if a_prev > 0.0 && a <= 0.0 {
                 self.offer_interior(segment, sample_theta(j - 1), sample_theta(j), a_prev, a);
             }
@@ -107,12 +157,14 @@ mod tests {
 
     struct Peaks {
         peaks: Vec<Peak>,
+        positions: StepPositions,
     }
 
     impl Observer for Peaks {
         fn observe(&mut self, segment: &Segment<'_>) -> Flow {
+            self.positions.next_step();
             for p in &mut self.peaks {
-                p.update(segment);
+                p.update(segment, &mut self.positions);
             }
             Flow::Continue
         }
@@ -125,6 +177,7 @@ mod tests {
         let motion = Analytic::new(linear_system(3), &linear_three);
         let mut obs = Peaks {
             peaks: (0..3).map(Peak::new).collect(),
+            positions: StepPositions::new(3),
         };
         motion.feed(&mut obs, &grid(0.0, 2.5, 1e-3, &[]), &[]);
         let p = obs.peaks[1];

@@ -1,7 +1,7 @@
 //! The per-granule observables of a run: peaks, arrivals, residence times, final velocities.
 
 use super::arrivals::Arrival;
-use super::peaks::Peak;
+use super::peaks::{Peak, StepPositions};
 use super::ObserveError;
 use crate::chain::Kind;
 use crate::integrate::{Flow, Observer, Segment, State};
@@ -110,6 +110,7 @@ pub struct Recorder {
     previous: Vec<usize>,
     /// The grains of this step: `previous` merged with the step's integrated grains.
     touched: Vec<usize>,
+    positions: StepPositions,
 }
 
 /// No entry for this grain.
@@ -166,6 +167,7 @@ impl Recorder {
             stop_when_arrived: spec.stop_when_arrived,
             previous: (0..kinds.len()).collect(),
             touched: Vec::with_capacity(kinds.len()),
+            positions: StepPositions::new(kinds.len()),
         })
     }
 
@@ -282,9 +284,10 @@ impl Observer for Recorder {
         }
         merge_sorted(&self.previous, segment.integrated(), &mut self.touched);
         if let Some(peaks) = &mut self.peaks {
+            self.positions.next_step();
             for &g in &self.touched {
                 if let Some(peak) = peaks.get_mut(self.peak_of[g] as usize) {
-                    peak.update(segment);
+                    peak.update(segment, &mut self.positions);
                 }
             }
         }

@@ -345,12 +345,14 @@ fn arrival_on_a_step_whose_variable_is_not_time() {
 struct EveryGrain {
     peaks: Vec<Peak>,
     arrivals: Vec<Arrival>,
+    positions: StepPositions,
 }
 
 impl Observer for EveryGrain {
     fn observe(&mut self, segment: &Segment<'_>) -> Flow {
+        self.positions.next_step();
         for p in &mut self.peaks {
-            p.update(segment);
+            p.update(segment, &mut self.positions);
         }
         for a in &mut self.arrivals {
             a.update(segment);
@@ -383,6 +385,7 @@ fn taking_only_the_integrated_grains_changes_no_observable() {
     let mut every = EveryGrain {
         peaks: (0..system.len()).map(Peak::new).collect(),
         arrivals: large.windows(2).map(|w| Arrival::new(w[0], w[1])).collect(),
+        positions: StepPositions::new(system.len()),
     };
     let Ok(again) = integrate(&system, &init, &settings, &mut every) else {
         panic!("run failed")

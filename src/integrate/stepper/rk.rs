@@ -17,7 +17,8 @@ pub(super) struct Ctx<'a> {
     pub front: usize,
 }
 
-/// `ys = y0 + hs sum_j a_j k_j` over the sparse row `row`.
+/// `ys = y0 + hs sum_j a_j k_j` over the sparse row `row`, each component summed in the row's
+/// order; the terms are added four per pass over the components.
 #[inline]
 pub(super) fn combine(
     y0: &[f64],
@@ -28,10 +29,23 @@ pub(super) fn combine(
     ys: &mut [f64],
 ) {
     ys.copy_from_slice(y0);
-    for &(j, a) in row {
+    let stage = |j: usize| &k[j * nc..(j + 1) * nc];
+    let mut terms = row.chunks_exact(4);
+    for q in terms.by_ref() {
+        let (w0, w1, w2, w3) = (hs * q[0].1, hs * q[1].1, hs * q[2].1, hs * q[3].1);
+        let (k0, k1, k2, k3) = (stage(q[0].0), stage(q[1].0), stage(q[2].0), stage(q[3].0));
+        for ((((y, a), b), c), d) in ys.iter_mut().zip(k0).zip(k1).zip(k2).zip(k3) {
+            let mut v = *y;
+            v += w0 * a;
+            v += w1 * b;
+            v += w2 * c;
+            v += w3 * d;
+            *y = v;
+        }
+    }
+    for &(j, a) in terms.remainder() {
         let w = hs * a;
-        let kj = &k[j * nc..(j + 1) * nc];
-        for (y, kv) in ys.iter_mut().zip(kj) {
+        for (y, kv) in ys.iter_mut().zip(stage(j)) {
             *y += w * kv;
         }
     }

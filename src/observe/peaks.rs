@@ -149,36 +149,46 @@ impl Peak {
     }
 }
 
+/// Every grain's peak, updated in every step (without the recorder's choice of grains): for
+/// tests.
+#[cfg(test)]
+pub(crate) struct EveryPeak {
+    pub peaks: Vec<Peak>,
+    positions: StepPositions,
+}
+
+#[cfg(test)]
+impl EveryPeak {
+    pub fn new(grains: usize) -> Self {
+        EveryPeak {
+            peaks: (0..grains).map(Peak::new).collect(),
+            positions: StepPositions::new(grains),
+        }
+    }
+}
+
+#[cfg(test)]
+impl crate::integrate::Observer for EveryPeak {
+    fn observe(&mut self, segment: &Segment<'_>) -> crate::integrate::Flow {
+        self.positions.next_step();
+        for p in &mut self.peaks {
+            p.update(segment, &mut self.positions);
+        }
+        crate::integrate::Flow::Continue
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::super::testkit::{grid, linear_system, linear_three, Analytic};
     use super::*;
-    use crate::integrate::{Flow, Observer};
-
-    struct Peaks {
-        peaks: Vec<Peak>,
-        positions: StepPositions,
-    }
-
-    impl Observer for Peaks {
-        fn observe(&mut self, segment: &Segment<'_>) -> Flow {
-            self.positions.next_step();
-            for p in &mut self.peaks {
-                p.update(segment, &mut self.positions);
-            }
-            Flow::Continue
-        }
-    }
 
     #[test]
     fn interior_maximum_of_the_middle_grain_is_located() {
         // Linear three-grain chain: v_2(t) = 1/3 - cos(sqrt3 t)/3 has its maximum 2/3 at
         // t = pi/sqrt3 = 1.8137993642..., where a_2 = d_1 - d_2 changes from + to -.
         let motion = Analytic::new(linear_system(3), &linear_three);
-        let mut obs = Peaks {
-            peaks: (0..3).map(Peak::new).collect(),
-            positions: StepPositions::new(3),
-        };
+        let mut obs = EveryPeak::new(3);
         motion.feed(&mut obs, &grid(0.0, 2.5, 1e-3, &[]), &[]);
         let p = obs.peaks[1];
         let t_star = std::f64::consts::PI / 3f64.sqrt();

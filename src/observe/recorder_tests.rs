@@ -1,5 +1,6 @@
 //! Recorder tests on analytic motions with known peaks and crossings.
 
+use super::super::peaks::EveryPeak;
 use super::super::testkit::{
     first_root, grid, linear_system, linear_three, release, two_body, Analytic, CountAllocations,
 };
@@ -343,17 +344,13 @@ fn arrival_on_a_step_whose_variable_is_not_time() {
 
 /// The recorder's bookkeeping without the shortcut: every peak and every arrival every step.
 struct EveryGrain {
-    peaks: Vec<Peak>,
+    peaks: EveryPeak,
     arrivals: Vec<Arrival>,
-    positions: StepPositions,
 }
 
 impl Observer for EveryGrain {
     fn observe(&mut self, segment: &Segment<'_>) -> Flow {
-        self.positions.next_step();
-        for p in &mut self.peaks {
-            p.update(segment, &mut self.positions);
-        }
+        self.peaks.observe(segment);
         for a in &mut self.arrivals {
             a.update(segment);
         }
@@ -383,20 +380,24 @@ fn taking_only_the_integrated_grains_changes_no_observable() {
     };
     let large = chain.large_indices();
     let mut every = EveryGrain {
-        peaks: (0..system.len()).map(Peak::new).collect(),
+        peaks: EveryPeak::new(system.len()),
         arrivals: large.windows(2).map(|w| Arrival::new(w[0], w[1])).collect(),
-        positions: StepPositions::new(system.len()),
     };
     let Ok(again) = integrate(&system, &init, &settings, &mut every) else {
         panic!("run failed")
     };
     assert_eq!(run.counters, again.counters);
     let peaks = rec.peaks.as_deref().unwrap_or(&[]);
-    assert_eq!(peaks, every.peaks.as_slice());
+    assert_eq!(peaks, every.peaks.peaks.as_slice());
     let arrivals = rec.arrivals.as_deref().unwrap_or(&[]);
     assert_eq!(arrivals, every.arrivals.as_slice());
     // The scene is a real test: the pulse passed some grains, not all.
-    let moved = every.peaks.iter().filter(|p| p.time.is_some()).count();
+    let moved = every
+        .peaks
+        .peaks
+        .iter()
+        .filter(|p| p.time.is_some())
+        .count();
     let arrived = every.arrivals.iter().filter(|a| a.time.is_some()).count();
     assert!(moved > 20 && moved < system.len(), "moved {moved}");
     assert!(

@@ -211,7 +211,9 @@ impl<'a> Segment<'a> {
         let (base, spread) = match self.interp {
             Interpolant::Rk { y0, coeffs, ncomp } => {
                 let k = (ncomp - 1) / 2 + s;
-                let spread: f64 = (0..7).map(|r| coeffs[r * ncomp + k].abs()).sum();
+                let spread: f64 = (0..super::dop853::DENSE_ROWS)
+                    .map(|r| coeffs[r * ncomp + k].abs())
+                    .sum();
                 (y0[k], spread)
             }
             Interpolant::Hermite { v0, a0, v1, a1, .. } => {

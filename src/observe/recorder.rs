@@ -103,6 +103,8 @@ pub struct Recorder {
     peak_of: Vec<u32>,
     arrivals: Option<Vec<Arrival>>,
     wait_for: Vec<bool>,
+    /// Arrivals that `stop_when_arrived` waits for.
+    awaited: usize,
     /// Awaited arrivals still unknown.
     waiting: usize,
     stop_when_arrived: bool,
@@ -148,11 +150,7 @@ impl Recorder {
         for (e, &i) in selected.iter().enumerate() {
             peak_of[i] = e as u32;
         }
-        let waiting = if spec.arrivals {
-            wait_for.iter().filter(|&&w| w).count()
-        } else {
-            0
-        };
+        let awaited = wait_for.iter().filter(|&&w| w).count();
         Ok(Recorder {
             kinds: kinds.to_vec(),
             large_index,
@@ -163,7 +161,8 @@ impl Recorder {
             selected,
             arrivals: spec.arrivals.then_some(arrivals),
             wait_for,
-            waiting,
+            awaited,
+            waiting: awaited,
             stop_when_arrived: spec.stop_when_arrived,
             previous: (0..kinds.len()).collect(),
             touched: Vec::with_capacity(kinds.len()),
@@ -177,12 +176,15 @@ impl Recorder {
         let Some(arrivals) = &self.arrivals else {
             return false;
         };
-        let waited = arrivals.iter().zip(&self.wait_for).filter(|(_, w)| **w);
         debug_assert_eq!(
             self.waiting,
-            waited.clone().filter(|(a, _)| a.time.is_none()).count()
+            arrivals
+                .iter()
+                .zip(&self.wait_for)
+                .filter(|(a, w)| **w && a.time.is_none())
+                .count()
         );
-        self.wait_for.iter().any(|&w| w) && self.waiting == 0
+        self.awaited > 0 && self.waiting == 0
     }
 
     /// The arrival time of large granule `k` (from 1): `None` for `k = 1`, unknown, or not
@@ -226,29 +228,14 @@ impl Recorder {
 fn merge_sorted(a: &[usize], b: &[usize], out: &mut Vec<usize>) {
     out.clear();
     let (mut i, mut j) = (0, 0);
-    while i < a.len() || j < b.len() {
-        let next = match (a.get(i), b.get(j)) {
-            (Some(&x), Some(&y)) if x == y => {
-                i += 1;
-                j += 1;
-                x
-            }
-            (Some(&x), Some(&y)) if x < y => {
-                i += 1;
-                x
-            }
-            (Some(&x), None) => {
-                i += 1;
-                x
-            }
-            (_, Some(&y)) => {
-                j += 1;
-                y
-            }
-            (None, None) => break,
-        };
-        out.push(next);
+    while i < a.len() && j < b.len() {
+        let (x, y) = (a[i], b[j]);
+        out.push(x.min(y));
+        i += usize::from(x <= y);
+        j += usize::from(y <= x);
     }
+    out.extend_from_slice(&a[i..]);
+    out.extend_from_slice(&b[j..]);
 }
 
 /// The selected indices, sorted, without duplicates.

@@ -602,6 +602,7 @@ impl Progress {
 
     fn advance_front(&mut self, segment: &Segment<'_>) {
         while self.front + 1 < segment.len()
+            && segment.covers(self.front + 1)
             && (segment.is_integrated(self.front + 1)
                 || segment.velocity(self.front + 1, 1.0) != 0.0)
         {
@@ -634,6 +635,11 @@ impl Observer for Progress {
             None => bar.set_position(self.front as u64 + 1),
         }
         Flow::Continue
+    }
+
+    /// The progress bar reads only the grains a segment covers.
+    fn coupled_from(&self) -> usize {
+        usize::MAX
     }
 }
 

@@ -76,6 +76,8 @@ pub struct RunJson<'a> {
     pub atol: Option<f64>,
     /// Fixed step (null for dop853).
     pub dt: Option<f64>,
+    /// Whether clusters advanced with their own step sizes (`[integrator] clusters`).
+    pub clusters: bool,
     /// The stop asked for.
     pub until: &'static str,
     /// The time the run ended (rescaled).
@@ -160,6 +162,7 @@ impl<'a> RunJson<'a> {
             rtol: dop.then_some(s.rtol),
             atol: dop.then_some(s.atol),
             dt: s.dt,
+            clusters: s.clusters,
             until: until_name(scene),
             t_end: outcome.run.state.t,
             t_end_si: scene

@@ -8,7 +8,8 @@
 //!
 //! - `[chain]` ([`ChainSection`]): `kind`, `large`, `small_radius`, `taper`, `exponent`,
 //!   `radii`, `kinds`, `effective`, `effective_start`;
-//! - `[integrator]` ([`IntegratorSection`]): `method`, `rtol`, `atol`, `dt`, `max_steps`;
+//! - `[integrator]` ([`IntegratorSection`]): `method`, `rtol`, `atol`, `dt`, `max_steps`,
+//!   `clusters`;
 //! - `[observe]` ([`ObserveSection`]): `grains`, `quantities`, `until`, `t_end`, `sample_dt`;
 //! - `[units]` ([`UnitsSection`], optional): `radius`, `density`, `youngs_modulus`,
 //!   `poisson_ratio`, `impact_velocity` (physical units, n = 5/2);

@@ -59,7 +59,9 @@ fn hard_case(name: &str, until: Option<Until>, stop: StopReason) {
     assert!(c.completed(), "{name}: failed with {}", c.stop);
     assert_eq!(c.stop, stop.name(), "{name}");
     if let Some(k) = &e.capped {
-        assert_eq!(k.stop, stop.name(), "{name}: capped run");
+        if k.stopped.is_none() {
+            assert_eq!(k.stop, stop.name(), "{name}: capped run");
+        }
     }
     e.verdict().unwrap_or_else(|why| panic!("{name}: {why}"));
     assert!(
@@ -104,29 +106,12 @@ fn three_grain_chain_long_after_it_disintegrates() {
     hard_case("hard/three-grain-long", None, StopReason::TimeReached);
 }
 
-/// N = 10^5 large granules, to t = 500 (the pulse at about large granule 280; the last
-/// granules exactly at rest, never integrated). What fits the test budget: see the next test
-/// for t = 2000.
+/// N = 10^5 large granules to t = 2000, as issue 7 asks (the last granules exactly at rest,
+/// never integrated), with clusters that advance with their own step sizes (the scene says
+/// so). With one step for the whole chain this took 779 s (work ~ t^2.8: every event of the
+/// wake ended every grain's step); with clusters about a minute. The capped run of the
+/// no-missed-event check stops 20 time units after its events separate from the run's.
 #[test]
-fn long_chain_n_1e5_to_t_500() {
-    hard_case(
-        "hard/N1e5",
-        Some(Until::Time(500.0)),
-        StopReason::TimeReached,
-    );
-}
-
-/// N = 10^5 to t = 2000, as issue 7 asks. It passes every assertion, but is too slow for
-/// `cargo test`: measured 779 s (with other builds sharing the machine; 423552 events, of
-/// which 1100 round-off, 1.07e6 steps, 2.7e10 grain-stage updates, energy error 1.85e-13,
-/// momentum error 1.06e-13; at commit 90569bc, before the change to rejected attempts that
-/// cross an event). The work grows like t^2.8 (t = 250: 8.1e7 grain-stage updates, 0.9 s;
-/// t = 500: 5.5e8, 5 s; t = 1000: 3.8e9, 64 s): the wake keeps 60-70% of the traversed grains
-/// colliding, and every event of any cluster ends the one global step (clusters do not yet
-/// advance with their own step sizes).
-#[test]
-#[ignore = "passes, but too slow for cargo test: 779 s measured (work ~ t^2.8: clusters do not \
-            advance with their own step sizes yet); run with --ignored"]
 fn long_chain_n_1e5_to_t_2000() {
     hard_case(
         "hard/N1e5",

@@ -26,6 +26,12 @@
 //!
 //! A run under a wall-time budget (N = 10^5 in the bench) is compared to a capped run to the
 //! time it reached, under the same budget, up to the earlier of the two end times (the *cut*).
+//!
+//! The capped run watches its own events against the run's as it goes, and stops
+//! [`SEPARATION_TAIL`] after the first separation it sees (at the end of that step, or with
+//! clusters of that synchronisation interval): nothing after the separation is compared, and
+//! the tail gives each contact the next events that the check of shifted sequences reads. The
+//! cut is then the time the capped run reached.
 
 use super::markdown::{sci, secs};
 use super::peers::{Budget, StopCause};
@@ -80,7 +86,17 @@ pub struct Watch {
     /// Highest grain integrated so far (the scan for approach speeds stops a little beyond).
     front: usize,
     budget: Budget,
+    /// For a capped run: the run's events it is compared with (see [`Watch::against`]).
+    reference: Option<Vec<Vec<(f64, EventKind)>>>,
+    /// The earliest time at which an event of the same contact and kind was seen more than
+    /// [`AGREE`] away from the reference's.
+    separated: Option<f64>,
 }
+
+/// A capped run stops this long (rescaled time) after its events separated from the run's:
+/// the comparison ends at the separation, and the tail leaves each contact's next events for
+/// the check of shifted sequences.
+pub const SEPARATION_TAIL: f64 = 20.0;
 
 impl Watch {
     /// A watch of a chain of `grains` grains under `budget`.
@@ -92,7 +108,23 @@ impl Watch {
             longest_step: 0.0,
             front: 0,
             budget,
+            reference: None,
+            separated: None,
         }
+    }
+
+    /// A watch for the capped run compared with `run`: it stops the run [`SEPARATION_TAIL`]
+    /// after the events separated (the chaotic wake makes everything later incomparable).
+    pub fn against(run: &Watch, budget: Budget) -> Self {
+        Watch {
+            reference: Some(run.per_contact.clone()),
+            ..Watch::new(run.per_contact.len() + 1, budget)
+        }
+    }
+
+    /// Whether the run stopped after its events separated from the reference's.
+    pub fn stopped_after_separation(&self) -> bool {
+        self.separated.is_some() && self.budget.stopped.is_none()
     }
     /// Physical contact events seen.
     pub fn physical(&self) -> usize {
@@ -121,7 +153,19 @@ impl Observer for Watch {
         for e in s.events() {
             let dv = s.velocity(e.contact, 1.0) - s.velocity(e.contact + 1, 1.0);
             match self.per_contact.get_mut(e.contact) {
-                Some(list) if dv.abs() >= f64::MIN_POSITIVE => list.push((e.t, e.kind)),
+                Some(list) if dv.abs() >= f64::MIN_POSITIVE => {
+                    list.push((e.t, e.kind));
+                    let theirs = self
+                        .reference
+                        .as_ref()
+                        .and_then(|r| r[e.contact].get(list.len() - 1));
+                    if let Some(&(t, kind)) = theirs {
+                        if kind == e.kind && (t - e.t).abs() > AGREE {
+                            let at = t.min(e.t);
+                            self.separated = Some(self.separated.map_or(at, |s| s.min(at)));
+                        }
+                    }
+                }
                 _ => self.round_off += 1,
             }
         }
@@ -137,18 +181,24 @@ impl Observer for Watch {
             }
             if any {
                 self.longest_step = self.longest_step.max(s.t1() - s.t0());
-                for j in 0..reach {
+                for j in (0..reach).filter(|&j| s.covers(j) && s.covers(j + 1)) {
                     self.max_approach = self
                         .max_approach
                         .max(s.velocity(j, 1.0) - s.velocity(j + 1, 1.0));
                 }
             }
         }
-        if self.budget.exceeded() {
+        let separated = self.separated.is_some_and(|t| s.t0() > t + SEPARATION_TAIL);
+        if self.budget.exceeded() || separated {
             Flow::Stop
         } else {
             Flow::Continue
         }
+    }
+
+    /// Events and approach speeds are read from the grains a segment covers.
+    fn coupled_from(&self) -> usize {
+        usize::MAX
     }
 }
 
@@ -367,8 +417,9 @@ pub fn check_events(
         capped.until = Until::Time(run.state.t);
     }
     let budget = budget.map_or_else(Budget::unlimited, |b| Budget::new(b, MEMORY_BUDGET));
-    let (b, wb) = run_watched(scene, &capped, budget)?;
-    let cut = if budget_stopped || wb.stopped().is_some() {
+    let mut wb = Watch::against(watch, budget);
+    let b = integrate(scene.system(), scene.initial(), &capped, &mut wb)?;
+    let cut = if budget_stopped || wb.stopped().is_some() || wb.stopped_after_separation() {
         run.state.t.min(b.state.t)
     } else {
         f64::INFINITY
@@ -379,7 +430,10 @@ pub fn check_events(
     };
     check.capped = Some(CappedRun {
         stop: b.stop.name().to_string(),
-        stopped: wb.stopped().map(|c| c.name().to_string()),
+        stopped: wb.stopped().map(|c| c.name().to_string()).or_else(|| {
+            wb.stopped_after_separation()
+                .then(|| format!("stopped {SEPARATION_TAIL} after the separation"))
+        }),
         t_reached: b.state.t,
         steps: b.counters.steps,
         longest_step: wb.longest_step,

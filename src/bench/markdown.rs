@@ -213,7 +213,9 @@ fn scaling_section(out: &mut String, s: &ScalingResult, options: &BenchOptions) 
         out,
         "Decorated chains (r = {SCALING_SMALL_RADIUS}, n = 5/2), N large granules, rtol = atol = \
          {SCALING_RTOL:e}. Ours runs until the last contact opens (the pulse carried to the last \
-         granule); each peer integrates the full chain (every grain, every step) to the time our \
+         granule), with clusters that advance with their own step sizes (`integrate::clusters`: \
+         runs of touching grains integrated apart, synchronised every 0.5 time units, merged and \
+         redone when a gap between them may close); each peer integrates the full chain (every grain, every step) to the time our \
          run reached. Budgets per run: ours {} s up to N = 10^3 and {} s beyond, peers {} s, and {} GiB of resident memory; a run \
          past its budget is stopped, and the table says how far it got (front: large granules \
          set moving). Each point ran in its own process (peak memory: VmHWM of that process). \

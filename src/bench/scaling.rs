@@ -44,8 +44,10 @@ pub const MEMORY_BUDGET: u64 = 4 << 30;
 /// Bins of the events-per-unit-time curve.
 const RATE_BINS: usize = 60;
 
-/// The method key of our default in the scaling table.
-pub const OURS: &str = "ours-dop853";
+/// The method key of ours in the scaling table: DOP853 with clusters that advance with their
+/// own step sizes ([`crate::integrate::clusters`]), which is what long chains need (with one
+/// step for the whole chain every event of the wake ends every grain's step).
+pub const OURS: &str = "ours-dop853-clusters";
 
 /// What a child process reports.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -118,6 +120,11 @@ impl Observer for Watch {
             Flow::Continue
         }
     }
+
+    /// Only the events of each segment are read.
+    fn coupled_from(&self) -> usize {
+        usize::MAX
+    }
 }
 
 /// Events per unit time in at most [`RATE_BINS`] bins: `(bin centre, rate)`.
@@ -171,7 +178,10 @@ pub fn child(args: &ChildArgs) -> Result<String, BenchError> {
     for _ in 0..args.repetitions.max(1) {
         let t0 = Instant::now();
         let p = if args.method == OURS {
-            let settings = Settings::dop853(SCALING_RTOL, Until::LastContactOpened);
+            let settings = Settings {
+                clusters: true,
+                ..Settings::dop853(SCALING_RTOL, Until::LastContactOpened)
+            };
             let mut watch = Watch {
                 budget: Budget::new(budget, MEMORY_BUDGET),
                 bins: Vec::new(),
@@ -374,7 +384,7 @@ pub fn measure(quick: bool, reps: usize) -> Result<ScalingResult, BenchError> {
             ours.stopped.as_deref().unwrap_or("")
         );
         let t_end = ours.t_reached;
-        rows.push(row_of(&ours, crate::work_precision::Variant::Dop853.name()));
+        rows.push(row_of(&ours, "ours (DOP853, clusters)"));
         points.push(ours);
         for peer in Peer::ALL {
             let p = spawn(&ChildArgs {

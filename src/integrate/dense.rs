@@ -76,13 +76,30 @@ pub struct Segment<'a> {
     pub(crate) integrated: &'a [usize],
     pub(crate) free: FreeFlight<'a>,
     pub(crate) events: &'a [ContactEvent],
+    /// The grains this segment describes (see [`Segment::covers`]).
+    pub(crate) cover: Cover<'a>,
+}
+
+/// The grains a segment describes.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Cover<'a> {
+    /// Every grain (one step of the whole chain).
+    All,
+    /// A step of one cluster (`crate::integrate::clusters`): the grains `lo..=hi`, and every
+    /// grain that no cluster integrates in this synchronisation interval (`clustered[g]`
+    /// false), which is in exact free flight or at rest throughout it.
+    Cluster {
+        lo: usize,
+        hi: usize,
+        clustered: &'a [bool],
+    },
 }
 
 /// Marks a grain in free flight during a step.
 pub(crate) const NO_SLOT: u32 = u32::MAX;
 
 #[inline(always)]
-fn horner7(c: &[f64], ncomp: usize, k: usize, th: f64) -> f64 {
+pub(crate) fn horner7(c: &[f64], ncomp: usize, k: usize, th: f64) -> f64 {
     // y = th (F0 + (1-th)(F1 + th (F2 + (1-th)(F3 + th (F4 + (1-th)(F5 + th F6))))))
     let u = 1.0 - th;
     let f = |r: usize| c[r * ncomp + k];
@@ -122,6 +139,17 @@ impl<'a> Segment<'a> {
     /// velocity over the step.
     pub fn integrated(&self) -> &[usize] {
         self.integrated
+    }
+    /// Whether this segment describes grain `i`. Always true for a step of the whole chain.
+    /// With clusters ([`crate::integrate::Settings::clusters`]) a segment is the step of one
+    /// cluster: it describes that cluster's grains and the grains in free flight or at rest,
+    /// not the grains of other clusters, which advance with their own steps (their segments
+    /// come separately, each grain's in time order).
+    pub fn covers(&self, i: usize) -> bool {
+        match self.cover {
+            Cover::All => true,
+            Cover::Cluster { lo, hi, clustered } => (lo..=hi).contains(&i) || !clustered[i],
+        }
     }
 
     fn rk_component(&self, k: usize, th: f64) -> f64 {

@@ -23,6 +23,7 @@
 //! `max_i |err_i| / (atol + rtol max(|y_i|, |y_i,new|))` over positions and velocities of the
 //! integrated grains.
 
+pub mod clusters;
 mod dense;
 mod dop853;
 pub mod stepper;
@@ -32,7 +33,7 @@ mod verlet;
 pub use dense::{ContactEvent, EventKind, Segment};
 /// For the observers' unit tests, which build segments from analytic motions.
 #[cfg(test)]
-pub(crate) use dense::{FreeFlight, Interpolant, NO_SLOT};
+pub(crate) use dense::{Cover, FreeFlight, Interpolant, NO_SLOT};
 /// For `decochain bench` and the criterion benches only: the stepper's right-hand side and stage
 /// combination at a state, timed against the cost of the contact forces.
 #[doc(hidden)]
@@ -180,6 +181,9 @@ pub struct Settings {
     /// overlap or its square root (onset and release) is shortened until the time it spans is
     /// at most this.
     pub max_step: f64,
+    /// Clusters that do not touch advance with their own step sizes (default false; DOP853
+    /// with events and the active window only). See [`clusters`] for what changes.
+    pub clusters: bool,
 }
 
 impl Settings {
@@ -197,6 +201,7 @@ impl Settings {
             active_window: true,
             max_steps: 50_000_000,
             max_step: f64::INFINITY,
+            clusters: false,
         }
     }
 
@@ -230,6 +235,9 @@ impl Settings {
             if !(t.is_finite() && t > 0.0) {
                 return Err(IntegrateError::TEnd { value: t });
             }
+        }
+        if self.clusters && !(self.method == Method::Dop853 && self.events && self.active_window) {
+            return Err(IntegrateError::Clusters);
         }
         if self.max_step.is_nan() || self.max_step <= 0.0 {
             return Err(IntegrateError::MaxStep {
@@ -268,6 +276,15 @@ pub enum Flow {
 pub trait Observer {
     /// Called once per accepted step, in order.
     fn observe(&mut self, segment: &Segment<'_>) -> Flow;
+
+    /// With clusters ([`Settings::clusters`]): the first grain from which this observer needs
+    /// every grain in every segment. The grains from there to the front then advance as one
+    /// cluster. The default, 0, keeps the whole chain in one cluster, so that every segment
+    /// describes every grain, as without clusters. An observer that looks only at the grains
+    /// a segment covers ([`Segment::covers`]) says `usize::MAX`.
+    fn coupled_from(&self) -> usize {
+        0
+    }
 }
 
 /// An observer that observes nothing.
@@ -307,6 +324,10 @@ pub enum IntegrateError {
     DtWithDop853,
     #[error("t-end: {value}, allowed: finite and > 0")]
     TEnd { value: f64 },
+    #[error(
+        "clusters: needs method dop853 with events and the active window, allowed: false otherwise"
+    )]
+    Clusters,
     #[error("max-step: {value}, allowed: > 0")]
     MaxStep { value: f64 },
     #[error("initial state: {what} has {len} entries, allowed: exactly {grains} (one per grain)")]
@@ -333,6 +354,9 @@ pub fn integrate(
     settings.validate()?;
     check_state(system, initial)?;
     let run = match settings.method {
+        Method::Dop853 if settings.clusters => {
+            clusters::Driver::new(system, initial, settings).run(observer)
+        }
         Method::Dop853 => stepper::Stepper::new(system, initial, settings).run(observer),
         Method::Verlet => verlet::run(system, initial, settings, observer),
     };

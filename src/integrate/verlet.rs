@@ -5,7 +5,7 @@
 //! no event location. Grains beyond the last one that moved are exactly at rest and are not
 //! updated (they join one step after the grain behind them moves).
 
-use super::dense::{FreeFlight, Interpolant, Segment, NO_SLOT};
+use super::dense::{Cover, FreeFlight, Interpolant, Segment, NO_SLOT};
 use super::{conservation_errors, Counters, Flow, Observer, Run, Settings, State, StopReason};
 use super::{System, Until};
 
@@ -85,6 +85,7 @@ pub fn run(
                 t_ref: &rest,
             },
             events: &[],
+            cover: Cover::All,
         });
         std::mem::swap(&mut x0, &mut x1);
         std::mem::swap(&mut v0, &mut v1);

@@ -151,6 +151,12 @@ impl Observer for Tee<'_> {
             Flow::Continue
         }
     }
+
+    fn coupled_from(&self) -> usize {
+        let deciders = self.deciders.iter().map(|o| o.coupled_from());
+        let watchers = self.watchers.iter().map(|o| o.coupled_from());
+        deciders.chain(watchers).min().unwrap_or(usize::MAX)
+    }
 }
 
 #[cfg(test)]

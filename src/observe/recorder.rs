@@ -112,6 +112,8 @@ pub struct Recorder {
     previous: Vec<usize>,
     /// The grains of this step: `previous` merged with the step's integrated grains.
     touched: Vec<usize>,
+    /// The first arrival entry still unknown (the entries before it are known).
+    first_unknown: usize,
     positions: StepPositions,
 }
 
@@ -166,6 +168,7 @@ impl Recorder {
             stop_when_arrived: spec.stop_when_arrived,
             previous: (0..kinds.len()).collect(),
             touched: Vec::with_capacity(kinds.len()),
+            first_unknown: 0,
             positions: StepPositions::new(kinds.len()),
         })
     }
@@ -270,6 +273,9 @@ impl Observer for Recorder {
             return Flow::Continue;
         }
         merge_sorted(&self.previous, segment.integrated(), &mut self.touched);
+        // With clusters a segment describes only some grains: the others are skipped here
+        // and seen in their own cluster's segments.
+        self.touched.retain(|&g| segment.covers(g));
         if let Some(peaks) = &mut self.peaks {
             self.positions.next_step();
             for &g in &self.touched {
@@ -284,13 +290,23 @@ impl Observer for Recorder {
             let mut next = 0;
             for k in self.touched.iter().filter_map(|&g| self.large_index[g]) {
                 for e in k.saturating_sub(2).max(next)..k.min(arrivals.len()) {
+                    next = e + 1;
+                    if !(segment.covers(arrivals[e].previous) && segment.covers(arrivals[e].grain))
+                    {
+                        continue;
+                    }
                     let known = arrivals[e].time.is_some();
                     arrivals[e].update(segment);
                     if !known && arrivals[e].time.is_some() && self.wait_for[e] {
                         self.waiting -= 1;
                     }
-                    next = e + 1;
                 }
+            }
+            while arrivals
+                .get(self.first_unknown)
+                .is_some_and(|a| a.time.is_some())
+            {
+                self.first_unknown += 1;
             }
         }
         self.previous.clear();
@@ -300,6 +316,15 @@ impl Observer for Recorder {
         } else {
             Flow::Continue
         }
+    }
+
+    /// Peaks need no other grain than their own; an arrival needs both of its large granules
+    /// in one segment: every grain from the first granule of the first unknown arrival on.
+    fn coupled_from(&self) -> usize {
+        self.arrivals
+            .as_ref()
+            .and_then(|a| a.get(self.first_unknown))
+            .map_or(usize::MAX, |a| a.previous)
     }
 }
 

@@ -302,7 +302,7 @@ fn arrival_on_a_step_whose_variable_is_not_time() {
     // whose independent variable is not time: t(theta) = t0 + h (theta + 0.3 theta (1 -
     // theta)), v_1 = 1 - theta, v_2 = theta. v_2 - v_1 = 2 theta - 1 turns positive at
     // theta = 1/2, i.e. at t = t0 + 0.575 h.
-    use crate::integrate::{FreeFlight, Interpolant};
+    use crate::integrate::{Cover, FreeFlight, Interpolant};
     let (t0, h) = (2.0, 0.4);
     let system = linear_system(2);
     let y0 = [0.0, 0.0, 1.0, 0.0, t0];
@@ -328,6 +328,7 @@ fn arrival_on_a_step_whose_variable_is_not_time() {
             t_ref: &zeros,
         },
         events: &[],
+        cover: Cover::All,
     };
     let mut rec = recorder(&[L, L], spec(Selection::All));
     rec.observe(&segment);

@@ -7,7 +7,7 @@
 
 use crate::integrate::Flow;
 use crate::integrate::{
-    ContactEvent, EventKind, FreeFlight, Interpolant, Observer, Segment, System, NO_SLOT,
+    ContactEvent, Cover, EventKind, FreeFlight, Interpolant, Observer, Segment, System, NO_SLOT,
 };
 
 /// `(x, v, a)` of grain `i` at time `t`.
@@ -90,6 +90,7 @@ impl<'f> Analytic<'f> {
                 t_ref: &t_ref,
             },
             events: &ev,
+            cover: Cover::All,
         };
         observer.observe(&segment)
     }

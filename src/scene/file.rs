@@ -263,6 +263,11 @@ pub struct IntegratorSection {
     /// Default: 50000000. Allowed: >= 1.
     #[arg(long, value_name = "STEPS", allow_hyphen_values = true)]
     pub max_steps: Option<u64>,
+    /// Clusters of grains that do not touch advance with their own step sizes, synchronised
+    /// every 0.5 units of time (see the library's `integrate::clusters`). Unit: none. Default:
+    /// false. Allowed: true, false; true only with dop853.
+    #[arg(long, value_name = "BOOL")]
+    pub clusters: Option<bool>,
 }
 
 /// The `[observe]` table (flags `--until`, `--t-end`, ...): what the run observes and when it
@@ -487,6 +492,7 @@ impl IntegratorSection {
             atol: flags.atol.or(base.atol),
             dt: flags.dt.or(base.dt),
             max_steps: flags.max_steps.or(base.max_steps),
+            clusters: flags.clusters.or(base.clusters),
         }
     }
 }

@@ -224,6 +224,7 @@ fn settings(
             s
         }
     };
+    settings.clusters = i.clusters.unwrap_or(false);
     settings.max_steps = i.max_steps.unwrap_or(DEFAULT_MAX_STEPS);
     if settings.max_steps == 0 {
         return Err(SceneError::MaxSteps);

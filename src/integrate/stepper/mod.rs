@@ -34,7 +34,7 @@ mod window;
 #[doc(hidden)]
 pub use probe::RhsProbe;
 
-use super::dense::{ContactEvent, EventKind, FreeFlight, Interpolant, Segment, NO_SLOT};
+use super::dense::{ContactEvent, Cover, EventKind, FreeFlight, Interpolant, Segment, NO_SLOT};
 use super::dop853 as tab;
 use super::{conservation_errors, Counters, Flow, Observer, Run, Settings, State, StopReason};
 use super::{System, Until};
@@ -88,6 +88,9 @@ struct Found {
     contact: usize,
     kind: EventKind,
     theta: f64,
+    /// False for the end of the run met by a step in the overlap or its root: the step is cut
+    /// back to end there, and no contact flips.
+    flip: bool,
 }
 
 /// Safety factor of the step-size controller.
@@ -205,8 +208,25 @@ impl<'a> Stepper<'a> {
     }
 
     /// Runs to the end and returns what was reached.
-    pub fn run(mut self, observer: &mut dyn Observer) -> Run {
+    pub fn run(self, observer: &mut dyn Observer) -> Run {
+        self.run_with_step(observer).0
+    }
+
+    /// Starts with step size `h` (in time) instead of the default first guess.
+    pub(crate) fn first_step(mut self, h: f64) -> Self {
+        if h.is_finite() && h > 0.0 {
+            self.h = h.min(self.settings.max_step);
+        }
+        self
+    }
+
+    /// Runs to the end; also returns the step size the controller proposes next.
+    pub(crate) fn run_with_step(mut self, observer: &mut dyn Observer) -> (Run, f64) {
         let stop = self.main_loop(observer);
+        (self.finish(stop), self.h)
+    }
+
+    fn finish(&self, stop: StopReason) -> Run {
         let state = self.full_state();
         let (energy_error, momentum_error) = conservation_errors(self.sys, &self.initial, &state);
         Run {
@@ -302,7 +322,11 @@ impl<'a> Stepper<'a> {
                 self.hs_special *= SAFETY * self.settings.max_step / span;
                 continue;
             }
-            if self.mode == Mode::Time && hs == limit.0 - self.t {
+            let at_end = matches!(forced, Some((_, Found { flip: false, .. })));
+            if (self.mode == Mode::Time && hs == limit.0 - self.t) || at_end {
+                // The step was sized to end at the limit: it ends there exactly (a step cut
+                // back in its own variable lands on the limit to round-off of the inverted
+                // dense time).
                 self.y1[2 * m] = limit.0;
             }
             if err.is_nan() || err > 1.0 {
@@ -600,6 +624,7 @@ impl<'a> Stepper<'a> {
                 t_ref: &self.t_ref,
             },
             events: &self.events,
+            cover: Cover::All,
         }
     }
 
@@ -651,6 +676,7 @@ impl<'a> Stepper<'a> {
                         contact: j,
                         kind,
                         theta,
+                        flip: true,
                     });
                 }
             }
@@ -663,14 +689,18 @@ impl<'a> Stepper<'a> {
                 consider(g);
             }
         }
-        if let (Mode::Gap(_) | Mode::Root { .. }, Some(contact)) = (self.mode, limit.1) {
-            if t1 > limit.0 && Some(contact) != pending {
+        if let (Some(special), true) = (special, t1 > limit.0) {
+            // The next scheduled closing, or the end of the run: a step whose independent
+            // variable is not time cannot be sized to it, so it is cut back to end there.
+            let (contact, flip) = limit.1.map_or((special, false), |c| (c, true));
+            if !(flip && Some(contact) == pending) {
                 let theta = seg.theta_at(limit.0);
                 if best.is_none_or(|b| theta < b.theta) {
                     best = Some(Found {
                         contact,
                         kind: EventKind::Onset,
                         theta,
+                        flip,
                     });
                 }
             }
@@ -784,7 +814,7 @@ impl<'a> Stepper<'a> {
         let reached = self.remaining(s0).is_some_and(|r| hs == r);
         self.events.clear();
         let mut flips: [Option<(usize, EventKind)>; 3] = [None; 3];
-        flips[0] = pending.map(|f| (f.contact, f.kind));
+        flips[0] = pending.filter(|f| f.flip).map(|f| (f.contact, f.kind));
         if reached {
             flips[1] = match self.mode {
                 Mode::Gap(j) => Some((j, EventKind::Onset)),

@@ -1,0 +1,834 @@
+//! Clusters that advance with their own step sizes (DESIGN.md section 3).
+//!
+//! With one step for the whole chain, every contact event anywhere ends the step of every
+//! integrated grain: in a long wake, where contacts open and close everywhere, the work per
+//! event grows with the wake. A cluster is a run of grains joined by closed contacts. Two
+//! clusters whose contact is open exert no force on each other until that gap closes, so each
+//! can be integrated alone, by the adaptive stepper of [`super::stepper`] on its own sub-chain
+//! (free ends), with its own steps, events and onset treatment.
+//!
+//! The run advances in synchronisation intervals `[T, T + SYNC]`:
+//! 1. At `T` the grains are partitioned into clusters (runs of closed contacts). Grains outside
+//!    every cluster are in exact free flight or at rest. The cluster at the front carries
+//!    `MARGIN` grains of the resting chain ahead (the stepper's exact window wakes them); the
+//!    observer may ask for every grain from some index on to be one cluster
+//!    ([`Observer::coupled_from`]): the [`crate::observe::Recorder`] does so for the large
+//!    granules whose arrival is still unknown, so that both grains of an arrival are always
+//!    in one segment.
+//! 2. Each cluster is integrated to the end of the interval; its steps are recorded.
+//! 3. Every open contact between two clusters, or between a cluster and a grain in free
+//!    flight, or between two grains in free flight, is checked over the interval on the
+//!    recorded trajectories: if its overlap may have become positive, the two are merged and
+//!    the merged cluster is integrated again from `T` (a rollback: nothing was committed). The
+//!    check is conservative (a bound, never a sample alone), so no onset between clusters is
+//!    missed; a false alarm only costs a merge.
+//! 4. When no contact between clusters can close, the recorded steps are handed to the
+//!    observer in order of their start times (each grain's in time order), and the state at
+//!    the interval's end is committed.
+//!
+//! Differences from one step for the whole chain, all documented in the run's semantics:
+//! `disintegrated` and `observable_known` are decided at the ends of intervals (the run stops
+//! at the end of the interval in which they became true); a segment describes only its
+//! cluster's grains and the grains outside every cluster ([`Segment::covers`]); the
+//! stepper's no-allocation guarantee holds per step of a cluster, not per interval (each
+//! interval builds its clusters' sub-chains).
+
+use super::dense::{
+    horner7, invert_monotone, ContactEvent, Cover, FreeFlight, Interpolant, NO_SLOT,
+};
+use super::dop853::DENSE_ROWS;
+use super::stepper::Stepper;
+use super::{conservation_errors, Counters, EventKind, Flow, Observer, Run, Segment, Settings};
+use super::{State, StopReason, System, Until};
+
+/// Length of one synchronisation interval, in rescaled time. Measured on decorated N = 300,
+/// r = 0.3, to t = 400 at rtol 1e-12 (grain-stage updates): 24.7M for 0.25 and 0.5, 26.0M for
+/// 1, 29.4M for 2, 51.2M for 3 (longer intervals merge more clusters before they are checked);
+/// the step counts hardly change (they are set by the events).
+const SYNC: f64 = 0.5;
+/// Grains at rest ahead of the front carried by the front cluster (doubled while the pulse
+/// reaches the last of them within an interval).
+const MARGIN: usize = 16;
+/// Samples per common interval of two trajectories in a boundary check.
+const CHECK_SAMPLES: usize = 16;
+
+/// One recorded step of a cluster, in chain indices.
+#[derive(Debug, Clone, Copy)]
+struct Record {
+    t0: f64,
+    t1: f64,
+    time_linear: bool,
+    ncomp: usize,
+    /// Offset of `y0` (`ncomp` values) and then the coefficient rows in `Tape::comps`.
+    comps: usize,
+    act: (usize, usize),
+    events: (usize, usize),
+    /// Offset of the free-flight triples (x_ref, v, t_ref) of grains `lo..=hi` in `Tape::free`.
+    free: usize,
+}
+
+/// The recorded steps of one cluster over one interval.
+#[derive(Debug, Default)]
+struct Tape {
+    lo: usize,
+    hi: usize,
+    records: Vec<Record>,
+    comps: Vec<f64>,
+    act: Vec<usize>,
+    events: Vec<ContactEvent>,
+    free: Vec<f64>,
+}
+
+impl Observer for Tape {
+    fn observe(&mut self, seg: &Segment<'_>) -> Flow {
+        let Interpolant::Rk { y0, coeffs, ncomp } = seg.interp else {
+            unreachable!("clusters run DOP853 only");
+        };
+        let comps = self.comps.len();
+        self.comps.extend_from_slice(y0);
+        self.comps.extend_from_slice(&coeffs[..DENSE_ROWS * ncomp]);
+        let act = self.act.len();
+        self.act.extend(seg.integrated.iter().map(|&g| g + self.lo));
+        let events = self.events.len();
+        self.events.extend(seg.events.iter().map(|e| ContactEvent {
+            contact: e.contact + self.lo,
+            ..*e
+        }));
+        let free = self.free.len();
+        let f = seg.free;
+        for g in 0..=self.hi - self.lo {
+            self.free
+                .extend_from_slice(&[f.x_ref[g], f.v[g], f.t_ref[g]]);
+        }
+        self.records.push(Record {
+            t0: seg.t0,
+            t1: seg.t1,
+            time_linear: seg.time_linear,
+            ncomp,
+            comps,
+            act: (act, self.act.len()),
+            events: (events, self.events.len()),
+            free,
+        });
+        Flow::Continue
+    }
+}
+
+impl Tape {
+    fn clear(&mut self, lo: usize, hi: usize) {
+        self.lo = lo;
+        self.hi = hi;
+        self.records.clear();
+        self.comps.clear();
+        self.act.clear();
+        self.events.clear();
+        self.free.clear();
+    }
+
+    fn act(&self, r: &Record) -> &[usize] {
+        &self.act[r.act.0..r.act.1]
+    }
+
+    /// `theta` of record `r` at time `t` (inside the record).
+    fn theta(&self, r: &Record, t: f64) -> f64 {
+        let h = r.t1 - r.t0;
+        if h <= 0.0 {
+            return 0.0;
+        }
+        let lin = ((t - r.t0) / h).clamp(0.0, 1.0);
+        if r.time_linear {
+            return lin;
+        }
+        let k = r.ncomp - 1;
+        invert_monotone(|th| self.component(r, k, th) - t, lin)
+    }
+
+    fn component(&self, r: &Record, k: usize, th: f64) -> f64 {
+        let y0 = self.comps[r.comps + k];
+        y0 + horner7(&self.comps[r.comps + r.ncomp..], r.ncomp, k, th)
+    }
+
+    /// Grain `g`'s slot in record `r`, if integrated there.
+    fn slot(&self, r: &Record, g: usize) -> Option<usize> {
+        self.act(r).binary_search(&g).ok()
+    }
+
+    fn free_triple(&self, r: &Record, g: usize) -> (f64, f64, f64) {
+        let o = r.free + 3 * (g - self.lo);
+        (self.free[o], self.free[o + 1], self.free[o + 2])
+    }
+
+    /// Position of grain `g` at time `t` in record `r`.
+    fn position(&self, r: &Record, g: usize, t: f64) -> f64 {
+        match self.slot(r, g) {
+            Some(s) => self.component(r, s, self.theta(r, t)),
+            None => {
+                let (x, v, tr) = self.free_triple(r, g);
+                x + v * (t - tr)
+            }
+        }
+    }
+
+    /// Bounds over the whole record of grain `g`'s position and of the size of its velocity.
+    /// DOP853's continuous extension is `y0 + theta (F0 + (1 - theta) (F1 + ...))`, with every
+    /// nested factor in [0, 1] and `theta (1 - theta) <= 1/4`: the position stays within the
+    /// hull of its end values widened by a quarter of `sum_{r >= 1} |F_r|`.
+    fn bounds(&self, r: &Record, g: usize) -> ((f64, f64), f64) {
+        let Some(s) = self.slot(r, g) else {
+            let (x, v, tr) = self.free_triple(r, g);
+            let (a, b) = (x + v * (r.t0 - tr), x + v * (r.t1 - tr));
+            return ((a.min(b), a.max(b)), v.abs());
+        };
+        let hull = |k: usize| {
+            let y0 = self.comps[r.comps + k];
+            let row = |i: usize| self.comps[r.comps + r.ncomp * (1 + i) + k];
+            let rest: f64 = (1..DENSE_ROWS).map(|i| row(i).abs()).sum();
+            let y1 = y0 + row(0);
+            let pad = 0.25 * rest + 1e-13 * (y0.abs() + y1.abs() + rest) + 1e-300;
+            (y0.min(y1) - pad, y0.max(y1) + pad)
+        };
+        let (v_lo, v_hi) = hull(r.ncomp / 2 + s);
+        (hull(s), v_lo.abs().max(v_hi.abs()))
+    }
+}
+
+/// The trajectory of one grain over an interval: exact free flight, or a cluster's steps.
+#[derive(Clone, Copy)]
+enum Track<'t> {
+    Free { x_ref: f64, v: f64, t_ref: f64 },
+    Tape(&'t Tape, usize),
+}
+
+/// One piece of a track: a time span with bounds of the position and of `|v|` over it.
+struct Piece {
+    t0: f64,
+    t1: f64,
+    x: (f64, f64),
+    speed: f64,
+}
+
+impl Track<'_> {
+    fn pieces(&self, t0: f64, t1: f64) -> Vec<Piece> {
+        match *self {
+            Track::Free { x_ref, v, t_ref } => {
+                let (a, b) = (x_ref + v * (t0 - t_ref), x_ref + v * (t1 - t_ref));
+                vec![Piece {
+                    t0,
+                    t1,
+                    x: (a.min(b), a.max(b)),
+                    speed: v.abs(),
+                }]
+            }
+            Track::Tape(tape, g) => tape
+                .records
+                .iter()
+                .map(|r| {
+                    let (x, speed) = tape.bounds(r, g);
+                    Piece {
+                        t0: r.t0,
+                        t1: r.t1,
+                        x,
+                        speed,
+                    }
+                })
+                .collect(),
+        }
+    }
+
+    fn position(&self, piece: usize, t: f64) -> f64 {
+        match *self {
+            Track::Free { x_ref, v, t_ref } => x_ref + v * (t - t_ref),
+            Track::Tape(tape, g) => tape.position(&tape.records[piece], g, t),
+        }
+    }
+}
+
+/// Whether the overlap `x_a - x_b` of two tracks may become positive on `[t0, t1]`: on each
+/// common span of their pieces, the hulls are compared first; where they meet, the overlap is
+/// sampled and bounded between samples by the sum of the speed bounds (a Lipschitz bound).
+fn may_touch(a: Track<'_>, b: Track<'_>, t0: f64, t1: f64) -> bool {
+    let (pa, pb) = (a.pieces(t0, t1), b.pieces(t0, t1));
+    let (mut i, mut j) = (0, 0);
+    while i < pa.len() && j < pb.len() {
+        let (s, e) = (pa[i].t0.max(pb[j].t0), pa[i].t1.min(pb[j].t1));
+        if e >= s && pa[i].x.1 - pb[j].x.0 >= 0.0 {
+            let slack = 0.5 * (pa[i].speed + pb[j].speed) * (e - s) / CHECK_SAMPLES as f64;
+            let worst = (0..=CHECK_SAMPLES)
+                .map(|k| {
+                    let t = s + (e - s) * k as f64 / CHECK_SAMPLES as f64;
+                    a.position(i, t) - b.position(j, t)
+                })
+                .fold(f64::NEG_INFINITY, f64::max);
+            if worst.is_nan() || worst + slack * (1.0 + 1e-12) + 1e-15 >= 0.0 {
+                return true;
+            }
+        }
+        if pa[i].t1 <= pb[j].t1 {
+            i += 1;
+        } else {
+            j += 1;
+        }
+    }
+    false
+}
+
+/// A cluster of one interval: the grains `lo..=hi`, and the outcome of integrating it.
+#[derive(Debug)]
+struct Cluster {
+    lo: usize,
+    hi: usize,
+    tape: Tape,
+    /// Positions and velocities of `lo..=hi` at the interval's end, once integrated.
+    end: Option<(Vec<f64>, Vec<f64>)>,
+    /// The step size its stepper proposed next.
+    h: f64,
+}
+
+impl Cluster {
+    fn new(lo: usize, hi: usize) -> Self {
+        Cluster {
+            lo,
+            hi,
+            tape: Tape::default(),
+            end: None,
+            h: f64::NAN,
+        }
+    }
+}
+
+/// The run with clusters. Construct with [`Driver::new`], run with [`Driver::run`].
+pub(crate) struct Driver<'a> {
+    sys: &'a System,
+    settings: &'a Settings,
+    initial: State,
+    n: usize,
+    /// Every grain in free-flight form `x = x_ref + v (t - t_ref)` (exact for grains outside
+    /// the clusters; the clusters' grains have `t_ref = t`).
+    x_ref: Vec<f64>,
+    v: Vec<f64>,
+    t_ref: Vec<f64>,
+    t: f64,
+    /// The step size last proposed for each grain's cluster (NaN: none yet).
+    h_last: Vec<f64>,
+    /// The first grain of the resting block ahead of the pulse (see `resting_from`), for the
+    /// current interval.
+    rest: usize,
+    counters: Counters,
+    // Replay workspace: the free-flight triples as a record sees them, slots, membership.
+    fx: Vec<f64>,
+    fv: Vec<f64>,
+    ft: Vec<f64>,
+    slot: Vec<u32>,
+    clustered: Vec<bool>,
+}
+
+impl<'a> Driver<'a> {
+    pub(crate) fn new(sys: &'a System, initial: &State, settings: &'a Settings) -> Self {
+        let n = sys.len();
+        Driver {
+            sys,
+            settings,
+            initial: initial.clone(),
+            n,
+            x_ref: initial.x.clone(),
+            v: initial.v.clone(),
+            t_ref: vec![initial.t; n],
+            t: initial.t,
+            h_last: vec![f64::NAN; n],
+            rest: 0,
+            counters: Counters::default(),
+            fx: initial.x.clone(),
+            fv: initial.v.clone(),
+            ft: vec![initial.t; n],
+            slot: vec![NO_SLOT; n],
+            clustered: vec![false; n],
+        }
+    }
+
+    pub(crate) fn run(mut self, observer: &mut dyn Observer) -> Run {
+        let stop = self.main_loop(observer);
+        let state = State {
+            t: self.t,
+            x: (0..self.n).map(|g| self.position(g, self.t)).collect(),
+            v: self.v.clone(),
+        };
+        let (energy_error, momentum_error) = conservation_errors(self.sys, &self.initial, &state);
+        Run {
+            state,
+            stop,
+            counters: self.counters,
+            energy_error,
+            momentum_error,
+        }
+    }
+
+    fn position(&self, g: usize, t: f64) -> f64 {
+        self.x_ref[g] + self.v[g] * (t - self.t_ref[g])
+    }
+
+    fn t_stop(&self) -> f64 {
+        match self.settings.until {
+            Until::Time(t) => t,
+            _ => self.settings.t_max,
+        }
+    }
+
+    fn main_loop(&mut self, observer: &mut dyn Observer) -> StopReason {
+        loop {
+            if self.t >= self.t_stop() {
+                return StopReason::TimeReached;
+            }
+            if self.counters.steps + self.counters.rejected_steps >= self.settings.max_steps {
+                return StopReason::StepBudget;
+            }
+            if self.settings.until == Until::Disintegrated && self.disintegrated() {
+                return StopReason::Disintegrated;
+            }
+            let mut t_end = (self.t + SYNC).min(self.t_stop());
+            self.rest = self.resting_from();
+            let mut clusters = self.partition(observer.coupled_from());
+            if let Err(stop) = self.settle(&mut clusters, t_end) {
+                return stop;
+            }
+            let last_opened = self.last_release(&clusters);
+            if let Some(t_star) = last_opened {
+                // The run ends inside the interval: integrate every cluster to that time.
+                t_end = t_star;
+                clusters.iter_mut().for_each(|c| c.end = None);
+                if let Err(stop) = self.settle(&mut clusters, t_end) {
+                    return stop;
+                }
+            }
+            let flow = self.replay(&clusters, t_end, observer);
+            self.commit(&clusters, t_end);
+            if last_opened.is_some() {
+                return StopReason::LastContactOpened;
+            }
+            if flow == Flow::Stop {
+                return StopReason::ObservableKnown;
+            }
+        }
+    }
+
+    /// Whether contact `j` joins its grains into one cluster at the current time: overlapping,
+    /// or touching and approaching (a superset of the stepper's closed contacts).
+    fn joined(&self, j: usize) -> bool {
+        let d = self.position(j, self.t) - self.position(j + 1, self.t);
+        d > 0.0 || (d == 0.0 && self.v[j] > self.v[j + 1])
+    }
+
+    /// The first grain of the resting block at the end of the chain: from it on, grains touch
+    /// and are exactly at rest (`n - 1` when there is no such block). A grain that has moved
+    /// never rests touching again, so the block only shrinks: the search starts from the last
+    /// value.
+    fn resting_from(&self) -> usize {
+        let resting = |j: usize| {
+            self.v[j] == 0.0 && self.v[j + 1] == 0.0 && self.x_ref[j] == self.x_ref[j + 1]
+        };
+        let mut f = self.rest;
+        while f + 1 < self.n && !resting(f) {
+            f += 1;
+        }
+        if self.rest == 0 {
+            // The first search: the block is the longest resting tail.
+            f = self.n - 1;
+            while f > 0 && resting(f - 1) {
+                f -= 1;
+            }
+        }
+        f
+    }
+
+    /// The clusters at the current time, in chain order.
+    fn partition(&self, coupled_from: usize) -> Vec<Cluster> {
+        let rest = self.rest;
+        let mut clusters: Vec<Cluster> = Vec::new();
+        let mut start = None;
+        for j in 0..rest {
+            match (self.joined(j), start) {
+                (true, None) => start = Some(j),
+                (false, Some(lo)) => {
+                    clusters.push(Cluster::new(lo, j));
+                    start = None;
+                }
+                _ => {}
+            }
+        }
+        if let Some(lo) = start {
+            clusters.push(Cluster::new(lo, rest));
+        }
+        if let Some(first) = clusters.iter().position(|c| c.hi >= coupled_from) {
+            let lo = clusters[first].lo.min(coupled_from);
+            let hi = clusters.last().map_or(lo, |c| c.hi);
+            clusters.truncate(first);
+            clusters.push(Cluster::new(lo, hi));
+        }
+        for c in &mut clusters {
+            c.hi = self.with_margin(c.hi, MARGIN);
+        }
+        clusters
+    }
+
+    /// A cluster reaching the resting block carries `margin` resting grains ahead.
+    fn with_margin(&self, hi: usize, margin: usize) -> usize {
+        let rest = self.rest;
+        if hi >= rest {
+            (rest + margin).max(hi).min(self.n - 1)
+        } else {
+            hi
+        }
+    }
+
+    /// Integrates every cluster not yet integrated and merges clusters until no contact
+    /// between two of them (or a cluster and a grain in free flight, or two such grains) can
+    /// close in the interval.
+    fn settle(&mut self, clusters: &mut Vec<Cluster>, t_end: f64) -> Result<(), StopReason> {
+        loop {
+            for c in clusters.iter_mut().filter(|c| c.end.is_none()) {
+                self.integrate(c, t_end)?;
+            }
+            let conflicts = self.conflicts(clusters, t_end);
+            if conflicts.is_empty() {
+                return Ok(());
+            }
+            self.merge(clusters, &conflicts);
+        }
+    }
+
+    /// Integrates one cluster over the interval; the front cluster is widened and integrated
+    /// again while the pulse reaches its last grain.
+    fn integrate(&mut self, c: &mut Cluster, t_end: f64) -> Result<(), StopReason> {
+        loop {
+            let (lo, hi) = (c.lo, c.hi);
+            let sub = System::new(
+                self.sys.masses()[lo..=hi].to_vec(),
+                self.sys.stiffnesses()[lo..hi].to_vec(),
+                self.sys.exponent(),
+            )
+            .expect("a sub-chain of a valid system is valid");
+            let start = State {
+                t: self.t,
+                x: (lo..=hi).map(|g| self.position(g, self.t)).collect(),
+                v: self.v[lo..=hi].to_vec(),
+            };
+            let used = self.counters.steps + self.counters.rejected_steps;
+            let settings = Settings {
+                until: Until::Time(t_end),
+                clusters: false,
+                max_steps: self.settings.max_steps.saturating_sub(used).max(1),
+                ..self.settings.clone()
+            };
+            c.tape.clear(lo, hi);
+            // The first step: the smallest step size the grains' clusters proposed last.
+            let h0 = self.h_last[lo..=hi]
+                .iter()
+                .copied()
+                .fold(f64::NAN, f64::min);
+            let (run, h) = Stepper::new(&sub, &start, &settings)
+                .first_step(h0)
+                .run_with_step(&mut c.tape);
+            add(&mut self.counters, &run.counters);
+            if run.stop.is_failure() {
+                return Err(run.stop);
+            }
+            let last = hi - lo;
+            let reached = run.state.v[last] != 0.0 || run.state.x[last] != start.x[last];
+            if hi + 1 < self.n && reached && hi >= self.rest {
+                c.hi = self.with_margin(hi, 2 * (hi - self.rest).max(MARGIN));
+                continue;
+            }
+            c.end = Some((run.state.x, run.state.v));
+            c.h = h;
+            return Ok(());
+        }
+    }
+
+    /// The track of grain `g` over the interval.
+    fn track<'t>(&self, clusters: &'t [Cluster], owner: Option<usize>, g: usize) -> Track<'t> {
+        match owner {
+            Some(i) => Track::Tape(&clusters[i].tape, g),
+            None => Track::Free {
+                x_ref: self.x_ref[g],
+                v: self.v[g],
+                t_ref: self.t_ref[g],
+            },
+        }
+    }
+
+    /// The contacts between different clusters (or grains outside the clusters) that may
+    /// close in the interval.
+    fn conflicts(&self, clusters: &[Cluster], t_end: f64) -> Vec<usize> {
+        let mut out = Vec::new();
+        let Some(first) = (0..self.n).find(|&g| self.v[g] != 0.0) else {
+            return out;
+        };
+        let first = first.min(clusters.first().map_or(first, |c| c.lo));
+        let last = clusters.last().map_or(first, |c| c.hi).max(self.rest);
+        let mut c = 0;
+        let owner_of = |g: usize, c: &mut usize| {
+            while *c < clusters.len() && clusters[*c].hi < g {
+                *c += 1;
+            }
+            (*c < clusters.len() && clusters[*c].lo <= g).then_some(*c)
+        };
+        for j in first.saturating_sub(1)..last.min(self.n - 1) {
+            let (oa, ob) = (owner_of(j, &mut c), owner_of(j + 1, &mut c));
+            if oa.is_some() && oa == ob {
+                continue;
+            }
+            let touch = match (oa, ob) {
+                (None, None) => self.free_closing(j, t_end),
+                _ => may_touch(
+                    self.track(clusters, oa, j),
+                    self.track(clusters, ob, j + 1),
+                    self.t,
+                    t_end,
+                ),
+            };
+            if touch {
+                out.push(j);
+            }
+        }
+        out
+    }
+
+    /// Whether two grains in free flight close their gap by `t_end`.
+    fn free_closing(&self, j: usize, t_end: f64) -> bool {
+        let (a, b) = (j, j + 1);
+        a + 1 < self.n
+            && self.v[a] > self.v[b]
+            && self.position(a, t_end) >= self.position(b, t_end)
+    }
+
+    /// Merges the units on both sides of each conflicting contact; merged clusters are to be
+    /// integrated again.
+    fn merge(&self, clusters: &mut Vec<Cluster>, conflicts: &[usize]) {
+        let mut spans: Vec<(usize, usize, bool)> =
+            clusters.iter().map(|c| (c.lo, c.hi, false)).collect();
+        for &j in conflicts {
+            spans.push((j, j + 1, true));
+        }
+        spans.sort_unstable();
+        let mut merged: Vec<(usize, usize, bool)> = Vec::new();
+        for (lo, hi, new) in spans {
+            match merged.last_mut() {
+                Some(last) if lo <= last.1 => {
+                    last.1 = last.1.max(hi);
+                    last.2 = true;
+                }
+                _ => merged.push((lo, hi, new)),
+            }
+        }
+        let mut old = std::mem::take(clusters).into_iter().peekable();
+        for (lo, hi, changed) in merged {
+            // Unchanged spans keep their integration.
+            while old.peek().is_some_and(|c| c.hi < lo) {
+                old.next();
+            }
+            match old.peek() {
+                Some(c) if !changed && c.lo == lo && c.hi == hi => {
+                    clusters.push(old.next().expect("peeked"));
+                }
+                _ => clusters.push(Cluster::new(lo, self.with_margin(hi, MARGIN))),
+            }
+        }
+        // Margins may make neighbours overlap: join them.
+        let mut i = 1;
+        while i < clusters.len() {
+            if clusters[i].lo <= clusters[i - 1].hi {
+                let c = clusters.remove(i);
+                let prev = &mut clusters[i - 1];
+                *prev = Cluster::new(prev.lo, prev.hi.max(c.hi));
+            } else {
+                i += 1;
+            }
+        }
+    }
+
+    /// With `until = last_contact_opened`: the time of the last contact's release in this
+    /// interval, if it happened.
+    fn last_release(&self, clusters: &[Cluster]) -> Option<f64> {
+        if self.settings.until != Until::LastContactOpened || self.n < 2 {
+            return None;
+        }
+        let c = clusters.last().filter(|c| c.hi + 1 == self.n)?;
+        c.tape
+            .events
+            .iter()
+            .find(|e| e.contact + 2 == self.n && e.kind == EventKind::Release)
+            .map(|e| e.t)
+    }
+
+    /// Hands the recorded steps to the observer, in order of their start times.
+    fn replay(&mut self, clusters: &[Cluster], t_end: f64, observer: &mut dyn Observer) -> Flow {
+        let mut order: Vec<(f64, usize, usize)> = clusters
+            .iter()
+            .enumerate()
+            .flat_map(|(c, cl)| (0..cl.tape.records.len()).map(move |r| (c, r)))
+            .map(|(c, r)| (clusters[c].tape.records[r].t0, c, r))
+            .collect();
+        order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+        for c in clusters {
+            self.clustered[c.lo..=c.hi].fill(true);
+        }
+        let mut flow = Flow::Continue;
+        if clusters.is_empty() {
+            flow = self.coast(t_end, observer);
+        }
+        for (_, c, r) in order {
+            let (tape, rec) = (&clusters[c].tape, &clusters[c].tape.records[r]);
+            for g in tape.lo..=tape.hi {
+                (self.fx[g], self.fv[g], self.ft[g]) = tape.free_triple(rec, g);
+            }
+            let act = tape.act(rec);
+            for (s, &g) in act.iter().enumerate() {
+                self.slot[g] = s as u32;
+            }
+            let comps = &tape.comps[rec.comps..rec.comps + (1 + DENSE_ROWS) * rec.ncomp];
+            let segment = Segment {
+                system: self.sys,
+                t0: rec.t0,
+                t1: rec.t1,
+                time_linear: rec.time_linear,
+                interp: Interpolant::Rk {
+                    y0: &comps[..rec.ncomp],
+                    coeffs: &comps[rec.ncomp..],
+                    ncomp: rec.ncomp,
+                },
+                slot: &self.slot,
+                integrated: act,
+                free: FreeFlight {
+                    x_ref: &self.fx,
+                    v: &self.fv,
+                    t_ref: &self.ft,
+                },
+                events: &tape.events[rec.events.0..rec.events.1],
+                cover: Cover::Cluster {
+                    lo: tape.lo,
+                    hi: tape.hi,
+                    clustered: &self.clustered,
+                },
+            };
+            if observer.observe(&segment) == Flow::Stop {
+                flow = Flow::Stop;
+            }
+            for &g in act {
+                self.slot[g] = NO_SLOT;
+            }
+        }
+        for c in clusters {
+            self.clustered[c.lo..=c.hi].fill(false);
+        }
+        flow
+    }
+
+    /// No cluster: every grain is in free flight or at rest over the interval.
+    fn coast(&mut self, t_end: f64, observer: &mut dyn Observer) -> Flow {
+        let mut coeffs = [0.0; DENSE_ROWS];
+        coeffs[0] = t_end - self.t;
+        self.counters.steps += 1;
+        observer.observe(&Segment {
+            system: self.sys,
+            t0: self.t,
+            t1: t_end,
+            time_linear: true,
+            interp: Interpolant::Rk {
+                y0: &[self.t],
+                coeffs: &coeffs,
+                ncomp: 1,
+            },
+            slot: &self.slot,
+            integrated: &[],
+            free: FreeFlight {
+                x_ref: &self.fx,
+                v: &self.fv,
+                t_ref: &self.ft,
+            },
+            events: &[],
+            cover: Cover::All,
+        })
+    }
+
+    /// The state at the interval's end becomes the current one.
+    fn commit(&mut self, clusters: &[Cluster], t_end: f64) {
+        for c in clusters {
+            let (x, v) = c.end.as_ref().expect("every cluster is integrated");
+            self.h_last[c.lo..=c.hi].fill(c.h);
+            for g in c.lo..=c.hi {
+                let (xg, vg) = (x[g - c.lo], v[g - c.lo]);
+                (self.x_ref[g], self.v[g], self.t_ref[g]) = (xg, vg, t_end);
+                (self.fx[g], self.fv[g], self.ft[g]) = (xg, vg, t_end);
+            }
+        }
+        self.t = t_end;
+    }
+
+    /// All contacts open, none resting, and velocities non-decreasing along the chain.
+    fn disintegrated(&self) -> bool {
+        let open = (0..self.n - 1).all(|j| {
+            let d = self.position(j, self.t) - self.position(j + 1, self.t);
+            d < 0.0 || (d == 0.0 && self.v[j] < self.v[j + 1])
+        });
+        open && self.v.windows(2).all(|w| w[0] <= w[1])
+    }
+}
+
+fn add(total: &mut Counters, c: &Counters) {
+    total.steps += c.steps;
+    total.rejected_steps += c.rejected_steps;
+    total.rhs_evals += c.rhs_evals;
+    total.events += c.events;
+    total.grain_stage_updates += c.grain_stage_updates;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn free(x_ref: f64, v: f64) -> Track<'static> {
+        Track::Free {
+            x_ref,
+            v,
+            t_ref: 0.0,
+        }
+    }
+
+    #[test]
+    fn free_tracks_touch_exactly_when_their_gap_closes_in_the_interval() {
+        // Overlap x_a - x_b = -0.7 + t: it reaches 0 at t = 0.7.
+        assert!(may_touch(free(-0.7, 1.0), free(0.0, 0.0), 0.0, 1.0));
+        assert!(!may_touch(free(-1.3, 1.0), free(0.0, 0.0), 0.0, 1.0));
+        // Separating grains never touch.
+        assert!(!may_touch(free(-0.1, -1.0), free(0.0, 0.0), 0.0, 1.0));
+    }
+
+    #[test]
+    fn a_recorded_track_is_bounded_by_its_hull_and_samples() {
+        // One record of a grain moving as x = -0.5 + t (components x, v, t; time linear).
+        let mut tape = Tape::default();
+        tape.clear(0, 0);
+        tape.comps.extend_from_slice(&[-0.5, 1.0, 0.0]);
+        let mut rows = vec![0.0; DENSE_ROWS * 3];
+        rows[0] = 1.0; // F0 of x: x(1) - x(0)
+        tape.comps.extend_from_slice(&rows);
+        tape.act.push(0);
+        tape.free.extend_from_slice(&[0.0, 0.0, 0.0]);
+        tape.records.push(Record {
+            t0: 0.0,
+            t1: 1.0,
+            time_linear: true,
+            ncomp: 3,
+            comps: 0,
+            act: (0, 1),
+            events: (0, 0),
+            free: 0,
+        });
+        let track = Track::Tape(&tape, 0);
+        assert_eq!(tape.position(&tape.records[0], 0, 0.25), -0.25);
+        let ((lo, hi), speed) = tape.bounds(&tape.records[0], 0);
+        assert!(lo <= -0.5 && hi >= 0.5 && speed >= 1.0);
+        // A resting grain at 0.6 is reached at t = 1.1: not within [0, 1]; one at 0.4 is.
+        assert!(!may_touch(track, free(0.6, 0.0), 0.0, 1.0));
+        assert!(may_touch(track, free(0.4, 0.0), 0.0, 1.0));
+    }
+}

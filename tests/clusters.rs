@@ -1,0 +1,149 @@
+//! Clusters that advance with their own step sizes (`Settings::clusters`, issue 7) against the
+//! reference solution and against one step for the whole chain.
+
+mod common;
+
+use common::{canonical_reference, canonical_system, max_abs_diff, recorder};
+use decochain::chain::Chain;
+use decochain::integrate::{integrate, IntegrateError, Run, Settings, State, System, Until};
+use decochain::observe::{Granule, Recorder};
+
+fn with_clusters(clusters: bool, settings: Settings) -> Settings {
+    Settings {
+        clusters,
+        ..settings
+    }
+}
+
+/// Runs `sys` from `init` with a recorder of every granule (peaks and arrivals).
+fn recorded(sys: &System, init: &State, chain: &Chain, settings: &Settings) -> (Run, Vec<Granule>) {
+    let mut rec: Recorder = recorder(chain.kinds(), true, true);
+    let run = integrate(sys, init, settings, &mut rec).unwrap();
+    let granules = rec.granules(&run.state);
+    (run, granules)
+}
+
+/// The largest difference of one observable between two runs' granules.
+fn worst(a: &[Granule], b: &[Granule], f: impl Fn(&Granule) -> Option<f64>) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| match (f(x), f(y)) {
+            (Some(p), Some(q)) => (p - q).abs(),
+            (None, None) => 0.0,
+            _ => f64::INFINITY,
+        })
+        .fold(0.0, f64::max)
+}
+
+fn compare(label: &str, a: &[Granule], b: &[Granule], bound: f64) {
+    let peaks = worst(a, b, |g| Some(g.peak_velocity));
+    let peak_times = worst(a, b, |g| g.peak_time);
+    let arrivals = worst(a, b, |g| g.arrival_time);
+    println!(
+        "{label}: with and without clusters, peak velocities differ by {peaks:.2e}, peak \
+         times by {peak_times:.2e}, arrival times by {arrivals:.2e}"
+    );
+    for (what, d) in [
+        ("peak velocity", peaks),
+        ("peak time", peak_times),
+        ("arrival time", arrivals),
+    ] {
+        assert!(d <= bound, "{label}: {what} differs by {d:e}");
+    }
+}
+
+#[test]
+fn canonical_scene_with_clusters_matches_the_reference() {
+    let (sys, init) = canonical_system();
+    let chain = common::canonical_chain();
+    let settings = |c| with_clusters(c, Settings::dop853(1e-12, Until::Time(100.0)));
+    let (run, with) = recorded(&sys, &init, &chain, &settings(true));
+    let (plain, without) = recorded(&sys, &init, &chain, &settings(false));
+    let err = max_abs_diff(&run.state.v, &canonical_reference());
+    println!(
+        "canonical, rtol 1e-12, clusters: velocity error {err:.2e}, energy error {:.2e}, \
+         counters {:?}; one step for the chain: {:?}",
+        run.energy_error, run.counters, plain.counters
+    );
+    assert_eq!(run.state.t, 100.0);
+    assert!(err <= 1e-10, "velocity error {err:e}");
+    assert!(
+        run.energy_error <= 1e-11,
+        "energy error {:e}",
+        run.energy_error
+    );
+    assert!(
+        run.momentum_error <= 1e-12,
+        "momentum error {:e}",
+        run.momentum_error
+    );
+    compare("canonical", &with, &without, 1e-10);
+}
+
+/// A longer decorated chain well past the pulse's passage, where the wake keeps colliding:
+/// clusters do a fraction of the grain-stage updates, and the front observables agree.
+#[test]
+fn a_colliding_wake_costs_less_with_clusters() {
+    let chain = Chain::decorated(120, 0.3, 2.5).unwrap();
+    let sys = System::of_chain(&chain).unwrap();
+    let init = State::impact(sys.len(), 1.0);
+    let settings = |c| with_clusters(c, Settings::dop853(1e-12, Until::Time(150.0)));
+    let (run, with) = recorded(&sys, &init, &chain, &settings(true));
+    let (plain, without) = recorded(&sys, &init, &chain, &settings(false));
+    let ratio = run.counters.grain_stage_updates as f64 / plain.counters.grain_stage_updates as f64;
+    println!(
+        "decorated N = 120 to t = 150: grain-stage updates with clusters / without = {ratio:.3} \
+         ({:?} against {:?}); energy errors {:.2e}, {:.2e}",
+        run.counters, plain.counters, run.energy_error, plain.energy_error
+    );
+    assert!(ratio < 0.5, "clusters saved too little: ratio {ratio}");
+    assert!(
+        run.energy_error <= 1e-11,
+        "energy error {:e}",
+        run.energy_error
+    );
+    assert!(
+        run.momentum_error <= 1e-12,
+        "momentum error {:e}",
+        run.momentum_error
+    );
+    compare("decorated N = 120", &with, &without, 1e-9);
+}
+
+/// The last contact's release ends a run with clusters at that release, as without.
+#[test]
+fn last_contact_opened_ends_a_run_with_clusters() {
+    let chain = Chain::decorated(20, 0.3, 2.5).unwrap();
+    let sys = System::of_chain(&chain).unwrap();
+    let init = State::impact(sys.len(), 1.0);
+    let settings = |c| with_clusters(c, Settings::dop853(1e-12, Until::LastContactOpened));
+    let (run, with) = recorded(&sys, &init, &chain, &settings(true));
+    let (plain, without) = recorded(&sys, &init, &chain, &settings(false));
+    println!(
+        "decorated N = 20: t_end {} with clusters, {} without",
+        run.state.t, plain.state.t
+    );
+    assert_eq!(run.stop, plain.stop);
+    assert!((run.state.t - plain.state.t).abs() <= 1e-9 * plain.state.t);
+    compare(
+        "decorated N = 20 to the last release",
+        &with,
+        &without,
+        1e-10,
+    );
+}
+
+#[test]
+fn clusters_need_dop853_with_events_and_the_window() {
+    let (sys, init) = canonical_system();
+    let verlet = with_clusters(true, Settings::verlet(1e-3, Until::Time(1.0)));
+    let no_window = Settings {
+        active_window: false,
+        ..with_clusters(true, Settings::dop853(1e-10, Until::Time(1.0)))
+    };
+    for settings in [verlet, no_window] {
+        let err = integrate(&sys, &init, &settings, &mut ()).unwrap_err();
+        assert_eq!(err, IntegrateError::Clusters);
+        assert!(err.to_string().starts_with("clusters:"), "{err}");
+    }
+}

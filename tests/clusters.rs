@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{canonical_reference, canonical_system, max_abs_diff, recorder};
+use common::{assert_conserved, canonical_reference, canonical_system, max_abs_diff, recorder};
 use decochain::chain::Chain;
 use decochain::integrate::{integrate, IntegrateError, Run, Settings, State, System, Until};
 use decochain::observe::{Granule, Recorder};
@@ -67,16 +67,7 @@ fn canonical_scene_with_clusters_matches_the_reference() {
     );
     assert_eq!(run.state.t, 100.0);
     assert!(err <= 1e-10, "velocity error {err:e}");
-    assert!(
-        run.energy_error <= 1e-11,
-        "energy error {:e}",
-        run.energy_error
-    );
-    assert!(
-        run.momentum_error <= 1e-12,
-        "momentum error {:e}",
-        run.momentum_error
-    );
+    assert_conserved("canonical with clusters", &run, 1e-11);
     compare("canonical", &with, &without, 1e-10);
 }
 
@@ -97,16 +88,7 @@ fn a_colliding_wake_costs_less_with_clusters() {
         run.counters, plain.counters, run.energy_error, plain.energy_error
     );
     assert!(ratio < 0.5, "clusters saved too little: ratio {ratio}");
-    assert!(
-        run.energy_error <= 1e-11,
-        "energy error {:e}",
-        run.energy_error
-    );
-    assert!(
-        run.momentum_error <= 1e-12,
-        "momentum error {:e}",
-        run.momentum_error
-    );
+    assert_conserved("decorated N = 120 with clusters", &run, 1e-11);
     compare("decorated N = 120", &with, &without, 1e-9);
 }
 

@@ -108,9 +108,10 @@ fn three_grain_chain_long_after_it_disintegrates() {
 
 /// N = 10^5 large granules to t = 2000, as issue 7 asks (the last granules exactly at rest,
 /// never integrated), with clusters that advance with their own step sizes (the scene says
-/// so). With one step for the whole chain this took 779 s (work ~ t^2.8: every event of the
-/// wake ended every grain's step); with clusters about a minute. The capped run of the
-/// no-missed-event check stops 20 time units after its events separate from the run's.
+/// so). With one step for the whole chain the run took 779 s in an earlier session (work ~
+/// t^2.8: every event of the wake ended every grain's step); with clusters 56 s on a machine
+/// 4.5x slower than that one (CHANGELOG). The capped run of the no-missed-event check stops 20
+/// time units after its events separate from the run's.
 #[test]
 fn long_chain_n_1e5_to_t_2000() {
     hard_case(

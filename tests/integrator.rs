@@ -73,16 +73,7 @@ fn canonical_scene_matches_the_reference_solution() {
         run.energy_error
     );
     assert!(err <= 1e-10, "velocity error {err:e} at rtol 1e-12");
-    assert!(
-        run.energy_error <= 1e-11,
-        "energy error {:e}",
-        run.energy_error
-    );
-    assert!(
-        run.momentum_error <= 1e-12,
-        "momentum error {:e}",
-        run.momentum_error
-    );
+    common::assert_conserved("canonical, rtol 1e-12", &run, 1e-11);
     // Some tolerance of ours reaches the reference to 1e-12 (below, round-off takes over).
     let best = [1e-13, 1e-14]
         .iter()

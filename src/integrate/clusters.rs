@@ -38,7 +38,7 @@ use super::dense::{
 };
 use super::dop853::DENSE_ROWS;
 use super::stepper::Stepper;
-use super::{conservation_errors, Counters, EventKind, Flow, Observer, Run, Segment, Settings};
+use super::{Counters, EventKind, Flow, Observer, Run, Segment, Settings};
 use super::{State, StopReason, System, Until};
 
 /// Length of one synchronisation interval, in rescaled time. Measured on decorated N = 300,
@@ -352,14 +352,7 @@ impl<'a> Driver<'a> {
             x: (0..self.n).map(|g| self.position(g, self.t)).collect(),
             v: self.v.clone(),
         };
-        let (energy_error, momentum_error) = conservation_errors(self.sys, &self.initial, &state);
-        Run {
-            state,
-            stop,
-            counters: self.counters,
-            energy_error,
-            momentum_error,
-        }
+        Run::reached(self.sys, &self.initial, state, stop, self.counters)
     }
 
     fn position(&self, g: usize, t: f64) -> f64 {

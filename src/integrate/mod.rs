@@ -309,6 +309,26 @@ pub struct Run {
     pub momentum_error: f64,
 }
 
+impl Run {
+    /// The run that reached `state` from `initial`, with its conservation errors.
+    pub(crate) fn reached(
+        system: &System,
+        initial: &State,
+        state: State,
+        stop: StopReason,
+        counters: Counters,
+    ) -> Run {
+        let (energy_error, momentum_error) = conservation_errors(system, initial, &state);
+        Run {
+            state,
+            stop,
+            counters,
+            energy_error,
+            momentum_error,
+        }
+    }
+}
+
 /// Invalid integrator input. Each variant names the field and the allowed range.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum IntegrateError {

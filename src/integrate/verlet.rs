@@ -6,7 +6,7 @@
 //! updated (they join one step after the grain behind them moves).
 
 use super::dense::{Cover, FreeFlight, Interpolant, Segment, NO_SLOT};
-use super::{conservation_errors, Counters, Flow, Observer, Run, Settings, State, StopReason};
+use super::{Counters, Flow, Observer, Run, Settings, State, StopReason};
 use super::{System, Until};
 
 /// Runs velocity Verlet as `settings` say (`dt` is validated by the caller).
@@ -112,14 +112,7 @@ pub fn run(
         }
     };
     let state = State { t, x: x0, v: v0 };
-    let (energy_error, momentum_error) = conservation_errors(system, initial, &state);
-    Run {
-        state,
-        stop,
-        counters,
-        energy_error,
-        momentum_error,
-    }
+    Run::reached(system, initial, state, stop, counters)
 }
 
 /// The last grain whose position or velocity is not exactly zero.

@@ -105,3 +105,18 @@ pub fn exact_compression_time(m1: f64, m2: f64, n: f64, zeta: f64, v: f64) -> f6
     let mu = m1 * m2 / (m1 + m2);
     decochain::bca::residence_time(zeta, mu, n, v).unwrap()
 }
+
+/// Asserts the conservation bounds of the integrator issue: relative energy error at most
+/// `energy`, momentum error at most 1e-12.
+pub fn assert_conserved(label: &str, run: &decochain::integrate::Run, energy: f64) {
+    assert!(
+        run.energy_error <= energy,
+        "{label}: energy error {:e}",
+        run.energy_error
+    );
+    assert!(
+        run.momentum_error <= 1e-12,
+        "{label}: momentum error {:e}",
+        run.momentum_error
+    );
+}

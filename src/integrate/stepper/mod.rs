@@ -36,7 +36,7 @@ pub use probe::RhsProbe;
 
 use super::dense::{ContactEvent, Cover, EventKind, FreeFlight, Interpolant, Segment, NO_SLOT};
 use super::dop853 as tab;
-use super::{conservation_errors, Counters, Flow, Observer, Run, Settings, State, StopReason};
+use super::{Counters, Flow, Observer, Run, Settings, State, StopReason};
 use super::{System, Until};
 use events::{find_crossing, reapproach, ulp, EVENT_SAMPLES};
 use rk::{rhs, stages, Ctx};
@@ -227,15 +227,13 @@ impl<'a> Stepper<'a> {
     }
 
     fn finish(&self, stop: StopReason) -> Run {
-        let state = self.full_state();
-        let (energy_error, momentum_error) = conservation_errors(self.sys, &self.initial, &state);
-        Run {
-            state,
+        Run::reached(
+            self.sys,
+            &self.initial,
+            self.full_state(),
             stop,
-            counters: self.counters,
-            energy_error,
-            momentum_error,
-        }
+            self.counters,
+        )
     }
 
     fn full_state(&self) -> State {

@@ -432,7 +432,7 @@ pub fn check_events(
         stop: b.stop.name().to_string(),
         stopped: wb.stopped().map(|c| c.name().to_string()).or_else(|| {
             wb.stopped_after_separation()
-                .then(|| format!("stopped {SEPARATION_TAIL} after the separation"))
+                .then(|| format!("stopped {SEPARATION_TAIL} time units after the separation"))
         }),
         t_reached: b.state.t,
         steps: b.counters.steps,

@@ -91,6 +91,8 @@ pub struct Watch {
     /// The earliest time at which an event of the same contact and kind was seen more than
     /// [`AGREE`] away from the reference's.
     separated: Option<f64>,
+    /// Whether this watch stopped the run [`SEPARATION_TAIL`] after the separation.
+    stopped_at_tail: bool,
 }
 
 /// A capped run stops this long (rescaled time) after its events separated from the run's:
@@ -110,6 +112,7 @@ impl Watch {
             budget,
             reference: None,
             separated: None,
+            stopped_at_tail: false,
         }
     }
 
@@ -124,7 +127,7 @@ impl Watch {
 
     /// Whether the run stopped after its events separated from the reference's.
     pub fn stopped_after_separation(&self) -> bool {
-        self.separated.is_some() && self.budget.stopped.is_none()
+        self.stopped_at_tail
     }
     /// Physical contact events seen.
     pub fn physical(&self) -> usize {
@@ -188,8 +191,10 @@ impl Observer for Watch {
                 }
             }
         }
-        let separated = self.separated.is_some_and(|t| s.t0() > t + SEPARATION_TAIL);
-        if self.budget.exceeded() || separated {
+        if self.budget.exceeded() {
+            Flow::Stop
+        } else if self.separated.is_some_and(|t| s.t0() > t + SEPARATION_TAIL) {
+            self.stopped_at_tail = true;
             Flow::Stop
         } else {
             Flow::Continue

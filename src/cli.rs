@@ -190,6 +190,7 @@ fn report(args: &ReportArgs) -> Result<(), CliError> {
     let options = crate::report::ReportOptions {
         out: args.out.clone(),
         quick: args.quick,
+        fail_at_figure: None,
     };
     let summary = crate::report::write(&options)?;
     print_written(

@@ -1,9 +1,9 @@
 //! Small statistics shared by claims, report and tests: the least-squares line.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// A least-squares line `y = slope x + intercept` and how well it fits.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct LineFit {
     /// The slope.
     pub slope: f64,

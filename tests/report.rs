@@ -33,10 +33,11 @@ fn without_volatile(md: &str) -> String {
         .join("\n")
 }
 
-/// Two `report --quick` runs (each runs every claim), shared by the checks below: the first
-/// through the library (so the checks can compare figures with the claims' outcomes), the
-/// second through the command line into a folder that already holds a `performance.md` the
-/// report does not own.
+/// Two `report --quick` runs (each runs every claim), at the same time, shared by the checks
+/// below: the first through the library on one rayon thread (so the checks can compare
+/// figures with the claims' outcomes), the second through the command line on the default
+/// threads, into a folder that already holds a `performance.md` the report does not own. The
+/// byte-identical check between them is then also one of thread independence.
 fn checked_runs() -> (
     tempfile::TempDir,
     String,
@@ -48,12 +49,21 @@ fn checked_runs() -> (
     let options = ReportOptions {
         out: a.path().to_path_buf(),
         quick: true,
+        fail_at_figure: None,
     };
-    let contents = report::contents(&options).expect("the report computes");
+    fs::write(b.path().join("performance.md"), "bench output\n").unwrap();
+    let (contents, mb) = std::thread::scope(|scope| {
+        let cli = scope.spawn(|| report_into(b.path()));
+        let one_thread = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let contents =
+            one_thread.install(|| report::contents(&options).expect("the report computes"));
+        (contents, cli.join().expect("the command-line report"))
+    });
     report::write_contents(&options, &contents, Instant::now()).expect("the report writes");
     let ma = fs::read_to_string(a.path().join("REPORT.md")).unwrap();
-    fs::write(b.path().join("performance.md"), "bench output\n").unwrap();
-    let mb = report_into(b.path());
     (a, ma, contents, b, mb)
 }
 
@@ -216,18 +226,19 @@ fn svg_and_csv_agree_and_curves_are_dense(dir: &Path) {
     }
 }
 
-/// A report that fails half way (one figure made to fail on purpose) leaves the previous
-/// report as it was and no staging folder.
-fn a_failed_report_leaves_the_old_one(dir: &Path) {
+/// A report that fails half way (one figure made to fail on purpose, after others were
+/// staged) leaves the previous report as it was and no staging folder.
+fn a_failed_report_leaves_the_old_one(dir: &Path, contents: &Contents) {
     let before = fs::read(dir.join("REPORT.md")).unwrap();
     let figure = fs::read(dir.join("figures").join("figure3.svg")).unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_decochain"))
-        .args(["report", "--quick", "--out", dir.to_str().unwrap()])
-        .env(report::FAIL_FIGURE_ENV, "figure4")
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("figure4"));
+    let failing = ReportOptions {
+        out: dir.to_path_buf(),
+        quick: true,
+        fail_at_figure: Some("figure4".into()),
+    };
+    let err = report::write_contents(&failing, contents, Instant::now())
+        .expect_err("the injected failure");
+    assert!(err.to_string().contains("figure4"), "{err}");
     assert_eq!(fs::read(dir.join("REPORT.md")).unwrap(), before);
     assert_eq!(
         fs::read(dir.join("figures").join("figure3.svg")).unwrap(),
@@ -343,7 +354,7 @@ fn report_is_complete_reproducible_and_leaves_other_files_alone() {
     lists_every_claim_with_a_verdict(&ma);
     byte_identical_but_for_volatile_lines(a.path(), &ma, b.path(), &mb);
     keeps_files_it_does_not_own(b.path(), &mb);
-    a_failed_report_leaves_the_old_one(b.path());
+    a_failed_report_leaves_the_old_one(b.path(), &contents);
 }
 
 #[test]

@@ -52,7 +52,7 @@ use crate::chain::ChainError;
 use crate::effective::EffectiveError;
 use crate::integrate::SystemError;
 use crate::scene::{GranuleRecord, Outcome, Scene, SceneError, SceneFile};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 /// The integrator tolerance of every measurement here (rtol = atol): adequate for amplitudes
@@ -104,7 +104,7 @@ pub enum ChainClaimError {
 }
 
 /// One headline number at the measurement's tolerance and at a tenth of it.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Stability {
     /// What the number is (a field name of the result).
     pub quantity: String,

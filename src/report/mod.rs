@@ -44,8 +44,8 @@ pub enum ReportError {
     /// A run stopped on a failure.
     #[error("scene {scene}: the run failed ({stop})")]
     RunFailed { scene: String, stop: &'static str },
-    /// A failure asked for by [`FAIL_FIGURE_ENV`] (tests of atomic writes).
-    #[error("figure {0}: failure injected by {FAIL_FIGURE_ENV}")]
+    /// A failure asked for by [`ReportOptions::fail_at_figure`] (tests of atomic writes).
+    #[error("figure {0}: failure injected by the report's options")]
     InjectedFailure(String),
     /// A scene expected to give physical units gives none.
     #[error("scene {scene}: no [units] section")]
@@ -76,6 +76,9 @@ pub struct ReportOptions {
     pub out: PathBuf,
     /// Fewer points on curves no verdict depends on.
     pub quick: bool,
+    /// For tests of atomic writes: the figure whose rendering fails on purpose, half way
+    /// through the writing (`None`: no failure; the command line always says `None`).
+    pub fail_at_figure: Option<String>,
 }
 
 /// What was written.
@@ -165,10 +168,6 @@ pub fn write(options: &ReportOptions) -> Result<ReportSummary, ReportError> {
     write_contents(options, &contents, start)
 }
 
-/// The environment variable that makes the figure it names fail to render: the test of
-/// atomic writes uses it to fail a report half way (a failed report leaves the old one).
-pub const FAIL_FIGURE_ENV: &str = "DECOCHAIN_REPORT_FAIL_FIGURE";
-
 /// Writes already computed `contents` into `options.out` (staged, then published); `start`
 /// is when the computation began, for the reported wall time.
 ///
@@ -195,10 +194,10 @@ pub fn write_contents(
     })
 }
 
-/// [`ReportError::InjectedFailure`] when [`FAIL_FIGURE_ENV`] names `label`.
-fn injected_failure(label: &str) -> Result<(), ReportError> {
-    match std::env::var(FAIL_FIGURE_ENV) {
-        Ok(name) if name == label => Err(ReportError::InjectedFailure(label.to_string())),
+/// [`ReportError::InjectedFailure`] when [`ReportOptions::fail_at_figure`] names `label`.
+fn injected_failure(options: &ReportOptions, label: &str) -> Result<(), ReportError> {
+    match &options.fail_at_figure {
+        Some(name) if name == label => Err(ReportError::InjectedFailure(label.to_string())),
         _ => Ok(()),
     }
 }
@@ -225,7 +224,7 @@ fn stage(
         Ok(())
     };
     for f in contents.all_figures() {
-        injected_failure(&f.label)?;
+        injected_failure(options, &f.label)?;
         put(&f.label, f.svg()?, f.csv())?;
     }
     for m in [&contents.maps.taper, &contents.maps.exponent] {

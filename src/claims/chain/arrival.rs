@@ -9,7 +9,7 @@ use crate::bca;
 use crate::effective::{self, EffectiveChain, EffectiveStart};
 use crate::scene::Scene;
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// The small radii of Fig. 8.
 pub const RADII: [f64; 4] = [0.1, 0.2, 0.3, 0.4];
@@ -19,7 +19,7 @@ pub const FIT_FROM: usize = 21;
 pub const FIT_TO: usize = 49;
 
 /// The arrival times of one Fig. 8 run and their slope.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ArrivalFit {
     /// Embedded scene.
     pub scene: String,

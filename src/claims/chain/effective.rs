@@ -7,7 +7,7 @@ use super::{
 };
 use crate::observe::TrajectoryRow;
 use crate::scene::{Outcome, Scene, StartName, UntilName};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// The embedded scene (decorated, N = 50, r = 0.3; `effective = true` for the effective chain).
 pub const EFFECTIVE_SCENE: &str = "figure4";
@@ -21,7 +21,7 @@ pub const GRID_DT: f64 = 0.01;
 pub const PLOT_EVERY: usize = 10;
 
 /// One large granule of the comparison.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GranuleComparison {
     /// Large index.
     pub k: usize,
@@ -42,7 +42,7 @@ pub struct GranuleComparison {
 }
 
 /// Velocity curves of the compared granules for Fig. 6, every [`PLOT_EVERY`] grid points.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct VelocityCurves {
     /// Times.
     pub t: Vec<f64>,
@@ -55,7 +55,7 @@ pub struct VelocityCurves {
 }
 
 /// Fig. 6: exact against effective dynamics of the large granules.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EffectiveChainComparison {
     /// Small radius.
     pub r: f64,

@@ -5,13 +5,13 @@ use super::{checked, scene_with, tighter_rtol, ChainClaimError, Stability, RTOL}
 use crate::chain::Kind;
 use crate::integrate::{Flow, Observer, Segment};
 use crate::observe::SAMPLES_PER_STEP;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// The embedded scene (decorated, N = 50, r = 0.3, to the last contact's opening).
 pub const ENERGY_SCENE: &str = "figure3";
 
 /// The energy of the small granules, as fractions of the initial energy E0.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SmallEnergy {
     /// Embedded scene.
     pub scene: String,

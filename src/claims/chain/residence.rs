@@ -5,7 +5,7 @@ use super::{large_residence, run, scene_with, tighter_rtol, ChainClaimError, Sta
 use crate::bca;
 use crate::effective::{EffectiveChain, EffectiveStart};
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// The small radii of Fig. 12 (r = 0.4 is its inset); S = 0.01, N = 50.
 pub const RADII: [f64; 4] = [0.1, 0.2, 0.3, 0.4];
@@ -17,7 +17,7 @@ pub const TESTED_R: f64 = 0.4;
 pub const MARGIN_PP: f64 = 1.0;
 
 /// The residence times of one Fig. 12 run.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ResidenceCurve {
     /// Embedded scene.
     pub scene: String,
@@ -40,12 +40,12 @@ pub struct ResidenceCurve {
 }
 
 /// A departure of the r = 0.4 deviations from the r = 0.3 ones by one reading of the rule.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Departure {
     /// The reading: `pointwise` (|dev_0.4(k)| > |dev_0.3(k)| + 1 at the same k) or `interior`
     /// (the rule with the first and last [`EDGE`] k left out of both the level and the search,
     /// where the edge effects sit).
-    pub reading: &'static str,
+    pub reading: String,
     /// The first k found.
     pub k: Option<usize>,
     /// The r = 0.4 |deviation| there, percent.
@@ -62,7 +62,7 @@ pub const EDGE: usize = 2;
 impl Departure {
     fn new(reading: &'static str, tested: &ResidenceCurve, found: Option<(usize, f64)>) -> Self {
         Departure {
-            reading,
+            reading: reading.to_string(),
             k: found.map(|(i, _)| tested.k[i]),
             deviation_percent: found.map(|(i, _)| tested.deviation_percent[i].abs()),
             level_percent: found.map(|(_, level)| level),
@@ -94,7 +94,7 @@ fn alternatives(reference: &ResidenceCurve, tested: &ResidenceCurve) -> Vec<Depa
 }
 
 /// Fig. 12: the curves and where r = 0.4 departs from the r = 0.3 level.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TaperedResidence {
     /// Taper S.
     pub taper: f64,

@@ -9,7 +9,7 @@ use super::{
 use crate::bca;
 use crate::effective::{EffectiveChain, EffectiveStart};
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// The tapers of Fig. 11 (r = 0.3, N = 50).
 pub const TAPERS: [f64; 3] = [0.002, 0.004, 0.006];
@@ -17,7 +17,7 @@ pub const TAPERS: [f64; 3] = [0.002, 0.004, 0.006];
 pub const FIT_FROM: usize = 10;
 
 /// Peak amplitudes of one Fig. 11 run, exact and BCA, and their rates of change.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TaperedAmplitude {
     /// Embedded scene.
     pub scene: String,

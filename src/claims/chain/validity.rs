@@ -9,7 +9,7 @@ use super::{
 use crate::scene::StartName;
 use crate::units::HERTZ_EXPONENT;
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// The embedded scene swept (decorated, N = 50, peak velocities of the large granules).
 pub const VALIDITY_SCENE: &str = "error";
@@ -40,7 +40,7 @@ pub const BELOW_FROM: f64 = 0.1;
 pub const TRIMMED: usize = 2;
 
 /// The amplitude difference at one small radius.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ValidityPoint {
     /// Small radius r.
     pub r: f64,
@@ -61,7 +61,7 @@ pub struct ValidityPoint {
 }
 
 /// A crossing of 1% between two grid points, refined by Brent's method.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Crossing {
     /// The grid point below the crossing.
     pub grid_lower: f64,
@@ -81,7 +81,7 @@ pub struct Crossing {
 
 /// The mean slope of the difference over a window of r: (D(to) - D(from)) / (to - from), the
 /// mean of dD/dr over [from, to].
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SlopeWindow {
     /// Lower end of the window.
     pub from: f64,
@@ -108,7 +108,7 @@ impl SlopeWindow {
 }
 
 /// The Fig. 9 sweep and its crossings of 1%.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ValiditySweep {
     /// Quick mode: the curve has spacing [`QUICK_CURVE_STEP`] (full: [`CURVE_STEP`]).
     pub quick: bool,
@@ -256,7 +256,7 @@ fn sign_changes<'a>(points: &[&'a ValidityPoint]) -> Vec<(&'a ValidityPoint, &'a
 
 /// The first 1% crossing of the other measures of the curve, by linear interpolation between
 /// the grid points that bracket it (informative: no verdict uses them, so they are not refined).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct OtherMeasures {
     /// The median over granules.
     pub median_r1: Option<f64>,
@@ -324,7 +324,7 @@ fn point(r: f64, on_grid: bool, curve: bool, rtol: f64) -> Result<ValidityPoint,
 
 /// The chain of the validity map: the `error` scene (decorated, N = 50) with small radius `r`,
 /// taper `S` (tapered decorated when S > 0) and exponent `n`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct MapPoint {
     /// Small radius.
     pub r: f64,

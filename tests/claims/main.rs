@@ -1,7 +1,13 @@
-//! The claims through the library: every verdict is its expectation in
+//! The claims through the library and the command line: every verdict is its expectation in
 //! `verification/claims.toml` (or, for a measured discrepancy, the verdict pinned in
 //! `tests/data/claims-measured.toml`), quick and full agree, the numbers do not depend on the
 //! number of rayon threads, and `verification/errata.md` is generated from the outcomes.
+//!
+//! Two runs of every claim serve every test of this binary (the chain measurements of
+//! [`chain`] included): the full run through the library on two threads, and
+//! `decochain verify --quick --json` on one thread.
+
+mod chain;
 
 use decochain::claims::{self, Claim, ClaimReport, Mode};
 use serde::Deserialize;
@@ -29,6 +35,64 @@ fn run_with(threads: usize, mode: Mode) -> Vec<ClaimReport> {
 fn full() -> &'static [ClaimReport] {
     static FULL: OnceLock<Vec<ClaimReport>> = OnceLock::new();
     FULL.get_or_init(|| run_with(2, Mode::Full))
+}
+
+/// One run of `decochain verify --quick --json FILE` on one rayon thread, off a terminal.
+struct QuickCli {
+    status: Option<i32>,
+    stdout: String,
+    stderr: String,
+    json: serde_json::Value,
+    /// Entries of the JSON's folder after the run (1: no temporary file left).
+    entries: usize,
+}
+
+impl QuickCli {
+    fn rows(&self) -> &[serde_json::Value] {
+        self.json["claims"].as_array().expect("claims array")
+    }
+
+    /// The structured data of claim `id`.
+    fn data(&self, id: &str) -> &serde_json::Value {
+        data_of(self.rows(), id)
+    }
+}
+
+fn quick_cli() -> &'static QuickCli {
+    static QUICK: OnceLock<QuickCli> = OnceLock::new();
+    QUICK.get_or_init(|| {
+        let dir = tempfile::tempdir().unwrap();
+        let json = dir.path().join("v.json");
+        let output = std::process::Command::new(env!("CARGO_BIN_EXE_decochain"))
+            .env("RAYON_NUM_THREADS", "1")
+            .args(["verify", "--quick", "--json"])
+            .arg(&json)
+            .output()
+            .unwrap();
+        let text = std::fs::read_to_string(&json).expect("verify wrote its JSON");
+        QuickCli {
+            status: output.status.code(),
+            stdout: String::from_utf8_lossy(&output.stdout).into_owned(),
+            stderr: String::from_utf8_lossy(&output.stderr).into_owned(),
+            json: serde_json::from_str(&text).unwrap(),
+            entries: std::fs::read_dir(dir.path()).unwrap().count(),
+        }
+    })
+}
+
+/// The `details.data` of claim `id` among JSON rows.
+fn data_of<'a>(rows: &'a [serde_json::Value], id: &str) -> &'a serde_json::Value {
+    let row = rows
+        .iter()
+        .find(|r| r["id"] == id)
+        .unwrap_or_else(|| panic!("no claim {id}"));
+    &row["details"]["data"]
+}
+
+/// The structured data of claim `id` in the full run, as JSON.
+fn full_data(id: &str) -> serde_json::Value {
+    let row = full().iter().find(|r| r.id == id).expect("claim ran");
+    row.details["data"].clone()
 }
 
 #[derive(Deserialize)]
@@ -140,33 +204,38 @@ fn numeric_claims_record_rtol_and_stability() {
     }
 }
 
+/// The claims whose checks read the mode: `--quick` leaves out points of curves no verdict
+/// depends on (`claims::chain::validity_limit`, `three_grain::frequency_vs_exact`), so their
+/// details differ between the modes and their verdict-deciding numbers do not.
+const MODE_DEPENDENT: [&str; 2] = ["validity-limit", "frequency-vs-exact"];
+
 /// Stronger than the issue asks ("every claim whose full run takes under 10 s"): every claim,
-/// however long its full run, gives the same verdict and the same measured number in both modes.
+/// however long its full run, gives the same verdict and the same numbers, bit for bit, in
+/// quick mode on one thread (the command line) and in full mode on two (the library); every
+/// claim but [`MODE_DEPENDENT`] the same details too. JSON floats round-trip exactly
+/// (`serde_json`'s `float_roundtrip`).
 #[test]
-fn quick_and_full_give_the_same_verdicts_for_every_claim() {
-    let quick = run_with(2, Mode::Quick);
+fn quick_on_one_thread_and_full_on_two_give_bit_identical_numbers() {
+    let quick = quick_cli().rows();
     assert_eq!(quick.len(), full().len());
     for (q, f) in quick.iter().zip(full()) {
-        assert_eq!(q.id, f.id);
-        assert_eq!(q.verdict, f.verdict, "{}", q.id);
-        let bits = |x: Option<f64>| x.map(f64::to_bits);
-        assert_eq!(bits(q.measured), bits(f.measured), "{}", q.id);
+        let f = serde_json::to_value(f).unwrap();
+        for field in [
+            "id",
+            "verdict",
+            "measured",
+            "reference",
+            "error",
+            "tolerance",
+        ] {
+            assert_eq!(q[field], f[field], "{}: {field}", f["id"]);
+        }
+        if !MODE_DEPENDENT.contains(&f["id"].as_str().unwrap()) {
+            assert_eq!(q["details"], f["details"], "{}: details", f["id"]);
+        }
     }
-}
-
-#[test]
-fn one_and_two_threads_give_bit_identical_numbers() {
-    let one = run_with(1, Mode::Full);
-    let two = full();
-    assert_eq!(one.len(), two.len());
-    for (a, b) in one.iter().zip(two) {
-        assert_eq!(a.id, b.id);
-        assert_eq!(a.verdict, b.verdict, "{}", a.id);
-        let bits = |x: Option<f64>| x.map(f64::to_bits);
-        assert_eq!(bits(a.measured), bits(b.measured), "{}", a.id);
-        assert_eq!(bits(a.error), bits(b.error), "{}", a.id);
-        assert_eq!(a.details, b.details, "{}", a.id);
-    }
+    let ids: Vec<&str> = full().iter().map(|r| r.id).collect();
+    assert!(MODE_DEPENDENT.iter().all(|id| ids.contains(id)));
 }
 
 #[test]
@@ -222,38 +291,28 @@ fn errata_md_is_generated_from_the_outcomes() {
 /// measurements).
 #[test]
 fn verify_command_writes_the_json_and_exits_1_on_unexpected_verdicts() {
-    let dir = tempfile::tempdir().unwrap();
-    let json = dir.path().join("v.json");
-    let output = std::process::Command::new(env!("CARGO_BIN_EXE_decochain"))
-        .args(["verify", "--quick", "--json"])
-        .arg(&json)
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&output.stdout);
-    let stderr = String::from_utf8_lossy(&output.stderr);
-    let text = std::fs::read_to_string(&json).expect("verify wrote its JSON");
-    let value: serde_json::Value = serde_json::from_str(&text).unwrap();
-    let rows = value["claims"].as_array().unwrap();
+    let run = quick_cli();
+    let rows = run.rows();
     assert_eq!(rows.len(), claims::registry().len());
     let unexpected = rows
         .iter()
         .filter(|r| r["verdict"] != r["expected_verdict"])
         .count();
     let expected_status = if unexpected == 0 { 0 } else { 1 };
-    assert_eq!(output.status.code(), Some(expected_status), "{stderr}");
+    assert_eq!(run.status, Some(expected_status), "{}", run.stderr);
     for r in rows {
         assert!(
-            stdout.contains(r["id"].as_str().unwrap()),
+            run.stdout.contains(r["id"].as_str().unwrap()),
             "table lacks {}",
             r["id"]
         );
     }
     assert!(
-        stderr.lines().count() <= 1,
-        "not quiet off a terminal: {stderr}"
+        run.stderr.lines().count() <= 1,
+        "not quiet off a terminal: {}",
+        run.stderr
     );
-    let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
-    assert_eq!(names.len(), 1, "temporary files left: {names:?}");
+    assert_eq!(run.entries, 1, "temporary files left beside the JSON");
 }
 
 /// Bad input to `verify`: status 2, one line naming the flag, nothing run or written.

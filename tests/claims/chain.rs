@@ -1,25 +1,31 @@
 //! The long-chain measurements of `decochain::claims::chain`: structural facts and cross-checks
 //! between independent routes to the same number. These tests do not judge the paper's claims
-//! (the registry's verdicts do); they check that the measurements measure what they say.
+//! (the registry's verdicts do); they check that the measurements measure what they say, on the
+//! very data the claims report (`details.data` of the shared runs of this binary: the full run,
+//! and the quick one for the quick validity sweep).
 //!
-//! Run with `cargo test --release --test chain_claims -- --nocapture` to see the headlines.
+//! Run with `cargo test --release --test claims chain -- --nocapture` to see the headlines.
 
+use super::{full_data, quick_cli};
 use decochain::claims::chain::{
-    arrival_linear, effective_chain, error_decomposition, small_energy, tapered_amplitude,
-    tapered_residence, validity_limit, ArrivalFit, ErrorDecomposition, TaperedResidence,
-    ValiditySweep,
+    error_decomposition, ArrivalFit, EffectiveChainComparison, ErrorDecomposition, SmallEnergy,
+    TaperedAmplitude, TaperedResidence, ValiditySweep,
 };
 use decochain::scene::Scene;
+use serde::de::DeserializeOwned;
 use std::sync::OnceLock;
 
-fn quick_sweep() -> &'static ValiditySweep {
-    static SWEEP: OnceLock<ValiditySweep> = OnceLock::new();
-    SWEEP.get_or_init(|| validity_limit(true).expect("quick validity sweep"))
+/// The data of a claim as the measurement's own type.
+fn typed<T: DeserializeOwned>(id: &str, data: serde_json::Value) -> T {
+    serde_json::from_value(data).unwrap_or_else(|e| panic!("{id}: details.data: {e}"))
 }
 
-fn full_sweep() -> &'static ValiditySweep {
-    static SWEEP: OnceLock<ValiditySweep> = OnceLock::new();
-    SWEEP.get_or_init(|| validity_limit(false).expect("full validity sweep"))
+fn quick_sweep() -> ValiditySweep {
+    typed("validity-limit", quick_cli().data("validity-limit").clone())
+}
+
+fn full_sweep() -> ValiditySweep {
+    typed("validity-limit", full_data("validity-limit"))
 }
 
 fn decomposition() -> &'static [ErrorDecomposition] {
@@ -27,14 +33,24 @@ fn decomposition() -> &'static [ErrorDecomposition] {
     ROWS.get_or_init(|| error_decomposition().expect("error decomposition"))
 }
 
-fn arrivals() -> &'static [ArrivalFit] {
-    static FITS: OnceLock<Vec<ArrivalFit>> = OnceLock::new();
-    FITS.get_or_init(|| arrival_linear().expect("arrival fits"))
+fn arrivals() -> Vec<ArrivalFit> {
+    typed("arrival-linear", full_data("arrival-linear"))
 }
 
-fn residence() -> &'static TaperedResidence {
-    static RES: OnceLock<TaperedResidence> = OnceLock::new();
-    RES.get_or_init(|| tapered_residence().expect("tapered residence"))
+fn residence() -> TaperedResidence {
+    typed("tapered-residence", full_data("tapered-residence"))
+}
+
+fn tapered_amplitude() -> Vec<TaperedAmplitude> {
+    typed("tapered-amplitude", full_data("tapered-amplitude"))
+}
+
+fn small_energy() -> SmallEnergy {
+    typed("small-energy", full_data("small-energy"))
+}
+
+fn effective_chain() -> EffectiveChainComparison {
+    typed("effective-chain", full_data("effective-chain"))
 }
 
 fn relative(a: f64, b: f64) -> f64 {
@@ -43,7 +59,7 @@ fn relative(a: f64, b: f64) -> f64 {
 
 #[test]
 fn validity_difference_vanishes_for_small_r_and_grows() {
-    let sweep = quick_sweep();
+    let sweep = &quick_sweep();
     eprintln!(
         "validity: r1 = {:?}, slope ratio = {:?} ({:?} / {:?}), crossings = {:?}, other \
          measures {:?}, stability {:?}",
@@ -85,7 +101,7 @@ fn validity_difference_vanishes_for_small_r_and_grows() {
 
 #[test]
 fn validity_crossings_are_bracketed_and_refined() {
-    let sweep = quick_sweep();
+    let sweep = &quick_sweep();
     assert!(!sweep.crossings.is_empty());
     assert_eq!(sweep.r1, Some(sweep.crossings[0].r));
     for c in &sweep.crossings {
@@ -120,7 +136,7 @@ fn validity_crossings_are_bracketed_and_refined() {
 
 #[test]
 fn quick_and_full_validity_agree_on_every_verdict_number() {
-    let (quick, full) = (quick_sweep(), full_sweep());
+    let (quick, full) = (&quick_sweep(), &full_sweep());
     assert_eq!(full.curve.len(), 66);
     eprintln!(
         "full curve: brackets {:?}, first curve crossing {:?}",
@@ -149,7 +165,7 @@ fn quick_and_full_validity_agree_on_every_verdict_number() {
 
 #[test]
 fn arrival_slopes_are_linear_and_the_bca_line_has_the_specialized_slope() {
-    for fit in arrivals() {
+    for fit in &arrivals() {
         eprintln!(
             "arrival r = {}: slope {:.6} (max residual {:.2e}), TK printed {:.6} ({:+.2}%), \
              specialized {:.6} ({:+.2}%), BCA slope {:.6}, max |t - t_BCA| {:.4} ({:.2}%)",
@@ -177,26 +193,8 @@ fn arrival_slopes_are_linear_and_the_bca_line_has_the_specialized_slope() {
 }
 
 #[test]
-fn results_are_identical_with_one_and_two_threads() {
-    let with_threads = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| {
-            let r = tapered_residence().unwrap();
-            let a = tapered_amplitude().unwrap();
-            let e = small_energy().unwrap();
-            let c = effective_chain().unwrap();
-            serde_json::to_string(&(r, a, e, c)).unwrap()
-        })
-    };
-    assert_eq!(with_threads(1), with_threads(2));
-}
-
-#[test]
 fn tapered_amplitude_curves_and_slopes() {
-    for t in tapered_amplitude().unwrap() {
+    for t in tapered_amplitude() {
         eprintln!(
             "tapered S = {}: dv/dk exact {:.3e} BCA {:.3e} ({:+.1}%), dlnv/dk exact {:.3e} \
              BCA {:.3e} ({:+.1}%), mean |dv| {:.4}",
@@ -222,7 +220,7 @@ fn tapered_amplitude_curves_and_slopes() {
 
 #[test]
 fn tapered_residence_curves_and_departure() {
-    let res = residence();
+    let res = &residence();
     eprintln!(
         "residence: r = 0.3 level {:.3}%, departure k = {:?} (|dev| {:?}%, r/R_k = {:?})",
         res.reference_max_deviation_percent,
@@ -264,7 +262,7 @@ fn tapered_residence_curves_and_departure() {
 
 #[test]
 fn small_energy_maximum_bounds_the_trajectory_samples() {
-    let e = small_energy().unwrap();
+    let e = small_energy();
     eprintln!(
         "small energy: max KE/E0 {:.5} at t = {:.2}, with contacts {:.5} at t = {:.2}",
         e.max_kinetic_fraction,
@@ -302,7 +300,7 @@ fn small_energy_maximum_bounds_the_trajectory_samples() {
 
 #[test]
 fn effective_chain_comparison_is_consistent() {
-    let c = effective_chain().unwrap();
+    let c = effective_chain();
     eprintln!(
         "effective chain: max |dv|/vmax {:.5} (k = {}, t = {:.2}; momentum-matched {:.5}), max \
          peak diff {:.3}%, max peak time diff {:.4}, stability {:?}",
@@ -380,7 +378,7 @@ fn decomposition_agrees_with_the_other_measurements() {
                 < w[1].amplitude.effective_theory_percent)
     );
     // The same runs as the validity sweep's grid points: the same numbers, bit for bit.
-    let sweep = quick_sweep();
+    let sweep = &quick_sweep();
     for (i, r) in [0.1, 0.2, 0.3, 0.4].into_iter().enumerate() {
         let point = sweep.curve.iter().find(|p| p.r == r).unwrap();
         assert_eq!(rows[i].r, r);

@@ -10,6 +10,7 @@ use decochain::bench::peers::{derivatives, PeerRhs};
 use decochain::bench::precision::{at_error_table, cheapest_at, ReferenceCheck, SceneResult};
 use decochain::bench::rhs_cost::RhsCost;
 use decochain::bench::scaling::{row_of, ScalePoint, ScalingResult, OURS};
+use decochain::bench::wake::{self, BlockBound, WakeMeasurement, WakeRow};
 use decochain::bench::{json_text, BenchOptions, Measured, Row, Timing};
 use decochain::integrate::Counters;
 use decochain::work_precision::canonical_system;
@@ -357,6 +358,28 @@ fn fake_measured() -> Measured {
         ],
         orders,
         rhs_cost: fake_rhs_cost(),
+        wake: WakeMeasurement {
+            large: 100,
+            r: 0.3,
+            t_end: 150.0,
+            rows: vec![
+                WakeRow {
+                    t: 10.0,
+                    moving: 30,
+                    block: None,
+                },
+                WakeRow {
+                    t: 20.0,
+                    moving: 50,
+                    block: Some(BlockBound {
+                        j: 1,
+                        centre_velocity: -0.05,
+                        internal_energy: 1e-4,
+                        speed: -0.04,
+                    }),
+                },
+            ],
+        },
         wall_seconds: 12.0,
     }
 }
@@ -419,12 +442,8 @@ fn the_markdown_renders_fake_rows_honestly() {
         "{md}"
     );
     assert!(md.contains("effective order >= 6 for the default on the canonical scene"));
-    // What is measured is no longer listed as not measured.
-    let not = &md[md.find("## Not measured").unwrap()..];
-    assert!(
-        !not.contains("hard-case") && !not.contains("effective order"),
-        "{not}"
-    );
+    // Everything the issue asks is measured: no "not measured" section is left.
+    assert!(!md.contains("## Not measured"), "{md}");
     // Every line holding a wall time is marked volatile.
     for line in md
         .lines()
@@ -438,10 +457,14 @@ fn the_markdown_renders_fake_rows_honestly() {
         "{md}"
     );
     assert!(md.contains("within 2x of the floor: 250.0 ns / 100.0 ns = 2.50: NOT met"));
-    let not_measured = md.split("## Not measured by this bench").nth(1).unwrap();
-    assert!(!not_measured.contains("right-hand"), "{not_measured}");
-    assert!(!not_measured.contains("the effective order"));
-    assert!(not_measured.contains("model only what a scene needs"));
+    // The wake section: the criterion, one row per checked time, the saving (2 of 80 grains).
+    assert!(md.contains("## Model only what a scene needs: leaving out the wake"));
+    assert!(md.contains("| 10 | 30 | 0 | - | - | - |"), "{md}");
+    assert!(
+        md.contains("| 20 | 50 | 2 | -0.0500 | 1.000e-4 | -0.0400 |"),
+        "{md}"
+    );
+    assert!(md.contains("At most 2.50% of the moving grains"), "{md}");
     let rhs_rows: Vec<Row> = m
         .rows()
         .into_iter()
@@ -661,4 +684,51 @@ fn the_per_event_goal_counts_stopped_runs_and_says_so() {
         md.contains("budget: per event over the time they reached): NOT met"),
         "{md}"
     );
+}
+
+/// The wake criterion (`bench::wake`) on a decorated chain N = 40 to t = 80: its premise holds
+/// on the run itself (while a passing block stays isolated, its last grain never crosses the
+/// line that bounds it, and no grain of it exceeds the speed bound), and the blocks it finds
+/// are few grains at the left end, behind open gaps.
+#[test]
+fn the_wake_criterion_bounds_what_it_leaves_out() {
+    use decochain::chain::Chain;
+    use decochain::integrate::System;
+    let m = wake::measure_scene(40, 80.0, 10.0).unwrap();
+    let sys = System::of_chain(&Chain::decorated(40, 0.3, 2.5).unwrap()).unwrap();
+    let rows = wake::trajectory(&sys, 80.0).unwrap();
+    println!(
+        "wake N = 40: left out {:?} of moving {:?}; saving at most {:.2}%",
+        m.rows.iter().map(|r| r.left_out()).collect::<Vec<_>>(),
+        m.rows.iter().map(|r| r.moving).collect::<Vec<_>>(),
+        100.0 * m.saving_fraction()
+    );
+    assert_eq!(m.rows.len(), 7, "T = 10, 20, ..., 70");
+    let mut found = 0;
+    for r in &m.rows {
+        assert!(r.left_out() <= r.moving, "{r:?}");
+        let Some(b) = r.block else { continue };
+        found += 1;
+        let from = rows.iter().position(|s| s.t == r.t).unwrap();
+        let at = &rows[from];
+        assert!(at.x[b.j] < at.x[b.j + 1], "contact {} is open at T", b.j);
+        let masses = sys.masses();
+        let mass: f64 = masses[..=b.j].iter().sum();
+        for later in &rows[from..] {
+            // The line bounds grain j, and the isolated block keeps its momentum.
+            assert!(later.x[b.j] <= at.x[b.j] + b.speed * (later.t - at.t) + 1e-12);
+            let p: f64 = (0..=b.j).map(|i| masses[i] * later.v[i]).sum();
+            assert!(
+                (p / mass - b.centre_velocity).abs() <= 1e-9,
+                "{r:?} at {}",
+                later.t
+            );
+            for (m_i, v_i) in masses[..=b.j].iter().zip(&later.v) {
+                let cap = (2.0 * b.internal_energy * (mass - m_i) / (m_i * mass)).sqrt();
+                assert!((v_i - b.centre_velocity).abs() <= cap * (1.0 + 1e-9) + 1e-12);
+            }
+        }
+    }
+    assert!(found > 0, "no block passes on this chain");
+    assert!(m.saving_fraction() < 0.5);
 }

@@ -659,11 +659,7 @@ pub fn render(
 
     super::rhs_cost::section(&mut out, &m.rhs_cost);
 
-    out.push_str(
-        "## Not measured by this bench\n\n\
-         - \"model only \
-         what a scene needs\": not part of this run.\n",
-    );
+    super::wake::section(&mut out, &m.wake);
     out
 }
 

@@ -29,6 +29,7 @@ pub mod peers;
 pub mod precision;
 pub mod rhs_cost;
 pub mod scaling;
+pub mod wake;
 
 use serde::Serialize;
 use std::fs;
@@ -58,6 +59,9 @@ pub enum BenchError {
     /// A scene could not be loaded.
     #[error(transparent)]
     Scene(#[from] crate::scene::SceneError),
+    /// An observer rejected its input.
+    #[error(transparent)]
+    Observe(#[from] crate::observe::ObserveError),
     /// A closed form was asked outside its domain.
     #[error(transparent)]
     Bca(#[from] crate::bca::BcaError),
@@ -304,6 +308,8 @@ pub struct Measured {
     pub orders: Vec<order::EffectiveOrder>,
     /// The right-hand side, its floor and the stage arithmetic.
     pub rhs_cost: rhs_cost::RhsCost,
+    /// How much of the wake a proof can leave out.
+    pub wake: wake::WakeMeasurement,
     /// Wall time of the whole bench (s).
     pub wall_seconds: f64,
 }
@@ -356,6 +362,8 @@ pub fn run(options: &BenchOptions) -> Result<BenchSummary, BenchError> {
     let scaling = scaling::measure(options.quick, reps)?;
     eprintln!("bench: right-hand side against the contact forces");
     let rhs_cost = rhs_cost::measure(options.quick)?;
+    eprintln!("bench: how much of the wake a proof can leave out");
+    let wake = wake::measure(options.quick)?;
     let measured = Measured {
         canonical,
         hard,
@@ -363,6 +371,7 @@ pub fn run(options: &BenchOptions) -> Result<BenchSummary, BenchError> {
         hard_cases,
         orders,
         rhs_cost,
+        wake,
         wall_seconds: start.elapsed().as_secs_f64(),
     };
     write(options, &measured)

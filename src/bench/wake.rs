@@ -30,7 +30,7 @@
 use super::BenchError;
 use crate::chain::Chain;
 use crate::integrate::{integrate, Settings, State, System, Until};
-use crate::observe::TrajectorySampler;
+use crate::observe::{TrajectoryRow, TrajectorySampler};
 use serde::Serialize;
 
 /// Sampling interval of grain `j + 1`'s trajectory.
@@ -54,9 +54,10 @@ pub struct BlockBound {
     pub speed: f64,
 }
 
-/// The bound of the block `0..=j` in `state` (module doc); `None` unless contact `j` is open.
-pub fn block_bound(sys: &System, state: &State, j: usize) -> Option<BlockBound> {
-    let (x, v, m) = (&state.x, &state.v, sys.masses());
+/// The bound of the block `0..=j` in the state `x`, `v` (module doc); `None` unless contact
+/// `j` is open.
+pub fn block_bound(sys: &System, x: &[f64], v: &[f64], j: usize) -> Option<BlockBound> {
+    let m = sys.masses();
     if j + 1 >= x.len() || x[j] >= x[j + 1] {
         return None;
     }
@@ -118,7 +119,7 @@ impl WakeMeasurement {
 }
 
 /// Whether the line of `bound` from `rows[from]` stays below grain `j + 1` in every later row.
-fn passes(rows: &[State], from: usize, b: &BlockBound) -> bool {
+fn passes(rows: &[TrajectoryRow], from: usize, b: &BlockBound) -> bool {
     let at = &rows[from];
     rows[from..]
         .iter()
@@ -126,16 +127,16 @@ fn passes(rows: &[State], from: usize, b: &BlockBound) -> bool {
 }
 
 /// The longest passing block at `rows[from]`.
-fn longest_block(sys: &System, rows: &[State], from: usize) -> Option<BlockBound> {
-    let state = &rows[from];
-    (0..state.x.len().saturating_sub(1))
+fn longest_block(sys: &System, rows: &[TrajectoryRow], from: usize) -> Option<BlockBound> {
+    let row = &rows[from];
+    (0..row.x.len().saturating_sub(1))
         .rev()
-        .filter_map(|j| block_bound(sys, state, j))
+        .filter_map(|j| block_bound(sys, &row.x, &row.v, j))
         .find(|b| passes(rows, from, b))
 }
 
 /// The full run's trajectory, sampled every [`SAMPLE_DT`].
-pub fn trajectory(sys: &System, t_end: f64) -> Result<Vec<State>, BenchError> {
+pub fn trajectory(sys: &System, t_end: f64) -> Result<Vec<TrajectoryRow>, BenchError> {
     let mut sampler = TrajectorySampler::new(sys.len(), SAMPLE_DT)?;
     let init = State::impact(sys.len(), 1.0);
     let run = integrate(
@@ -150,15 +151,7 @@ pub fn trajectory(sys: &System, t_end: f64) -> Result<Vec<State>, BenchError> {
             stop: run.stop.name(),
         });
     }
-    Ok(sampler
-        .rows()
-        .iter()
-        .map(|r| State {
-            t: r.t,
-            x: r.x.clone(),
-            v: r.v.clone(),
-        })
-        .collect())
+    Ok(sampler.into_rows())
 }
 
 /// The criterion on the decorated chain of `large` granules (r = 0.3, n = 5/2) to `t_end`,

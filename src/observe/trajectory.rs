@@ -53,6 +53,11 @@ impl TrajectorySampler {
         &self.rows
     }
 
+    /// The rows sampled, in time order, without a copy.
+    pub fn into_rows(self) -> Vec<TrajectoryRow> {
+        self.rows
+    }
+
     /// The CSV header: `t,x_1,...,x_N,v_1,...,v_N` (granules numbered from 1).
     pub fn header(&self) -> String {
         let xs = (1..=self.grains).map(|i| format!(",x_{i}"));

@@ -11,7 +11,7 @@ use super::schematic::Schematic;
 use super::ReportError;
 use crate::chain::{Chain, Kind};
 use crate::effective::{mean_small_position_equal, EffectiveChain, EffectiveStart};
-use crate::observe::TrajectoryRow;
+use crate::observe::{TrajectoryRow, TrajectorySampler};
 use crate::scene::{Scene, SceneFile};
 
 /// Runs the embedded scene `name` (with `effective` switched on when asked) and returns its
@@ -36,7 +36,7 @@ fn trajectory(name: &str, effective: bool) -> Result<(Scene, Vec<TrajectoryRow>)
     }
     let rows = outcome
         .trajectory
-        .map(|s| s.rows().to_vec())
+        .map(TrajectorySampler::into_rows)
         .ok_or(ReportError::NoTrajectory { scene: shown })?;
     Ok((scene, rows))
 }

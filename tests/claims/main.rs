@@ -9,7 +9,7 @@
 
 mod chain;
 
-use decochain::claims::{self, Claim, ClaimReport, Mode};
+use decochain::claims::{self, ClaimReport, Mode};
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::sync::OnceLock;
@@ -18,23 +18,17 @@ use std::sync::OnceLock;
 /// move only when the code does; 1e-9 leaves room for a different libm.
 const PIN_RTOL: f64 = 1e-9;
 
-fn ours() -> Vec<Claim> {
-    claims::registry()
-}
-
-fn run_with(threads: usize, mode: Mode) -> Vec<ClaimReport> {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .expect("thread pool");
-    pool.install(|| claims::run_claims(&ours(), mode, &|_| {}))
-        .expect("claims.toml covers the registry")
-}
-
-/// The full run on two threads, shared by the tests.
+/// The full run through the library on two threads, shared by the tests.
 fn full() -> &'static [ClaimReport] {
     static FULL: OnceLock<Vec<ClaimReport>> = OnceLock::new();
-    FULL.get_or_init(|| run_with(2, Mode::Full))
+    FULL.get_or_init(|| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .expect("thread pool");
+        pool.install(|| claims::run_claims(&claims::registry(), Mode::Full, &|_| {}))
+            .expect("claims.toml covers the registry")
+    })
 }
 
 /// One run of `decochain verify --quick --json FILE` on one rayon thread, off a terminal.

@@ -60,7 +60,7 @@ pub struct Departure {
 pub const EDGE: usize = 2;
 
 impl Departure {
-    fn new(reading: &'static str, tested: &ResidenceCurve, found: Option<(usize, f64)>) -> Self {
+    fn new(reading: &str, tested: &ResidenceCurve, found: Option<(usize, f64)>) -> Self {
         Departure {
             reading: reading.to_string(),
             k: found.map(|(i, _)| tested.k[i]),

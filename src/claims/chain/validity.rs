@@ -324,7 +324,7 @@ fn point(r: f64, on_grid: bool, curve: bool, rtol: f64) -> Result<ValidityPoint,
 
 /// The chain of the validity map: the `error` scene (decorated, N = 50) with small radius `r`,
 /// taper `S` (tapered decorated when S > 0) and exponent `n`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct MapPoint {
     /// Small radius.
     pub r: f64,

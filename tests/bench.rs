@@ -10,6 +10,7 @@ use decochain::bench::peers::{derivatives, PeerRhs};
 use decochain::bench::precision::{at_error_table, cheapest_at, ReferenceCheck, SceneResult};
 use decochain::bench::rhs_cost::RhsCost;
 use decochain::bench::scaling::{row_of, ScalePoint, ScalingResult, OURS};
+use decochain::bench::wake::leave_out::{self, LeaveOut, Work};
 use decochain::bench::wake::{self, BlockBound, WakeMeasurement, WakeRow};
 use decochain::bench::{json_text, BenchOptions, Measured, Row, Timing};
 use decochain::integrate::Counters;
@@ -379,8 +380,51 @@ fn fake_measured() -> Measured {
                     }),
                 },
             ],
+            leave_out: Some(fake_leave_out()),
         },
         wall_seconds: 12.0,
+    }
+}
+
+fn fake_leave_out() -> LeaveOut {
+    let work = |median: f64, updates: u64| Work {
+        timing: Timing {
+            median,
+            min: median,
+            max: median,
+            repetitions: 5,
+        },
+        counters: Counters {
+            steps: 100,
+            rejected_steps: 1,
+            rhs_evals: 1200,
+            events: 10,
+            grain_stage_updates: updates,
+        },
+        energy_error: 1e-14,
+    };
+    LeaveOut {
+        large: 100,
+        t_end: 150.0,
+        rtol: 1e-12,
+        cut: 20.0,
+        bound: BlockBound {
+            j: 1,
+            centre_velocity: -0.05,
+            internal_energy: 1e-4,
+            speed: -0.04,
+        },
+        closest: 0.5,
+        certified: true,
+        full: work(2.0, 1000),
+        left_out: work(1.5, 990),
+        ahead: 99,
+        final_in_block: 1,
+        open_in_block: 0,
+        peak_difference: 3e-13,
+        arrival_difference: 2e-12,
+        arrival_relative_difference: 2e-14,
+        arrival_mismatches: 0,
     }
 }
 
@@ -465,6 +509,20 @@ fn the_markdown_renders_fake_rows_honestly() {
         "{md}"
     );
     assert!(md.contains("At most 2.50% of the moving grains"), "{md}");
+    // The leaving-out, run: its table, the saving, the comparison and the goal's verdict.
+    assert!(
+        md.contains("T = 20, the block is grains 0..=1 (2 grains)"),
+        "{md}"
+    );
+    assert!(
+        md.contains("Smallest margin: 5.00e-1 (the proof holds). Both runs at rtol 1e-12"),
+        "{md}"
+    );
+    assert!(md.contains("Saving: 1.000% of the grain-stage updates, 25.0% of the median"));
+    assert!(
+        md.contains("Goal, every observable unchanged to 1e-12: met."),
+        "{md}"
+    );
     let rhs_rows: Vec<Row> = m
         .rows()
         .into_iter()
@@ -731,4 +789,54 @@ fn the_wake_criterion_bounds_what_it_leaves_out() {
     }
     assert!(found > 0, "no block passes on this chain");
     assert!(m.saving_fraction() < 0.5);
+}
+
+/// Issue 7, "model only what a scene needs": the wake left out at the criterion's best cut on
+/// the decorated chain N = 40 to t = 80 changes no observable of the scene by more than 1e-12
+/// (peak velocities absolute, arrival times relative: `leave_out::UNCHANGED`), with the proof
+/// certified on the left-out run itself, and saves work. A block the criterion does not pass,
+/// forced out at the same cut, fails its certificate.
+#[test]
+fn leaving_out_the_wake_changes_no_front_observable() {
+    let m = wake::measure_scene(40, 80.0, 10.0).unwrap();
+    let (cut, j) = m.best_cut().unwrap();
+    let l = leave_out::compare(40, 80.0, cut, j, 1e-12, 1).unwrap();
+    println!("{l:#?}");
+    assert!(l.certified, "smallest margin {}", l.closest);
+    assert_eq!(l.ahead + l.final_in_block + l.open_in_block, 40);
+    assert!(
+        l.ahead >= 38,
+        "large granules ahead of the block: {}",
+        l.ahead
+    );
+    assert!(l.peak_difference <= 1e-12, "peaks: {:e}", l.peak_difference);
+    assert!(
+        l.arrival_relative_difference <= 1e-12,
+        "arrivals: {:e} relative ({:e} absolute)",
+        l.arrival_relative_difference,
+        l.arrival_difference
+    );
+    assert_eq!(l.arrival_mismatches, 0);
+    assert!(l.unchanged());
+    assert!(
+        l.left_out.counters.grain_stage_updates < l.full.counters.grain_stage_updates,
+        "{:?} vs {:?}",
+        l.left_out.counters,
+        l.full.counters
+    );
+    // The longest block behind an open gap at the cut, which the criterion refuses.
+    use decochain::chain::Chain;
+    use decochain::integrate::System;
+    let sys = System::of_chain(&Chain::decorated(40, 0.3, 2.5).unwrap()).unwrap();
+    let rows = wake::trajectory(&sys, cut).unwrap();
+    let at = rows.last().unwrap();
+    assert_eq!(at.t, cut);
+    let refused = (j + 1..30)
+        .rev()
+        .find(|&k| at.x[k] < at.x[k + 1])
+        .expect("an open contact in the wake");
+    let forced = leave_out::compare(40, 80.0, cut, refused, 1e-12, 1).unwrap();
+    println!("forced block 0..={refused}: margin {:e}", forced.closest);
+    assert!(!forced.certified);
+    assert!(!forced.unchanged());
 }

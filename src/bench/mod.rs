@@ -363,7 +363,7 @@ pub fn run(options: &BenchOptions) -> Result<BenchSummary, BenchError> {
     eprintln!("bench: right-hand side against the contact forces");
     let rhs_cost = rhs_cost::measure(options.quick)?;
     eprintln!("bench: how much of the wake a proof can leave out");
-    let wake = wake::measure(options.quick)?;
+    let wake = wake::measure(options.quick, reps)?;
     let measured = Measured {
         canonical,
         hard,

@@ -520,7 +520,7 @@ impl<'a> Driver<'a> {
             let (run, h) = Stepper::new(&sub, &start, &settings)
                 .first_step(h0)
                 .run_with_step(&mut c.tape);
-            add(&mut self.counters, &run.counters);
+            self.counters += run.counters;
             if run.stop.is_failure() {
                 return Err(run.stop);
             }
@@ -764,14 +764,6 @@ impl<'a> Driver<'a> {
         });
         open && self.v.windows(2).all(|w| w[0] <= w[1])
     }
-}
-
-fn add(total: &mut Counters, c: &Counters) {
-    total.steps += c.steps;
-    total.rejected_steps += c.rejected_steps;
-    total.rhs_evals += c.rhs_evals;
-    total.events += c.events;
-    total.grain_stage_updates += c.grain_stage_updates;
 }
 
 #[cfg(test)]

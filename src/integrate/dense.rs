@@ -223,36 +223,44 @@ impl<'a> Segment<'a> {
         }
     }
 
-    /// An upper bound of grain `i`'s velocity over the whole step, from the interpolant's
-    /// coefficients: `|v(theta) - v(0)| <= sum_r |F_r|` for DOP853's continuous extension
-    /// (every factor `theta`, `1 - theta` of its nested form lies in [0, 1]), and
-    /// `max(v0, v1) + 4/27 h (|a0| + |a1|)` for the cubic Hermite (its weights of the end values
-    /// are a convex pair, those of the derivatives at most 4/27 in size). The bound is widened
-    /// by 1e-13 of the terms' size, more than the round-off of evaluating the interpolant, so
-    /// that no evaluated velocity exceeds it.
+    /// An upper bound of grain `i`'s velocity over the whole step (see
+    /// [`Segment::velocity_range`]).
     pub fn velocity_bound(&self, i: usize) -> f64 {
+        self.velocity_range(i).1
+    }
+
+    /// Lower and upper bounds of grain `i`'s velocity over the whole step, from the
+    /// interpolant's coefficients: `|v(theta) - v(0)| <= sum_r |F_r|` for DOP853's continuous
+    /// extension (every factor `theta`, `1 - theta` of its nested form lies in [0, 1]), and
+    /// `min(v0, v1) - 4/27 h (|a0| + |a1|)`, `max(v0, v1) + 4/27 h (|a0| + |a1|)` for the cubic
+    /// Hermite (its weights of the end values are a convex pair, those of the derivatives at
+    /// most 4/27 in size). The bounds are widened by 1e-13 of the terms' size, more than the
+    /// round-off of evaluating the interpolant, so that no evaluated velocity lies outside.
+    pub fn velocity_range(&self, i: usize) -> (f64, f64) {
         let s = self.slot[i];
         if s == NO_SLOT {
-            return self.free.v[i];
+            return (self.free.v[i], self.free.v[i]);
         }
         let s = s as usize;
-        let (base, spread) = match self.interp {
+        let (low, high, spread) = match self.interp {
             Interpolant::Rk { y0, coeffs, ncomp } => {
                 let k = (ncomp - 1) / 2 + s;
                 let spread: f64 = (0..super::dop853::DENSE_ROWS)
                     .map(|r| coeffs[r * ncomp + k].abs())
                     .sum();
-                (y0[k], spread)
+                (y0[k], y0[k], spread)
             }
             Interpolant::Hermite { v0, a0, v1, a1, .. } => {
                 let h = (self.t1 - self.t0).abs();
                 (
+                    v0[s].min(v1[s]),
                     v0[s].max(v1[s]),
                     4.0 / 27.0 * h * (a0[s].abs() + a1[s].abs()),
                 )
             }
         };
-        base + spread + 1e-13 * (base.abs() + spread)
+        let widen = |base: f64| spread + 1e-13 * (base.abs() + spread);
+        (low - widen(low), high + widen(high))
     }
 
     /// Overlap `x_j - x_{j+1}` of contact `j` at `theta`.

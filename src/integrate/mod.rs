@@ -263,6 +263,17 @@ pub struct Counters {
     pub grain_stage_updates: u64,
 }
 
+/// The work of two runs (or of two pieces of one) together.
+impl std::ops::AddAssign for Counters {
+    fn add_assign(&mut self, c: Counters) {
+        self.steps += c.steps;
+        self.rejected_steps += c.rejected_steps;
+        self.rhs_evals += c.rhs_evals;
+        self.events += c.events;
+        self.grain_stage_updates += c.grain_stage_updates;
+    }
+}
+
 /// What an observer tells the integrator after each step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Flow {

@@ -24,8 +24,11 @@
 //! at each, the longest block that passes, with grain `j + 1`'s trajectory taken from the full
 //! run's dense output sampled every [`SAMPLE_DT`]. Sampling can only let a block pass that a
 //! continuous check would refuse, so the block sizes (and the saving) are upper bounds. The
-//! bench reports them; the leaving-out itself is not built, because the measured bound leaves
-//! almost nothing out (performance.md says how much).
+//! bench reports them, then leaves out the block at the best cut ([`leave_out`]: the run that
+//! does it certifies itself on its own trajectory) and compares every observable with the full
+//! run's. The measured bound leaves almost nothing out (performance.md says how much).
+
+pub mod leave_out;
 
 use super::BenchError;
 use crate::chain::Chain;
@@ -106,9 +109,23 @@ pub struct WakeMeasurement {
     pub t_end: f64,
     /// One row per checked time.
     pub rows: Vec<WakeRow>,
+    /// The leaving-out at [`WakeMeasurement::best_cut`], run and compared with the full run
+    /// ([`leave_out`]); `None` when no block passes at any checked time.
+    pub leave_out: Option<leave_out::LeaveOut>,
 }
 
 impl WakeMeasurement {
+    /// The row whose block leaves out the most grain-time, `(j + 1) (t_end - T)`: its `(T, j)`.
+    pub fn best_cut(&self) -> Option<(f64, usize)> {
+        self.rows
+            .iter()
+            .filter_map(|r| r.block.map(|b| (r.t, b.j)))
+            .max_by(|a, b| {
+                let gain = |(t, j): (f64, usize)| (j + 1) as f64 * (self.t_end - t);
+                gain(*a).total_cmp(&gain(*b))
+            })
+    }
+
     /// The upper bound on the saving: grains left out over grains moving, summed over the
     /// checked times.
     pub fn saving_fraction(&self) -> f64 {
@@ -179,17 +196,31 @@ pub fn measure_scene(large: usize, t_end: f64, every: f64) -> Result<WakeMeasure
         r: R,
         t_end,
         rows: checked,
+        leave_out: None,
     })
 }
 
 /// The bench's measurement: N = 300 to t = 400 (the pulse reaches the end near t = 380),
-/// every 20 time units; `--quick`: N = 100 to t = 150, every 10.
-pub fn measure(quick: bool) -> Result<WakeMeasurement, BenchError> {
-    if quick {
-        measure_scene(100, 150.0, 10.0)
+/// every 20 time units; `--quick`: N = 100 to t = 150, every 10. Then the leaving-out at the
+/// best cut, against the full run, each timed over `repetitions` runs.
+pub fn measure(quick: bool, repetitions: usize) -> Result<WakeMeasurement, BenchError> {
+    let mut m = if quick {
+        measure_scene(100, 150.0, 10.0)?
     } else {
-        measure_scene(300, 400.0, 20.0)
+        measure_scene(300, 400.0, 20.0)?
+    };
+    if let Some((cut, j)) = m.best_cut() {
+        let rtol = leave_out::LEAVE_OUT_RTOL;
+        m.leave_out = Some(leave_out::compare(
+            m.large,
+            m.t_end,
+            cut,
+            j,
+            rtol,
+            repetitions,
+        )?);
     }
+    Ok(m)
 }
 
 /// The section of performance.md.
@@ -232,13 +263,14 @@ pub fn section(out: &mut String, m: &WakeMeasurement) {
     }
     let _ = writeln!(
         out,
-        "\nAt most {:.2}% of the moving grains (summed over the checked times) could be left \
+        "\nAt most {:.2}% of the moving grains (summed over the checked times) can be left \
          out: the wake's internal energy lets its right end move faster than the grain ahead \
-         of it recedes, for every block but the few grains at the left end that fly backwards. \
-         The leaving-out is therefore not built (it would need the run's final state and its \
-         energy bookkeeping to do without those grains, for a saving of this size); the \
-         clusters of `integrate::clusters` already make an isolated block cost only its own \
-         events.\n",
+         of it recedes, for every block but the few grains at the left end that fly \
+         backwards.\n",
         100.0 * m.saving_fraction()
     );
+    match &m.leave_out {
+        Some(l) => leave_out::section(out, l),
+        None => out.push_str("No block passes at any checked time: nothing was left out.\n\n"),
+    }
 }

@@ -1,9 +1,7 @@
 //! The exact active window (DESIGN.md section 3): what it leaves out changes nothing, and what
 //! it costs does not depend on the length of the chain ahead of the pulse.
 
-mod common;
-
-use common::{canonical_system, max_abs_diff};
+use crate::common::{canonical_system, max_abs_diff};
 use decochain::bench::hard::Watch;
 use decochain::bench::peers::Budget;
 use decochain::chain::Chain;

@@ -10,7 +10,7 @@ use decochain::bench::peers::{derivatives, PeerRhs};
 use decochain::bench::precision::{at_error_table, cheapest_at, ReferenceCheck, SceneResult};
 use decochain::bench::rhs_cost::RhsCost;
 use decochain::bench::scaling::{row_of, ScalePoint, ScalingResult, OURS};
-use decochain::bench::wake::leave_out::{self, LeaveOut, Work};
+use decochain::bench::wake::leave_out::{self, Differences, LeaveOut, Work};
 use decochain::bench::wake::{self, BlockBound, WakeMeasurement, WakeRow};
 use decochain::bench::{json_text, BenchOptions, Measured, Row, Timing};
 use decochain::integrate::Counters;
@@ -418,13 +418,22 @@ fn fake_leave_out() -> LeaveOut {
         certified: true,
         full: work(2.0, 1000),
         left_out: work(1.5, 990),
-        ahead: 99,
-        final_in_block: 1,
-        open_in_block: 0,
-        peak_difference: 3e-13,
-        arrival_difference: 2e-12,
-        arrival_relative_difference: 2e-14,
-        arrival_mismatches: 0,
+        compared: Differences {
+            ahead: 99,
+            final_in_block: 1,
+            open_in_block: 0,
+            peak: 3e-13,
+            arrival: 2e-12,
+            arrival_relative: 2e-14,
+            arrival_mismatches: 0,
+        },
+        restarted: Differences {
+            ahead: 100,
+            peak: 4e-13,
+            arrival: 3e-12,
+            arrival_relative: 3e-14,
+            ..Differences::default()
+        },
     }
 }
 
@@ -803,21 +812,25 @@ fn leaving_out_the_wake_changes_no_front_observable() {
     let l = leave_out::compare(40, 80.0, cut, j, 1e-12, 1).unwrap();
     println!("{l:#?}");
     assert!(l.certified, "smallest margin {}", l.closest);
-    assert_eq!(l.ahead + l.final_in_block + l.open_in_block, 40);
+    let (c, r) = (&l.compared, &l.restarted);
+    assert_eq!(c.ahead + c.final_in_block + c.open_in_block, 40);
     assert!(
-        l.ahead >= 38,
+        c.ahead >= 38,
         "large granules ahead of the block: {}",
-        l.ahead
+        c.ahead
     );
-    assert!(l.peak_difference <= 1e-12, "peaks: {:e}", l.peak_difference);
+    assert!(c.peak <= 1e-12, "peaks: {:e}", c.peak);
     assert!(
-        l.arrival_relative_difference <= 1e-12,
+        c.arrival_relative <= 1e-12,
         "arrivals: {:e} relative ({:e} absolute)",
-        l.arrival_relative_difference,
-        l.arrival_difference
+        c.arrival_relative,
+        c.arrival
     );
-    assert_eq!(l.arrival_mismatches, 0);
+    assert_eq!(c.arrival_mismatches, 0);
     assert!(l.unchanged());
+    // The control compares every granule, and differs by the step sequence only.
+    assert_eq!((r.ahead, r.arrival_mismatches), (40, 0));
+    assert!(r.peak <= 1e-12 && r.arrival_relative <= 1e-12, "{r:?}");
     assert!(
         l.left_out.counters.grain_stage_updates < l.full.counters.grain_stage_updates,
         "{:?} vs {:?}",

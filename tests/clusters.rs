@@ -1,9 +1,9 @@
 //! Clusters that advance with their own step sizes (`Settings::clusters`, issue 7) against the
 //! reference solution and against one step for the whole chain.
 
-mod common;
-
-use common::{assert_conserved, canonical_reference, canonical_system, max_abs_diff, recorder};
+use crate::common::{
+    assert_conserved, canonical_reference, canonical_system, max_abs_diff, recorder,
+};
 use decochain::chain::Chain;
 use decochain::integrate::{integrate, IntegrateError, Run, Settings, State, System, Until};
 use decochain::observe::{Granule, Recorder};
@@ -55,7 +55,7 @@ fn compare(label: &str, a: &[Granule], b: &[Granule], bound: f64) {
 #[test]
 fn canonical_scene_with_clusters_matches_the_reference() {
     let (sys, init) = canonical_system();
-    let chain = common::canonical_chain();
+    let chain = crate::common::canonical_chain();
     let settings = |c| with_clusters(c, Settings::dop853(1e-12, Until::Time(100.0)));
     let (run, with) = recorded(&sys, &init, &chain, &settings(true));
     let (plain, without) = recorded(&sys, &init, &chain, &settings(false));

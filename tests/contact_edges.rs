@@ -2,9 +2,7 @@
 //! two contacts opening in the same step, a grazing contact, and a chain continued long after
 //! it disintegrates. Exact answers come from the two-body closed form (tests/common).
 
-mod common;
-
-use common::{exact_compression_time, max_abs_diff, two_body, two_body_final_velocities};
+use crate::common::{exact_compression_time, max_abs_diff, two_body, two_body_final_velocities};
 use decochain::chain::Chain;
 use decochain::integrate::{
     integrate, EventKind, Flow, Observer, Run, Segment, Settings, State, StopReason, System, Until,

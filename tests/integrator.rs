@@ -2,9 +2,7 @@
 //!
 //! Each test states one requirement; the bounds are the ones the integrator issue asks for.
 
-mod common;
-
-use common::{
+use crate::common::{
     canonical_chain, canonical_reference, canonical_system, exact_compression_time, max_abs_diff,
     recorder, slope, MaxCompression,
 };
@@ -13,7 +11,7 @@ use decochain::integrate::{integrate, Run, Settings, State, StopReason, System, 
 
 /// Two grains, the first hitting the second at rest with velocity 1.
 fn two_body(m1: f64, m2: f64, n: f64, zeta: f64) -> (System, State) {
-    common::two_body(m1, m2, n, zeta, 1.0)
+    crate::common::two_body(m1, m2, n, zeta, 1.0)
 }
 
 #[test]
@@ -73,7 +71,7 @@ fn canonical_scene_matches_the_reference_solution() {
         run.energy_error
     );
     assert!(err <= 1e-10, "velocity error {err:e} at rtol 1e-12");
-    common::assert_conserved("canonical, rtol 1e-12", &run, 1e-11);
+    crate::common::assert_conserved("canonical, rtol 1e-12", &run, 1e-11);
     // Some tolerance of ours reaches the reference to 1e-12 (below, round-off takes over).
     let best = [1e-13, 1e-14]
         .iter()

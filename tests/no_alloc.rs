@@ -1,9 +1,8 @@
-//! The stepper allocates nothing per step (issue 2): a counting global allocator in this test
-//! binary, read by an observer between two accepted steps after warm-up.
+//! The stepper allocates nothing per step (issue 2): a counting global allocator (installed
+//! here for the whole test binary; it counts per thread), read by an observer between two
+//! accepted steps after warm-up.
 
-mod common;
-
-use common::canonical_system;
+use crate::common::canonical_system;
 use decochain::alloc_count::{allocations, Counting};
 use decochain::integrate::{integrate, Flow, Observer, Segment, Settings, StopReason, Until};
 

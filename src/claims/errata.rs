@@ -234,8 +234,8 @@ fn interior_eom_printed(_: &Mode) -> Result<Outcome, ClaimError> {
 pub fn errata_markdown(reports: &[ClaimReport]) -> String {
     let mut out = String::from(
         "# Errata\n\nGenerated from the outcomes of `decochain verify` (checked by \
-         `tests/claims.rs`; regenerate with `DECOCHAIN_WRITE_ERRATA=1 cargo test --release \
-         --test claims`). Each entry: the printed formula, the corrected one, and the measured \
+         `tests/claims/`; regenerate with `DECOCHAIN_WRITE_ERRATA=1 cargo test --release \
+         --test suite claims::`). Each entry: the printed formula, the corrected one, and the measured \
          evidence.\n",
     );
     for r in reports.iter().filter(|r| r.verdict == "erratum") {

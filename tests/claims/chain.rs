@@ -1,7 +1,7 @@
 //! The long-chain measurements of `decochain::claims::chain`: structural facts and cross-checks
 //! between independent routes to the same number. These tests do not judge the paper's claims
 //! (the registry's verdicts do); they check that the measurements measure what they say, on the
-//! very data the claims report (`details.data` of the shared runs of this binary: the full run,
+//! very data the claims report (`details.data` of the shared runs of [`super`]: the full run,
 //! and the quick one for the quick validity sweep).
 //!
 //! Run with `cargo test --release --test claims chain -- --nocapture` to see the headlines.

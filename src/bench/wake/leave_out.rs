@@ -22,6 +22,11 @@
 //! larger of the peaks before and after `T`, the arrival the first known. The block's own
 //! granules are compared only where their peak is provably final at `T` (no larger than the
 //! bound on their speed from `T` on, which caps every later velocity).
+//!
+//! A third run is the control: the whole chain to `T`, then the whole chain again from its
+//! state at `T`, nothing left out. It differs from the full run only by its step sequence
+//! after `T`, so its differences are those any change of the step sequence makes at this
+//! tolerance: the yardstick of the left-out run's.
 
 use super::{block_bound, BlockBound, EXPONENT, R};
 use crate::bench::{timed, BenchError, Timing};
@@ -107,18 +112,28 @@ pub struct LeaveOut {
     pub full: Work,
     /// The left-out run.
     pub left_out: Work,
-    /// Large granules ahead of the block, every observable compared.
+    /// The left-out run's observables against the full run's.
+    pub compared: Differences,
+    /// The control's (restarted at `T`, nothing left out) against the full run's.
+    pub restarted: Differences,
+}
+
+/// Observables of one run against the full run's.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct Differences {
+    /// Large granules ahead of the block (every granule for the control), every observable
+    /// compared.
     pub ahead: usize,
     /// Large granules of the block whose peak is provably final at `T` (compared too).
     pub final_in_block: usize,
     /// Large granules of the block whose peak is not provably final (not compared).
     pub open_in_block: usize,
     /// Largest difference of a compared peak velocity.
-    pub peak_difference: f64,
+    pub peak: f64,
     /// Largest difference of a compared arrival time.
-    pub arrival_difference: f64,
+    pub arrival: f64,
     /// Largest difference of a compared arrival time relative to it.
-    pub arrival_relative_difference: f64,
+    pub arrival_relative: f64,
     /// Granules whose arrival is known in one run and not in the other.
     pub arrival_mismatches: usize,
 }
@@ -157,25 +172,27 @@ fn recorded(
     Ok((run, granules))
 }
 
-/// The left-out run's result: observables of the whole chain's large granules (the block's
-/// from `T`), the certificate, the counters and the last piece's energy error.
-struct LeftOutRun {
+/// A run cut at `T`: observables of the whole chain's large granules before `T`, and of
+/// grains `first..` after it (in whole-chain indices), the block's bound and the certificate
+/// (none for the control), the counters of both pieces and the last piece's energy error.
+struct CutRun {
     before: Vec<Granule>,
     after: Vec<Granule>,
-    bound: BlockBound,
-    certificate: Certificate,
+    bound: Option<BlockBound>,
+    closest: f64,
     counters: Counters,
     energy_error: f64,
 }
 
-/// The whole chain to `cut`, then grains `j + 1..` alone to `t_end`.
-fn run_left_out(
+/// The whole chain to `cut`, then grains `first..` alone to `t_end`, from their state at
+/// `cut`: the left-out run for `first = j + 1` (certified), the control for `first = 0`.
+fn run_from_cut(
     chain: &Chain,
     t_end: f64,
     cut: f64,
-    j: usize,
+    first: usize,
     rtol: f64,
-) -> Result<LeftOutRun, BenchError> {
+) -> Result<CutRun, BenchError> {
     let init = State::impact(chain.len(), 1.0);
     let (head, before) = recorded(
         chain,
@@ -183,45 +200,53 @@ fn run_left_out(
         &Settings::dop853(rtol, Until::Time(cut)),
         &mut (),
     )?;
-    let sys = System::of_chain(chain)?;
-    let bound = block_bound(&sys, &head.state.x, &head.state.v, j).ok_or_else(|| {
-        BenchError::RunFailed {
-            what: format!("the wake leave-out: contact {j} is closed at T = {cut}"),
-            stop: head.stop.name(),
-        }
-    })?;
+    let s = &head.state;
+    let bound = match first.checked_sub(1) {
+        None => None,
+        Some(j) => Some(
+            block_bound(&System::of_chain(chain)?, &s.x, &s.v, j).ok_or_else(|| {
+                BenchError::RunFailed {
+                    what: format!("the wake leave-out: contact {j} is closed at T = {cut}"),
+                    stop: head.stop.name(),
+                }
+            })?,
+        ),
+    };
     let rest = Chain::custom(
-        chain.radii()[j + 1..].to_vec(),
-        Some(chain.kinds()[j + 1..].to_vec()),
+        chain.radii()[first..].to_vec(),
+        Some(chain.kinds()[first..].to_vec()),
         chain.exponent(),
     )?;
     let rest_init = State {
-        t: head.state.t,
-        x: head.state.x[j + 1..].to_vec(),
-        v: head.state.v[j + 1..].to_vec(),
+        t: s.t,
+        x: s.x[first..].to_vec(),
+        v: s.v[first..].to_vec(),
     };
-    let mut certificate = Certificate {
-        x_j: head.state.x[j],
-        cut: head.state.t,
-        speed: bound.speed,
+    let mut certificate = bound.map(|b| Certificate {
+        x_j: s.x[b.j],
+        cut: s.t,
+        speed: b.speed,
         closest: f64::INFINITY,
+    });
+    let decider: &mut dyn Observer = match certificate.as_mut() {
+        Some(c) => c,
+        None => &mut (),
     };
     let settings = Settings::dop853(rtol, Until::Time(t_end));
-    let (tail, after) = recorded(&rest, &rest_init, &settings, &mut certificate)?;
+    let (tail, after) = recorded(&rest, &rest_init, &settings, decider)?;
     let mut counters = head.counters;
     counters += tail.counters;
-    let after = after
-        .into_iter()
-        .map(|g| Granule {
-            index: g.index + j + 1,
-            ..g
-        })
-        .collect();
-    Ok(LeftOutRun {
+    Ok(CutRun {
         before,
-        after,
+        after: after
+            .into_iter()
+            .map(|g| Granule {
+                index: g.index + first,
+                ..g
+            })
+            .collect(),
         bound,
-        certificate,
+        closest: certificate.map_or(f64::INFINITY, |c| c.closest),
         counters,
         energy_error: tail.energy_error,
     })
@@ -235,9 +260,47 @@ fn grain_bound(sys: &System, bound: &BlockBound, i: usize) -> f64 {
         + (2.0 * bound.internal_energy * (mass - m[i]) / (m[i] * mass)).sqrt()
 }
 
-/// Runs both, each `repetitions` times, and compares (module doc). `cut` and `j` are the cut
-/// and the block's last grain, typically from [`super::measure_scene`]'s best row
-/// ([`super::WakeMeasurement::best_cut`]).
+/// The observables of `cut` against the full run's `full` (module doc); `sys` is the whole
+/// chain's.
+fn differences(sys: &System, full: &[Granule], cut: &CutRun) -> Differences {
+    let mut d = Differences::default();
+    let first = cut.bound.map_or(0, |b| b.j + 1);
+    for (whole, before) in full.iter().zip(&cut.before) {
+        let (peak, arrival) = if whole.index >= first {
+            let Some(after) = cut.after.iter().find(|g| g.index == whole.index) else {
+                continue;
+            };
+            d.ahead += 1;
+            (
+                before.peak_velocity.max(after.peak_velocity),
+                before.arrival_time.or(after.arrival_time),
+            )
+        } else if cut
+            .bound
+            .is_some_and(|b| before.peak_velocity >= grain_bound(sys, &b, whole.index))
+        {
+            d.final_in_block += 1;
+            (before.peak_velocity, before.arrival_time)
+        } else {
+            d.open_in_block += 1;
+            continue;
+        };
+        d.peak = d.peak.max((peak - whole.peak_velocity).abs());
+        match (arrival, whole.arrival_time) {
+            (Some(a), Some(b)) => {
+                d.arrival = d.arrival.max((a - b).abs());
+                d.arrival_relative = d.arrival_relative.max((a - b).abs() / b.abs());
+            }
+            (None, None) => {}
+            _ => d.arrival_mismatches += 1,
+        }
+    }
+    d
+}
+
+/// Runs the full and the left-out run, each `repetitions` times, and the control once, and
+/// compares (module doc). `cut` and `j` are the cut and the block's last grain, typically from
+/// [`super::measure_scene`]'s best row ([`super::WakeMeasurement::best_cut`]).
 pub fn compare(
     large: usize,
     t_end: f64,
@@ -254,16 +317,19 @@ pub fn compare(
         recorded(&chain, &init, &full_settings, &mut ())
     });
     let (full_run, full_granules) = full?;
-    let (left_timing, left) = timed(repetitions, || run_left_out(&chain, t_end, cut, j, rtol));
+    let (left_timing, left) = timed(repetitions, || {
+        run_from_cut(&chain, t_end, cut, j + 1, rtol)
+    });
     let left = left?;
-    let mut out = LeaveOut {
+    let control = run_from_cut(&chain, t_end, cut, 0, rtol)?;
+    Ok(LeaveOut {
         large,
         t_end,
         rtol,
         cut,
-        bound: left.bound,
-        closest: left.certificate.closest,
-        certified: left.certificate.closest > 0.0,
+        bound: left.bound.expect("the left-out run has a block"),
+        closest: left.closest,
+        certified: left.closest > 0.0,
         full: Work {
             timing: full_timing,
             counters: full_run.counters,
@@ -274,52 +340,19 @@ pub fn compare(
             counters: left.counters,
             energy_error: left.energy_error,
         },
-        ahead: 0,
-        final_in_block: 0,
-        open_in_block: 0,
-        peak_difference: 0.0,
-        arrival_difference: 0.0,
-        arrival_relative_difference: 0.0,
-        arrival_mismatches: 0,
-    };
-    for (whole, before) in full_granules.iter().zip(&left.before) {
-        let (peak, arrival) = if whole.index > j {
-            let Some(after) = left.after.iter().find(|g| g.index == whole.index) else {
-                continue;
-            };
-            out.ahead += 1;
-            (
-                before.peak_velocity.max(after.peak_velocity),
-                before.arrival_time.or(after.arrival_time),
-            )
-        } else if before.peak_velocity >= grain_bound(&sys, &left.bound, whole.index) {
-            out.final_in_block += 1;
-            (before.peak_velocity, before.arrival_time)
-        } else {
-            out.open_in_block += 1;
-            continue;
-        };
-        out.peak_difference = out.peak_difference.max((peak - whole.peak_velocity).abs());
-        match (arrival, whole.arrival_time) {
-            (Some(a), Some(b)) => {
-                out.arrival_difference = out.arrival_difference.max((a - b).abs());
-                out.arrival_relative_difference =
-                    out.arrival_relative_difference.max((a - b).abs() / b.abs());
-            }
-            (None, None) => {}
-            _ => out.arrival_mismatches += 1,
-        }
-    }
-    Ok(out)
+        compared: differences(&sys, &full_granules, &left),
+        restarted: differences(&sys, &full_granules, &control),
+    })
 }
 
 impl LeaveOut {
     /// Whether every compared observable is unchanged to [`UNCHANGED`] (and the proof held).
     pub fn unchanged(&self) -> bool {
+        let c = &self.compared;
         self.certified
-            && self.arrival_mismatches == 0
-            && self.peak_difference <= UNCHANGED
-            && self.arrival_relative_difference <= UNCHANGED
+            && c.arrival_mismatches == 0
+            && c.peak <= UNCHANGED
+            && c.arrival_relative <= UNCHANGED
     }
 }
 
@@ -373,6 +406,7 @@ pub fn section(out: &mut String, l: &LeaveOut) {
     }
     let saved = |full: f64, left: f64| 100.0 * (full - left) / full;
     let verdict = |ok: bool| if ok { "met" } else { "NOT met" };
+    let (c, r) = (&l.compared, &l.restarted);
     let _ = writeln!(
         out,
         "\nSaving: {:.3}% of the grain-stage updates, {:.1}% of the median wall time. \
@@ -383,19 +417,30 @@ pub fn section(out: &mut String, l: &LeaveOut) {
          velocities differ by at most {}, arrival times by at most {} ({} relative; arrival \
          times are located to max(1e-12, 4 ulp(t)) absolute, so they are compared relative to \
          themselves), {} arrivals known in one run only. Goal, every observable unchanged to \
-         1e-12: {}.\n",
+         1e-12: {}.\n\n\
+         The control, restarted at T with nothing left out (the whole chain to T, then the \
+         whole chain again from its state at T: only the step sequence after T differs from \
+         the full run's), differs from the full run by at most {} in the peak velocities and \
+         {} ({} relative) in the arrival times of all {} large granules, {} arrivals known in \
+         one run only: what any change of the step sequence makes at rtol {:e}.\n",
         saved(
             l.full.counters.grain_stage_updates as f64,
             l.left_out.counters.grain_stage_updates as f64
         ),
         saved(l.full.timing.median, l.left_out.timing.median),
-        l.ahead,
-        l.final_in_block,
-        l.open_in_block,
-        sci(Some(l.peak_difference)),
-        sci(Some(l.arrival_difference)),
-        sci(Some(l.arrival_relative_difference)),
-        l.arrival_mismatches,
-        verdict(l.unchanged())
+        c.ahead,
+        c.final_in_block,
+        c.open_in_block,
+        sci(Some(c.peak)),
+        sci(Some(c.arrival)),
+        sci(Some(c.arrival_relative)),
+        c.arrival_mismatches,
+        verdict(l.unchanged()),
+        sci(Some(r.peak)),
+        sci(Some(r.arrival)),
+        sci(Some(r.arrival_relative)),
+        r.ahead,
+        r.arrival_mismatches,
+        l.rtol
     );
 }

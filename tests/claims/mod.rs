@@ -3,7 +3,7 @@
 //! `tests/data/claims-measured.toml`), quick and full agree, the numbers do not depend on the
 //! number of rayon threads, and `verification/errata.md` is generated from the outcomes.
 //!
-//! Two runs of every claim serve every test of this binary (the chain measurements of
+//! Two runs of every claim serve every test of this module (the chain measurements of
 //! [`chain`] included): the full run through the library on two threads, and
 //! `decochain verify --quick --json` on one thread.
 
@@ -275,7 +275,7 @@ fn errata_md_is_generated_from_the_outcomes() {
     assert_eq!(
         on_disk, generated,
         "verification/errata.md drifted from the outcomes; regenerate with \
-         DECOCHAIN_WRITE_ERRATA=1 cargo test --release --test claims"
+         DECOCHAIN_WRITE_ERRATA=1 cargo test --release --test suite claims::"
     );
 }
 

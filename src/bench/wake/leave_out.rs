@@ -1,7 +1,7 @@
 //! The leaving-out itself, done and checked against the full run.
 //!
 //! The front-observing scene (peak velocities and arrival times of the large granules, the
-//! decorated chain of [`super::measure_scene`]) is run twice:
+//! decorated chain of [`super::measure_scene`]) is run two ways, and a control (below):
 //! - **full**: the whole chain from the impact to `t_end`;
 //! - **left out**: the whole chain to the cut `T`, then only grains `j + 1..` (a chain of their
 //!   own, started from their state at `T`) to `t_end`. The block `0..=j` is not integrated
@@ -11,7 +11,8 @@
 //! above the block's line `x_j(T) + s (t - T)` ([`super::block_bound`]). Each step is cut into
 //! [`PIECES`] pieces; on a piece `[ta, tb]` grain `j + 1` is at least at
 //! `x(ta) + min(0, v_low) (tb - ta)`, with `v_low` the step's lower velocity bound
-//! ([`crate::integrate::Segment::velocity_range`]), and the line at most at its value at `tb`.
+//! ([`crate::integrate::Segment::velocity_range`]), and the line at most at the larger of its
+//! values at `ta` and `tb`.
 //! If that margin stays positive, the block never touched grain `j + 1` (its last grain stays
 //! under the line as long as it is isolated, and it is isolated until it touches grain `j + 1`),
 //! so grains `j + 1..` moved as in the full chain: the proof holds up to the dense output's
@@ -69,7 +70,8 @@ impl Observer for Certificate {
             let ta = t0 + (t1 - t0) * p as f64 / PIECES as f64;
             let tb = t0 + (t1 - t0) * (p + 1) as f64 / PIECES as f64;
             let lowest = seg.position(0, seg.theta_at(ta)) + slope * (tb - ta);
-            let line = self.x_j + self.speed * (tb - self.cut);
+            // The line's highest point on the piece: its end, or its start when s < 0.
+            let line = self.x_j + (self.speed * (ta - self.cut)).max(self.speed * (tb - self.cut));
             self.closest = self.closest.min(lowest - line);
         }
         if self.closest > 0.0 {

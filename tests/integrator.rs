@@ -293,7 +293,8 @@ fn grains_ahead_of_the_pulse_feel_every_force_for_every_exponent() {
     }
 }
 
-/// Checks on every step that no sampled velocity exceeds `Segment::velocity_bound`.
+/// Checks on every step that no sampled velocity lies outside `Segment::velocity_range` (whose
+/// upper end is `Segment::velocity_bound`).
 struct BoundCheck {
     worst: f64,
     checked: u64,
@@ -302,10 +303,11 @@ struct BoundCheck {
 impl decochain::integrate::Observer for BoundCheck {
     fn observe(&mut self, seg: &decochain::integrate::Segment<'_>) -> decochain::integrate::Flow {
         for i in 0..seg.len() {
-            let bound = seg.velocity_bound(i);
+            let (low, high) = seg.velocity_range(i);
+            assert_eq!(high, seg.velocity_bound(i));
             for j in 0..=64 {
                 let v = seg.velocity(i, j as f64 / 64.0);
-                self.worst = self.worst.max(v - bound);
+                self.worst = self.worst.max(v - high).max(low - v);
                 self.checked += 1;
             }
         }
@@ -314,9 +316,10 @@ impl decochain::integrate::Observer for BoundCheck {
 }
 
 #[test]
-fn the_velocity_bound_of_a_step_holds_at_every_sampled_point() {
-    // The peak observer skips a step whose bound does not exceed the running peak, so the
-    // bound must hold wherever the velocity is evaluated: DOP853 steps (in time, in the
+fn the_velocity_bounds_of_a_step_hold_at_every_sampled_point() {
+    // The peak observer skips a step whose upper bound does not exceed the running peak, and
+    // the wake leave-out's certificate takes the lower bound, so both must hold wherever the
+    // velocity is evaluated: DOP853 steps (in time, in the
     // overlap and in its root) on the canonical scene, and Verlet's Hermite steps.
     let (sys, init) = canonical_system();
     for settings in [
@@ -331,7 +334,7 @@ fn the_velocity_bound_of_a_step_holds_at_every_sampled_point() {
         assert!(check.checked > 100_000, "checked {}", check.checked);
         assert!(
             check.worst <= 0.0,
-            "a velocity exceeds its bound by {:e}",
+            "a velocity lies outside its bounds by {:e}",
             check.worst
         );
     }

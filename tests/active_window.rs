@@ -43,11 +43,13 @@ fn window_on_and_off(t_end: f64) -> f64 {
         off_events.physical(),
         "t = {t_end}: physical contact events"
     );
-    assert_eq!(
-        on.counters.events - on_events.round_off() as u64,
-        off.counters.events - off_events.round_off() as u64,
-        "t = {t_end}: every event is physical or round-off"
-    );
+    for (run, events) in [(&on, &on_events), (&off, &off_events)] {
+        assert_eq!(
+            run.counters.events,
+            (events.physical() + events.round_off()) as u64,
+            "t = {t_end}: every event is physical or round-off"
+        );
+    }
     diff
 }
 
@@ -55,8 +57,8 @@ fn window_on_and_off(t_end: f64) -> f64 {
 /// t = 100 gives the same velocities to 1e-12 absolute and the same number of contact events.
 ///
 /// Measured at rtol 1e-12 (window on / off): velocities differ by 4.97e-13; contact events
-/// 680 / 678, of which physical 674 / 674 and round-off crossings 6 / 4. The two extra events of the window run are onsets whose
-/// relative speed is about 1e-321 (contacts 24 and 30 at t = 12.3 and 18.6): the round-off
+/// 680 / 678, of which physical 674 / 674 and round-off crossings 6 / 4. The two extra events
+/// of the window run are onsets whose relative speed is about 1e-321 (contacts 24 and 30 at t = 12.3 and 18.6): the round-off
 /// precursor ahead of the pulse reaching a touching contact. With the window, a touching
 /// contact at rest ahead of the front is open until the precursor closes it by a subnormal
 /// overlap; without it, every grain is integrated from t = 0 and those contacts never record

@@ -29,7 +29,7 @@
 //! after `T`, so its differences are those any change of the step sequence makes at this
 //! tolerance: the yardstick of the left-out run's.
 
-use super::{block_bound, BlockBound, EXPONENT, R};
+use super::{block_bound, relative_speed_cap, BlockBound, EXPONENT, R};
 use crate::bench::{timed, BenchError, Timing};
 use crate::chain::Chain;
 use crate::integrate::{
@@ -258,8 +258,7 @@ fn run_from_cut(
 fn grain_bound(sys: &System, bound: &BlockBound, i: usize) -> f64 {
     let m = sys.masses();
     let mass: f64 = m[..=bound.j].iter().sum();
-    bound.centre_velocity.abs()
-        + (2.0 * bound.internal_energy * (mass - m[i]) / (m[i] * mass)).sqrt()
+    bound.centre_velocity.abs() + relative_speed_cap(bound.internal_energy, mass, m[i])
 }
 
 /// The observables of `cut` against the full run's `full` (module doc); `sys` is the whole

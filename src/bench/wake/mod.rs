@@ -57,6 +57,13 @@ pub struct BlockBound {
     pub speed: f64,
 }
 
+/// The largest speed relative to the centre of mass that a grain of mass `m_i` can have in an
+/// isolated block of mass `mass` and internal energy `internal`:
+/// `sqrt(2 E_int (M - m_i) / (m_i M))` (module doc).
+pub fn relative_speed_cap(internal: f64, mass: f64, m_i: f64) -> f64 {
+    (2.0 * internal * (mass - m_i) / (m_i * mass)).sqrt()
+}
+
 /// The bound of the block `0..=j` in the state `x`, `v` (module doc); `None` unless contact
 /// `j` is open.
 pub fn block_bound(sys: &System, x: &[f64], v: &[f64], j: usize) -> Option<BlockBound> {
@@ -71,7 +78,7 @@ pub fn block_bound(sys: &System, x: &[f64], v: &[f64], j: usize) -> Option<Block
         .map(|c| sys.contact_potential(c, x[c] - x[c + 1]))
         .sum();
     let internal = (kinetic + potential - p * p / (2.0 * mass)).max(0.0);
-    let relative = (2.0 * internal * (mass - m[j]) / (m[j] * mass)).sqrt();
+    let relative = relative_speed_cap(internal, mass, m[j]);
     Some(BlockBound {
         j,
         centre_velocity: p / mass,

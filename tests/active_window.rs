@@ -14,7 +14,13 @@ use decochain::observe::{ObserveSpec, Recorder, Selection};
 /// by [`Watch`] (the hard cases' classification, `bench::hard`): physical events, and round-off
 /// crossings, whose relative speed is not a normal double.
 fn canonical_run(t_end: f64, window: bool) -> (Run, Watch) {
-    let (sys, init) = canonical_system();
+    canonical_run_at(t_end, window, 1.0)
+}
+
+/// [`canonical_run`] with impact velocity `v0`.
+fn canonical_run_at(t_end: f64, window: bool, v0: f64) -> (Run, Watch) {
+    let (sys, mut init) = canonical_system();
+    init.v[0] = v0;
     let mut settings = Settings::dop853(1e-12, Until::Time(t_end));
     settings.active_window = window;
     let mut watch = Watch::new(sys.len(), Budget::unlimited());
@@ -23,8 +29,9 @@ fn canonical_run(t_end: f64, window: bool) -> (Run, Watch) {
     (run, watch)
 }
 
-/// Both runs of [`canonical_run`] to `t_end`: the largest velocity difference, and the events.
-fn window_on_and_off(t_end: f64) -> f64 {
+/// Both runs of [`canonical_run`] to `t_end`: the largest velocity difference, and the events;
+/// also returns the run without the window.
+fn window_on_and_off(t_end: f64) -> (f64, Run) {
     let (on, on_events) = canonical_run(t_end, true);
     let (off, off_events) = canonical_run(t_end, false);
     let diff = max_abs_diff(&on.state.v, &off.state.v);
@@ -50,7 +57,16 @@ fn window_on_and_off(t_end: f64) -> f64 {
             "t = {t_end}: every event is physical or round-off"
         );
     }
-    diff
+    (diff, off)
+}
+
+/// The largest change that moving the impact velocity by one ulp either way makes at `t_end` in
+/// the run without the window, `off`: the spread of the run's own round-off.
+fn round_off_spread(t_end: f64, off: &Run) -> f64 {
+    [f64::next_up(1.0), f64::next_down(1.0)]
+        .iter()
+        .map(|&v0| max_abs_diff(&canonical_run_at(t_end, false, v0).0.state.v, &off.state.v))
+        .fold(0.0, f64::max)
 }
 
 /// Requirement (issue 2): with the window and free flight switched off, the canonical scene to
@@ -66,9 +82,18 @@ fn window_on_and_off(t_end: f64) -> f64 {
 /// the hard cases' no-missed-event check (`bench::hard`, same classification, same
 /// [`Watch`]): the number compared is that of physical events, and the test also checks that
 /// every other event is such a crossing.
+///
+/// The bound is at the level of round-off here: one ulp of the impact velocity moves the run
+/// without the window by 1.12e-12 ([`round_off_spread`], printed). The 4.97e-13 met is that
+/// round-off, not a margin: another order of the same floating-point sums can give more
+/// (summing each stage's increments before adding them to the state gave 1.02e-12).
 #[test]
 fn switching_the_window_off_changes_no_velocity_and_no_event_to_t_100() {
-    let diff = window_on_and_off(100.0);
+    let (diff, off) = window_on_and_off(100.0);
+    println!(
+        "t = 100: one ulp of the impact velocity moves the run without the window by {:.3e}",
+        round_off_spread(100.0, &off)
+    );
     assert!(diff <= 1e-12, "velocity difference {diff:e}");
 }
 
@@ -90,16 +115,76 @@ fn switching_the_window_off_changes_no_velocity_and_no_event_to_t_100() {
 /// with the window and from the Runge-Kutta stages without; the two differ by an ulp (t = 5.64:
 /// 2.188752171739867 against 2.1887521717398672). The step's error estimate is a sum that
 /// cancels by twelve orders of magnitude, so that ulp changes it by 0.2% (7.4716e-3 against
-/// 7.4553e-3), hence the next step size, hence the whole step sequence; two step sequences
-/// differ by the integration error, which at rtol 1e-12 is itself 2.2e-12 at t = 100 and
-/// 1.8e-10 at t = 600 (window on, against rtol 1e-14). Agreement to 1e-12 at t = 600 would need
-/// bit-identical arithmetic in both modes, which integrating the free grains cannot give.
+/// 7.4553e-3), hence the next step size, hence the whole step sequence. From then on the two
+/// runs differ by their round-off, which the wake amplifies about a thousandfold
+/// (`the_wake_amplifies_velocity_perturbations_a_thousandfold`): the difference at t = 600
+/// does not shrink with the tolerance (1.50e-10 at rtol 1e-12, 1.15e-10 at 1e-13, 1.54e-10 at
+/// 1e-14, 2.52e-10 at 1e-15), and two runs of the same mode from impact velocities one ulp
+/// apart differ by as much (1.1e-10). Agreement to 1e-12 at t = 600 would need bit-identical
+/// arithmetic in both modes, which integrating the free grains cannot give; what the switch is
+/// held to instead is `switching_the_window_off_changes_velocities_no_more_than_round_off_to_t_600`.
 #[test]
 #[ignore = "not met: at rtol 1e-12 window on/off differ by 1.50e-10 at t = 600: an ulp in a free \
-            grain's position changes the step sequence; see the doc comment"]
+            grain's position changes the step sequence, and the wake amplifies round-off; see the \
+            doc comment (the switch is held to the round-off spread instead)"]
 fn switching_the_window_off_changes_no_velocity_and_no_event_to_t_600() {
-    let diff = window_on_and_off(600.0);
+    let (diff, _) = window_on_and_off(600.0);
     assert!(diff <= 1e-12, "velocity difference {diff:e}");
+}
+
+/// Why 1e-12 at t = 600 is out of reach of any two computations in `f64` that are not
+/// bit-identical: the wake amplifies velocity perturbations. Velocities perturbed at t = 100
+/// by `eps` (alternating signs over the grains) differ at t = 600 by more than 1e3 `eps`,
+/// linearly (measured at rtol 1e-12: 1.72e3 for eps = 1e-10, 1.71e3 for eps = 1e-9; other
+/// patterns of signs reach 1e4). The round-off of one step is about 1e-16 in a velocity; the
+/// 2e4 steps after t = 100, and those before, accumulate it, and the amplification turns it
+/// into the 1e-10 that separates the two modes, or two runs of one mode from initial states
+/// one ulp apart (next test).
+#[test]
+fn the_wake_amplifies_velocity_perturbations_a_thousandfold() {
+    let (sys, init) = canonical_system();
+    let settings = |t: f64| Settings::dop853(1e-12, Until::Time(t));
+    let mid = integrate(&sys, &init, &settings(100.0), &mut ()).unwrap();
+    let to_600 = |eps: f64| {
+        let mut state = mid.state.clone();
+        for (i, v) in state.v.iter_mut().enumerate() {
+            *v += if i % 2 == 0 { eps } else { -eps };
+        }
+        integrate(&sys, &state, &settings(600.0), &mut ()).unwrap()
+    };
+    let base = to_600(0.0);
+    let gain = |eps: f64| max_abs_diff(&to_600(eps).state.v, &base.state.v) / eps;
+    let (small, large) = (gain(1e-10), gain(1e-9));
+    println!("velocity perturbations at t = 100, amplified at t = 600: {small:.3e} (1e-10), {large:.3e} (1e-9)");
+    assert!(
+        small >= 1e3 && large >= 1e3,
+        "amplification {small:e}, {large:e}"
+    );
+    assert!(
+        (0.5..=2.0).contains(&(large / small)),
+        "linear response: {small:e} vs {large:e}"
+    );
+}
+
+/// What the switch can be asked at t = 600, given the amplification above: that it changes the
+/// velocities no more than the round-off of the run itself does. The spread is measured as the
+/// largest change that moving the impact velocity by one ulp either way makes in the run
+/// without the window (measured at rtol 1e-12: 1.13e-10, against 1.50e-10 between the modes).
+/// The bound, 10 times that spread, was chosen before measuring the ratio: both numbers are
+/// differences between round-off-driven trajectories and fluctuate by a few times from one
+/// pair to the next, while a real defect of the window (a missed or spurious collision, a
+/// force left out) changes a velocity by a collision's impulse, orders of magnitude more. The
+/// physical contact events must be the same in both modes.
+#[test]
+fn switching_the_window_off_changes_velocities_no_more_than_round_off_to_t_600() {
+    let (diff, off) = window_on_and_off(600.0);
+    let spread = round_off_spread(600.0, &off);
+    println!("t = 600: window on / off differ by {diff:.3e}; one ulp of the impact velocity moves the run without the window by {spread:.3e}");
+    assert!(spread > 0.0, "one ulp changes the run");
+    assert!(
+        diff <= 10.0 * spread,
+        "window {diff:e} against round-off spread {spread:e}"
+    );
 }
 
 /// Peak velocities of granules 1..80 and the run, for the canonical pulse in a decorated chain

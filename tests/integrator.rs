@@ -85,15 +85,22 @@ fn canonical_scene_matches_the_reference_solution() {
     assert!(best <= 1e-12, "best velocity error {best:e}");
 }
 
-/// Slope of log(error) against log(RHS evaluations) over rtol 1e-7..1e-12.
-fn order(run_at: impl Fn(f64) -> (f64, u64)) -> f64 {
-    let (mut x, mut y) = (vec![], vec![]);
-    for e in 7..=12 {
-        let (err, evals) = run_at(10f64.powi(-e));
-        x.push((evals as f64).ln());
-        y.push(err.ln());
-    }
+/// Slope of log(error) against log(RHS evaluations) of `(evaluations, error)` points.
+fn order_of(curve: &[(u64, f64)]) -> f64 {
+    let x: Vec<f64> = curve.iter().map(|&(w, _)| (w as f64).ln()).collect();
+    let y: Vec<f64> = curve.iter().map(|&(_, e)| e.ln()).collect();
     -slope(&x, &y)
+}
+
+/// [`order_of`] over rtol 1e-7..1e-12; `run_at` returns the error and the RHS evaluations.
+fn order(run_at: impl Fn(f64) -> (f64, u64)) -> f64 {
+    let curve: Vec<(u64, f64)> = (7..=12)
+        .map(|e| {
+            let (err, evals) = run_at(10f64.powi(-e));
+            (evals, err)
+        })
+        .collect();
+    order_of(&curve)
 }
 
 fn configured(tol: f64, until: Until, config: u8) -> Settings {
@@ -108,22 +115,9 @@ fn onset_treatment_restores_the_order() {
     let names = ["no events", "events only", "events + onset treatment"];
     let mut two = [0.0; 3];
     let mut chain = [0.0; 3];
-    let (m1, m2, n) = (1.0, 0.3, 2.5);
-    let exact = [(m1 - m2) / (m1 + m2), 2.0 * m1 / (m1 + m2)];
     let reference = canonical_reference();
     for config in 0..3u8 {
-        two[config as usize] = order(|tol| {
-            let (sys, init) = two_body(m1, m2, n, 1.0);
-            // Without events the run goes past the release to a fixed time.
-            let run = integrate(
-                &sys,
-                &init,
-                &configured(tol, Until::Time(4.0), config),
-                &mut (),
-            )
-            .unwrap();
-            (max_abs_diff(&run.state.v, &exact), run.counters.rhs_evals)
-        });
+        two[config as usize] = order_of(&two_body_work_precision(2.5, config));
         chain[config as usize] = order(|tol| {
             let run = canonical(&configured(tol, Until::Time(100.0), config));
             (
@@ -145,28 +139,60 @@ fn onset_treatment_restores_the_order() {
         "chain order with the treatment {}",
         chain[2]
     );
-    // A single collision has only two singular points, whose cost is bounded: its slope is
-    // the controller's tolerance proportionality in every configuration (measured 6.4-6.5,
-    // see CHANGELOG), so the "+1 over no events" is NOT met there. What the
-    // treatment does on it is lower the error at equal work; that is asserted instead.
+    // A single collision has only two singular points, whose cost without events is a few
+    // rejected steps: its slope without events is already 6.40, with events only 8.57 and
+    // with the treatment 7.11 (see CHANGELOG), so the "+1 over no events" is NOT met
+    // there (+0.71). The treatment's errors are 100-1000 times smaller at the loose
+    // tolerances, which flattens its slope. What it must show on a single collision is the
+    // lower error at equal work, asserted in `treatment_is_more_accurate_at_equal_work`.
     assert!(
         two[2] >= 6.0,
         "two-body order with the treatment {}",
         two[2]
     );
-    for e in 7..=12 {
-        let tol = 10f64.powi(-e);
-        let err = |config| {
+}
+
+/// Error and RHS evaluations of the two-body collision (m2 = 0.3, exponent `n`) over rtol
+/// 1e-7..1e-12 in configuration `config` of [`configured`].
+fn two_body_work_precision(n: f64, config: u8) -> Vec<(u64, f64)> {
+    let (m1, m2) = (1.0, 0.3);
+    let exact = [(m1 - m2) / (m1 + m2), 2.0 * m1 / (m1 + m2)];
+    (7..=12)
+        .map(|e| {
             let (sys, init) = two_body(m1, m2, n, 1.0);
-            let s = configured(tol, Until::Time(4.0), config);
+            let s = configured(10f64.powi(-e), Until::Time(4.0), config);
             let run = integrate(&sys, &init, &s, &mut ()).unwrap();
-            (max_abs_diff(&run.state.v, &exact), run.counters.rhs_evals)
-        };
-        let ((e0, w0), (e2, w2)) = (err(0), err(2));
-        assert!(
-            e2 < e0 && w2 <= w0,
-            "rtol {tol:e}: treatment {e2:e} at {w2}, none {e0:e} at {w0}"
+            (run.counters.rhs_evals, max_abs_diff(&run.state.v, &exact))
+        })
+        .collect()
+}
+
+/// On a single collision the slope of error against work cannot show the treatment (see
+/// [`onset_treatment_restores_the_order`]): what it must show is a lower error at equal work.
+/// Every run with the treatment is more accurate than the runs without events whose work
+/// brackets its own (the nearest cheaper and the nearest dearer one, rtol 1e-7..1e-12), for
+/// each exponent of the collision test. The slopes are printed for the record: they range from
+/// 4.5 to 10 and say more about where each curve meets round-off than about the method.
+#[test]
+fn treatment_is_more_accurate_at_equal_work() {
+    for n in [1.5, 2.5, 4.0] {
+        let none = two_body_work_precision(n, 0);
+        let treated = two_body_work_precision(n, 2);
+        println!(
+            "n {n}: two-body order, no events {:.2}, events + onset treatment {:.2}",
+            order_of(&none),
+            order_of(&treated)
         );
+        for &(w, e) in &treated {
+            let cheaper = none.iter().filter(|p| p.0 <= w).max_by_key(|p| p.0);
+            let dearer = none.iter().filter(|p| p.0 >= w).min_by_key(|p| p.0);
+            for &(w0, e0) in cheaper.iter().chain(dearer.iter()) {
+                assert!(
+                    e < *e0,
+                    "n {n}: treatment error {e:e} at {w} evaluations, none {e0:e} at {w0}"
+                );
+            }
+        }
     }
 }
 

@@ -63,10 +63,14 @@ fn window_on_and_off(t_end: f64) -> (f64, Run) {
 /// The largest change that moving the impact velocity by one ulp either way makes at `t_end` in
 /// the run without the window, `off`: the spread of the run's own round-off.
 fn round_off_spread(t_end: f64, off: &Run) -> f64 {
-    [f64::next_up(1.0), f64::next_down(1.0)]
-        .iter()
-        .map(|&v0| max_abs_diff(&canonical_run_at(t_end, false, v0).0.state.v, &off.state.v))
-        .fold(0.0, f64::max)
+    // The doubles next to 1 (`f64::next_up` and `next_down` are newer than the MSRV).
+    [
+        f64::from_bits(1f64.to_bits() + 1),
+        f64::from_bits(1f64.to_bits() - 1),
+    ]
+    .iter()
+    .map(|&v0| max_abs_diff(&canonical_run_at(t_end, false, v0).0.state.v, &off.state.v))
+    .fold(0.0, f64::max)
 }
 
 /// Requirement (issue 2): with the window and free flight switched off, the canonical scene to

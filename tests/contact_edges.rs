@@ -127,6 +127,62 @@ fn two_contacts_opening_in_the_same_step() {
     }
 }
 
+/// Two contacts opening in the same step, over a grid of geometries: L S L, the outer grains
+/// moving inward at `v` and `-v`, for small radii 0.3 and 0.5, exponents 1.5, 2.5 and 3, speeds
+/// 0.2..2 and the onset treatment on and off (120 runs). Both contacts open within round-off
+/// of each other. Every run must see both releases and stop `disintegrated`.
+///
+/// Before the fix 36 of these 120 runs lost the second release and ran to `t_max` with one
+/// event. The two releases fall in the same step; the step is cut back to the
+/// first, and the second lies within round-off of that step's end, where no event is taken.
+/// The next step began with that contact already open, and a crossing was only looked for
+/// between samples. Now a closed contact found open and opening at the start of a step is
+/// released at once (`events::find_crossing`). With the treatment, a second fault showed:
+/// the last step before a release, in `sigma`, whose time increment is below an ulp of t,
+/// ended an ulp before it began. The grain in free flight then moved backward and crossed its
+/// gap: a spurious onset, released again at once, 64 times (`event_stall`). Time is now
+/// monotone over every step. A release applied without a step reaches the observer as a step
+/// of length zero, which is how this test sees it.
+#[test]
+fn tied_releases_are_both_seen() {
+    let mut runs = 0;
+    for r in [0.3, 0.5] {
+        for n in [1.5, 2.5, 3.0] {
+            let sys = System::of_chain(&Chain::three_grain(r, n).unwrap()).unwrap();
+            for i in 1..=10 {
+                let v = 0.2 * i as f64;
+                let init = State {
+                    t: 0.0,
+                    x: vec![0.0; 3],
+                    v: vec![v, 0.0, -v],
+                };
+                for treatment in [true, false] {
+                    let mut settings = Settings::dop853(1e-12, Until::Disintegrated);
+                    settings.onset_treatment = treatment;
+                    settings.t_max = 1000.0;
+                    let (run, events) = run(&sys, &init, &settings);
+                    let label = format!("r {r} n {n} v {v} treatment {treatment}");
+                    assert_eq!(run.stop, StopReason::Disintegrated, "{label}");
+                    let releases = |j| {
+                        events
+                            .0
+                            .iter()
+                            .filter(|e| e.1 == j && e.2 == EventKind::Release)
+                            .count()
+                    };
+                    assert!(
+                        releases(0) >= 1 && releases(1) >= 1,
+                        "{label}: {:?}",
+                        events.0
+                    );
+                    runs += 1;
+                }
+            }
+        }
+    }
+    assert_eq!(runs, 120);
+}
+
 /// A grazing contact: relative speed 1e-9. Its duration (`v^{2/n-1}`: 63 times longer than at
 /// speed 1) and final velocities against the two-body exact solution: with the absolute
 /// tolerance scaled to the speed (atol = rtol 1e-9) as accurate as a hard collision; with

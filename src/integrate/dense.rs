@@ -171,7 +171,11 @@ impl<'a> Segment<'a> {
             return self.t0 + theta * (self.t1 - self.t0);
         }
         match self.interp {
-            Interpolant::Rk { ncomp, .. } => self.rk_component(ncomp - 1, theta),
+            // Time is monotone over a step: the interpolant stays within its ends (round-off of
+            // a step shorter than an ulp of t could otherwise take it outside).
+            Interpolant::Rk { ncomp, .. } => self
+                .rk_component(ncomp - 1, theta)
+                .clamp(self.t0.min(self.t1), self.t0.max(self.t1)),
             Interpolant::Hermite { .. } => self.t0 + theta * (self.t1 - self.t0),
         }
     }

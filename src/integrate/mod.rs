@@ -285,7 +285,8 @@ pub enum Flow {
 
 /// Receives the dense output of every accepted step.
 pub trait Observer {
-    /// Called once per accepted step, in order.
+    /// Called once per accepted step, in order. An event applied at the current time without a
+    /// step comes as a step of length zero (`t0 == t1`, the state unchanged) with that event.
     fn observe(&mut self, segment: &Segment<'_>) -> Flow;
 
     /// With clusters ([`Settings::clusters`]): the first grain from which this observer needs

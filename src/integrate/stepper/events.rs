@@ -26,10 +26,16 @@ pub(super) fn find_crossing(
     // g > 0 means "past the event".
     let g = |th: f64| sign * seg.overlap(j, th);
     let g0 = g(0.0);
+    let gd = |th: f64| sign * (seg.velocity(j, th) - seg.velocity(j + 1, th));
+    if kind == EventKind::Release && g0 > 0.0 && gd(0.0) > 0.0 {
+        // A closed contact already open and opening further: a release at the very end of
+        // the previous step (tied with the event that step ended at, or within round-off of
+        // its end) that no step applied. It is at the current time.
+        return Some(0.0);
+    }
     if g0 + overlap_variation_bound(seg, coeffs, j) <= 0.0 {
         return None;
     }
-    let gd = |th: f64| sign * (seg.velocity(j, th) - seg.velocity(j + 1, th));
     let (mut prev_th, mut prev_g, mut prev_d) = (0.0, g0, gd(0.0));
     for i in 1..=EVENT_SAMPLES {
         if prev_th >= bound {

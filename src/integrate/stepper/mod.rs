@@ -5,7 +5,10 @@
 //! step the overlap of each contact next to an integrated grain is searched for a sign change
 //! on the dense output (an exact bound on the interpolant first, then samples, then the extrema
 //! of the overlap between samples, so that grazing contacts are not missed), and the step is
-//! cut back to end at the earliest one (`events`).
+//! cut back to end at the earliest one (`events`). A closed contact found already open and
+//! opening at the start of a step (its release tied with the event the last step ended at) is
+//! released at once. An event applied at the current time, without a step, reaches the
+//! observer as a step of length zero.
 //!
 //! # Restoring the order at onset and release
 //! Ending a step at an event is not enough: from an onset the force grows like `s^{n-1}` (s the
@@ -274,7 +277,9 @@ impl<'a> Stepper<'a> {
             let limit = self.limit();
             if let (Some(j), true) = (limit.1, limit.0 <= self.t) {
                 // A gap closes now: no step is needed.
-                self.apply_flip(j, EventKind::Onset);
+                if let Some(r) = self.flip_now(j, EventKind::Onset, observer) {
+                    return r;
+                }
                 self.enter_root_after_onset(j);
                 continue;
             }
@@ -289,8 +294,8 @@ impl<'a> Stepper<'a> {
                 // Round-off of the positions already closed the gap or ended the overlap that
                 // the change of variable steps to: apply the event without a (zero) step.
                 self.leave_special_mode();
-                if self.apply_flip(j, kind) {
-                    return StopReason::LastContactOpened;
+                if let Some(r) = self.flip_now(j, kind, observer) {
+                    return r;
                 }
                 if kind == EventKind::Onset {
                     self.enter_root_after_onset(j);
@@ -311,6 +316,12 @@ impl<'a> Stepper<'a> {
                 continue;
             }
             let m = self.act.len();
+            if self.mode != Mode::Time {
+                // Time is monotone: a step in the overlap or its root whose time increment is
+                // below an ulp of t must not end before it began by round-off of the time
+                // component (a grain in free flight would then move backward and cross a gap).
+                self.y1[2 * m] = self.y1[2 * m].max(self.t);
+            }
             let span = self.y1[2 * m] - self.t;
             if self.mode != Mode::Time && span > self.settings.max_step {
                 // A step in the overlap or its root spans more time than the maximum step:
@@ -377,8 +388,8 @@ impl<'a> Stepper<'a> {
                 if f.theta * (t1 - self.t) <= 4.0 * ulp(self.t) {
                     // The event is at the current time: apply it without a step (a release
                     // there may be the stop `last_contact_opened`).
-                    if self.apply_flip(f.contact, f.kind) {
-                        return StopReason::LastContactOpened;
+                    if let Some(r) = self.flip_now(f.contact, f.kind, observer) {
+                        return r;
                     }
                     self.leave_special_mode();
                     forced = None;
@@ -895,6 +906,32 @@ impl<'a> Stepper<'a> {
             return stop;
         }
         self.disintegrated().then_some(StopReason::Disintegrated)
+    }
+
+    /// Applies the event `kind` of contact `j` at the current time, without a step, and shows
+    /// it to the observer as a step of length zero: the state unchanged, the event at its end.
+    /// Returns the stop it causes: `observable_known` if the observer asks (that is the reason
+    /// even when the release is also the stop `last_contact_opened`).
+    fn flip_now(
+        &mut self,
+        j: usize,
+        kind: EventKind,
+        observer: &mut dyn Observer,
+    ) -> Option<StopReason> {
+        let last = self.apply_flip(j, kind);
+        self.gather();
+        let nc = 2 * self.act.len() + 1;
+        self.coeffs[..tab::DENSE_ROWS * nc].fill(0.0);
+        self.events.clear();
+        self.events.push(ContactEvent {
+            contact: j,
+            kind,
+            t: self.t,
+        });
+        if observer.observe(&self.step_segment(self.t)) == Flow::Stop {
+            return Some(StopReason::ObservableKnown);
+        }
+        last.then_some(StopReason::LastContactOpened)
     }
 
     /// No grain is integrated: advance in exact free flight to the next closing or the end.

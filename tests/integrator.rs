@@ -172,7 +172,7 @@ fn two_body_work_precision(n: f64, config: u8) -> Vec<(u64, f64)> {
 /// Every run with the treatment is more accurate than the runs without events whose work
 /// brackets its own (the nearest cheaper and the nearest dearer one, rtol 1e-7..1e-12), for
 /// each exponent of the collision test. The slopes are printed for the record: they range from
-/// 4.5 to 10 and say more about where each curve meets round-off than about the method.
+/// 4.5 to 8.7 and say more about where each curve meets round-off than about the method.
 #[test]
 fn treatment_is_more_accurate_at_equal_work() {
     for n in [1.5, 2.5, 4.0] {

@@ -4,7 +4,7 @@
 
 use crate::common::{
     canonical_chain, canonical_reference, canonical_system, exact_compression_time, max_abs_diff,
-    recorder, slope, MaxCompression,
+    recorder, slope, two_body_final_velocities, MaxCompression,
 };
 use decochain::chain::Chain;
 use decochain::integrate::{integrate, Run, Settings, State, StopReason, System, Until};
@@ -92,11 +92,16 @@ fn order_of(curve: &[(u64, f64)]) -> f64 {
     -slope(&x, &y)
 }
 
-/// [`order_of`] over rtol 1e-7..1e-12; `run_at` returns the error and the RHS evaluations.
+/// The tolerances of the order fits: rtol 1e-7..1e-12.
+fn rtol_ladder() -> impl Iterator<Item = f64> {
+    (7..=12).map(|e| 10f64.powi(-e))
+}
+
+/// [`order_of`] over [`rtol_ladder`]; `run_at` returns the error and the RHS evaluations.
 fn order(run_at: impl Fn(f64) -> (f64, u64)) -> f64 {
-    let curve: Vec<(u64, f64)> = (7..=12)
-        .map(|e| {
-            let (err, evals) = run_at(10f64.powi(-e));
+    let curve: Vec<(u64, f64)> = rtol_ladder()
+        .map(|tol| {
+            let (err, evals) = run_at(tol);
             (evals, err)
         })
         .collect();
@@ -152,15 +157,15 @@ fn onset_treatment_restores_the_order() {
     );
 }
 
-/// Error and RHS evaluations of the two-body collision (m2 = 0.3, exponent `n`) over rtol
-/// 1e-7..1e-12 in configuration `config` of [`configured`].
+/// Error and RHS evaluations of the two-body collision (m2 = 0.3, exponent `n`) over
+/// [`rtol_ladder`] in configuration `config` of [`configured`].
 fn two_body_work_precision(n: f64, config: u8) -> Vec<(u64, f64)> {
     let (m1, m2) = (1.0, 0.3);
-    let exact = [(m1 - m2) / (m1 + m2), 2.0 * m1 / (m1 + m2)];
-    (7..=12)
-        .map(|e| {
+    let exact = two_body_final_velocities(m1, m2, 1.0);
+    rtol_ladder()
+        .map(|tol| {
             let (sys, init) = two_body(m1, m2, n, 1.0);
-            let s = configured(10f64.powi(-e), Until::Time(4.0), config);
+            let s = configured(tol, Until::Time(4.0), config);
             let run = integrate(&sys, &init, &s, &mut ()).unwrap();
             (run.counters.rhs_evals, max_abs_diff(&run.state.v, &exact))
         })

@@ -27,7 +27,8 @@ pub(super) fn find_crossing(
     let g = |th: f64| sign * seg.overlap(j, th);
     let g0 = g(0.0);
     let gd = |th: f64| sign * (seg.velocity(j, th) - seg.velocity(j + 1, th));
-    if kind == EventKind::Release && g0 > 0.0 && gd(0.0) > 0.0 {
+    let d0 = gd(0.0);
+    if kind == EventKind::Release && g0 > 0.0 && d0 > 0.0 {
         // A closed contact already open and opening further: a release at the very end of
         // the previous step (tied with the event that step ended at, or within round-off of
         // its end) that no step applied. It is at the current time.
@@ -36,7 +37,7 @@ pub(super) fn find_crossing(
     if g0 + overlap_variation_bound(seg, coeffs, j) <= 0.0 {
         return None;
     }
-    let (mut prev_th, mut prev_g, mut prev_d) = (0.0, g0, gd(0.0));
+    let (mut prev_th, mut prev_g, mut prev_d) = (0.0, g0, d0);
     for i in 1..=EVENT_SAMPLES {
         if prev_th >= bound {
             return None;

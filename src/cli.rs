@@ -494,12 +494,14 @@ fn print_summary(scene: &Scene, outcome: &Outcome) {
         if outcome.completed() { "" } else { ": FAILED" }
     );
     println!(
-        "energy error {:.3e}, momentum error {:.3e}; {} steps ({} rejected), {} RHS evaluations, \
+        "energy error {:.3e}, momentum error {:.3e}; {} steps ({} rejected, {} retaken at events), \
+         {} RHS evaluations, \
          {} events, {:.3} s",
         run.energy_error,
         run.momentum_error,
         c.steps,
         c.rejected_steps,
+        c.retakes,
         c.rhs_evals,
         c.events,
         outcome.wall_seconds

@@ -97,6 +97,8 @@ pub struct RunJson<'a> {
     pub steps: u64,
     /// Rejected step attempts.
     pub rejected_steps: u64,
+    /// Step attempts cut back at a contact event and retaken.
+    pub retakes: u64,
     /// Right-hand-side evaluations.
     pub rhs_evals: u64,
     /// Contact events.
@@ -174,6 +176,7 @@ impl<'a> RunJson<'a> {
             momentum_error: outcome.run.momentum_error,
             steps: c.steps,
             rejected_steps: c.rejected_steps,
+            retakes: c.retakes,
             rhs_evals: c.rhs_evals,
             events: c.events,
             grain_stage_updates: c.grain_stage_updates,

@@ -120,6 +120,7 @@ fn fake_hard_case(scene: &str, energy: f64, capped: bool, stopped: Option<&str>)
         counters: Counters {
             steps: 1000,
             rejected_steps: 10,
+            retakes: 0,
             rhs_evals: 20000,
             events: 321,
             grain_stage_updates: 400_000,
@@ -397,6 +398,7 @@ fn fake_leave_out() -> LeaveOut {
         counters: Counters {
             steps: 100,
             rejected_steps: 1,
+            retakes: 0,
             rhs_evals: 1200,
             events: 10,
             grain_stage_updates: updates,

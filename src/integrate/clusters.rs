@@ -371,7 +371,7 @@ impl<'a> Driver<'a> {
             if self.t >= self.t_stop() {
                 return StopReason::TimeReached;
             }
-            if self.counters.steps + self.counters.rejected_steps >= self.settings.max_steps {
+            if self.counters.attempts() >= self.settings.max_steps {
                 return StopReason::StepBudget;
             }
             if self.settings.until == Until::Disintegrated && self.disintegrated() {
@@ -504,7 +504,7 @@ impl<'a> Driver<'a> {
                 x: (lo..=hi).map(|g| self.position(g, self.t)).collect(),
                 v: self.v[lo..=hi].to_vec(),
             };
-            let used = self.counters.steps + self.counters.rejected_steps;
+            let used = self.counters.attempts();
             let settings = Settings {
                 until: Until::Time(t_end),
                 clusters: false,

@@ -253,8 +253,12 @@ impl Settings {
 pub struct Counters {
     /// Accepted steps.
     pub steps: u64,
-    /// Rejected step attempts (error too large, or cut back at a contact event).
+    /// Rejected step attempts: error too large, the change of variable turned singular, a step
+    /// in the overlap or its root spanning more than the maximum step, or the front woke.
     pub rejected_steps: u64,
+    /// Step attempts cut back at a contact event found inside them: the step is retaken to end
+    /// there (or in the overlap or its root as independent variable).
+    pub retakes: u64,
     /// Right-hand-side evaluations (each over the integrated grains only).
     pub rhs_evals: u64,
     /// Contact events (onsets and releases) handled.
@@ -263,11 +267,19 @@ pub struct Counters {
     pub grain_stage_updates: u64,
 }
 
+impl Counters {
+    /// Every step attempt: accepted, rejected or retaken.
+    pub fn attempts(&self) -> u64 {
+        self.steps + self.rejected_steps + self.retakes
+    }
+}
+
 /// The work of two runs (or of two pieces of one) together.
 impl std::ops::AddAssign for Counters {
     fn add_assign(&mut self, c: Counters) {
         self.steps += c.steps;
         self.rejected_steps += c.rejected_steps;
+        self.retakes += c.retakes;
         self.rhs_evals += c.rhs_evals;
         self.events += c.events;
         self.grain_stage_updates += c.grain_stage_updates;

@@ -155,6 +155,13 @@ pub struct Stepper<'a> {
     /// Whether a stage of the last attempt met a non-zero force across the first dormant
     /// contact (see `rk::rhs`): the attempt is then redone with that contact awake.
     dormant_force: bool,
+    /// Bumped whenever an input of the right-hand side other than the step changes: the
+    /// integrated grains' state, the integrated set, the front.
+    inputs: u64,
+    /// The inputs (with the mode) at which `k[..nc]` holds the first stage, if it does: a
+    /// retry after a rejection or a retake, and the step after an accepted time step (first
+    /// same as last), start from it without evaluating it again.
+    first_stage: Option<(u64, Mode)>,
 }
 
 impl<'a> Stepper<'a> {
@@ -194,6 +201,8 @@ impl<'a> Stepper<'a> {
             hs_special: 0.0,
             mode: Mode::Time,
             dormant_force: false,
+            inputs: 0,
+            first_stage: None,
         };
         let first_onset = s.classify_contacts();
         if !s.window {
@@ -265,7 +274,7 @@ impl<'a> Stepper<'a> {
             if self.t >= self.t_stop() {
                 return StopReason::TimeReached;
             }
-            if self.counters.steps + self.counters.rejected_steps >= self.settings.max_steps {
+            if self.counters.attempts() >= self.settings.max_steps {
                 return StopReason::StepBudget;
             }
             self.promote_front();
@@ -384,7 +393,7 @@ impl<'a> Stepper<'a> {
             let t1 = self.y1[2 * m];
             let pending = forced.map(|(_, f)| f);
             if let Some(f) = self.earliest_event(pending.map(|f| f.contact), t1, limit) {
-                self.counters.rejected_steps += 1;
+                self.counters.retakes += 1;
                 if f.theta * (t1 - self.t) <= 4.0 * ulp(self.t) {
                     // The event is at the current time: apply it without a step (a release
                     // there may be the stop `last_contact_opened`).
@@ -526,15 +535,22 @@ impl<'a> Stepper<'a> {
             front: self.front,
         };
         let (y0, ys, k) = (&self.y0[..nc], &mut self.ys[..nc], &mut self.k);
-        let first = rhs(ctx, s0, y0, &mut k[..nc]);
+        let key = (self.inputs, self.mode);
+        let mut evaluated = tab::STAGES;
+        let mut first = false;
+        if self.first_stage != Some(key) {
+            first = rhs(ctx, s0, y0, &mut k[..nc]);
+            evaluated += 1;
+            self.first_stage = Some(key);
+        }
         self.dormant_force = stages(ctx, s0, hs, y0, ys, k, nc, 1..tab::STAGES + 1) || first;
         // Row STAGES of the tableau is the 8th-order solution (first same as last).
         self.y1[..nc].copy_from_slice(ys);
         if self.mode == Mode::Time {
             self.y1[2 * m] = s0 + hs;
         }
-        self.counters.rhs_evals += (tab::STAGES + 1) as u64;
-        self.counters.grain_stage_updates += ((tab::STAGES + 1) * m) as u64;
+        self.counters.rhs_evals += evaluated as u64;
+        self.counters.grain_stage_updates += (evaluated * m) as u64;
         self.error_norm(hs, nc)
     }
 
@@ -850,6 +866,15 @@ impl<'a> Stepper<'a> {
             self.t_ref[g] = t1;
         }
         self.t = t1;
+        self.inputs += 1;
+        if self.mode == Mode::Time {
+            // First same as last: the last stage was evaluated at the new state. In time the
+            // right-hand side does not depend on the time component, so it is the next step's
+            // first stage as long as nothing else changes (any change bumps `inputs`).
+            let nc = 2 * m + 1;
+            self.k.copy_within(tab::STAGES * nc..(tab::STAGES + 1) * nc, 0);
+            self.first_stage = Some((self.inputs, Mode::Time));
+        }
         let fac = Self::grow_factor(err);
         let leave = match self.mode {
             Mode::Time => {
@@ -947,6 +972,7 @@ impl<'a> Stepper<'a> {
         let flow = observer.observe(&self.segment(t1, 1));
         self.counters.steps += 1;
         self.t = t1;
+        self.inputs += 1;
         if let Some(j) = closing {
             self.apply_flip(j, EventKind::Onset);
             if self.treat {

@@ -101,6 +101,7 @@ impl Stepper<'_> {
 
     /// The first dormant contact takes the state `c`; the grain ahead of it joins.
     fn wake_front(&mut self, c: Contact) {
+        self.inputs += 1;
         let j = self.front;
         self.contacts[j] = c;
         if c == Contact::Closed {
@@ -150,6 +151,7 @@ impl Stepper<'_> {
 
     /// Inserts grain `g` into the integrated set (`true`) or removes it; the slots follow.
     pub(super) fn set_integrated(&mut self, g: usize, integrated: bool) {
+        self.inputs += 1;
         let at = self.act.partition_point(|&a| a < g);
         if integrated {
             self.x_ref[g] = self.position_now(g);

@@ -30,6 +30,7 @@
 //! grains is computed exactly and scheduled. No grain is frozen or dropped by a threshold.
 
 mod events;
+mod predict;
 mod probe;
 mod rk;
 mod window;
@@ -758,12 +759,19 @@ impl<'a> Stepper<'a> {
                 monotone && !self.is_weak(j, rel(f.theta), h),
             )
         };
-        match f.kind {
-            EventKind::Onset if ok && d0 < 0.0 => {
+        ok && self.enter_treatment(j, f.kind, d0)
+    }
+
+    /// Takes the next step toward the event `kind` of contact `j`, whose overlap is `d0` now,
+    /// in the overlap (onset) or its root (release); false when the overlap is on the wrong
+    /// side for that.
+    fn enter_treatment(&mut self, j: usize, kind: EventKind, d0: f64) -> bool {
+        match kind {
+            EventKind::Onset if d0 < 0.0 => {
                 self.mode = Mode::Gap(j);
                 self.hs_special = -d0;
             }
-            EventKind::Release if ok && d0 > 0.0 => {
+            EventKind::Release if d0 > 0.0 => {
                 self.mode = Mode::Root {
                     contact: j,
                     release: true,
@@ -834,6 +842,7 @@ impl<'a> Stepper<'a> {
     ) -> Option<StopReason> {
         self.counters.steps += 1;
         self.treat_blocked = None;
+        let stepped_in_time = self.mode == Mode::Time;
         let m = self.act.len();
         let t0 = self.t;
         let reached = self.remaining(s0).is_some_and(|r| hs == r);
@@ -910,6 +919,7 @@ impl<'a> Stepper<'a> {
             self.leave_special_mode();
         }
         let mut stop = None;
+        let no_flips = flips.iter().all(Option::is_none);
         for &(j, kind) in flips.iter().flatten() {
             if self.apply_flip(j, kind) {
                 stop = Some(StopReason::LastContactOpened);
@@ -921,6 +931,9 @@ impl<'a> Stepper<'a> {
             .find(|(_, kind)| *kind == EventKind::Onset);
         if let (Some(&(j, _)), true, Mode::Time) = (onset, self.treat, self.mode) {
             self.enter_root_after_onset(j);
+        }
+        if stepped_in_time && no_flips && self.treat && flow == Flow::Continue {
+            self.predict_treatment(t0);
         }
         // The observer asked to stop: that is the reason even when a physical stop falls in
         // the same step.

@@ -29,6 +29,7 @@
 //! flight `x = x_ref + v (t - t_ref)`, and the closing time of every gap between two free
 //! grains is computed exactly and scheduled. No grain is frozen or dropped by a threshold.
 
+mod controller;
 mod events;
 mod predict;
 mod probe;
@@ -42,6 +43,7 @@ use super::dense::{ContactEvent, Cover, EventKind, FreeFlight, Interpolant, Segm
 use super::dop853 as tab;
 use super::{Counters, Flow, Observer, Run, Settings, State, StopReason};
 use super::{System, Until};
+use controller::{CONTROL_EXPONENT, SAFETY};
 use events::{find_crossing, reapproach, ulp, EVENT_SAMPLES};
 use rk::{rhs, stages, Ctx};
 use std::cmp::Reverse;
@@ -97,13 +99,6 @@ struct Found {
     flip: bool,
 }
 
-/// Safety factor of the step-size controller.
-const SAFETY: f64 = 0.9;
-/// Exponent of the controller: the estimate is of 5th order, so the local error is O(h^6).
-const CONTROL_EXPONENT: f64 = 1.0 / 6.0;
-/// Bounds of one step-size change.
-const FAC_MIN: f64 = 0.2;
-const FAC_MAX: f64 = 5.0;
 /// A contact event is weak when its force over a step changes no velocity by more than this
 /// fraction of the absolute tolerance (see `Stepper::is_weak`).
 const WEAK_FRACTION: f64 = 1e-3;
@@ -494,24 +489,13 @@ impl<'a> Stepper<'a> {
     }
 
     fn shrink(&mut self, err: f64) {
-        let fac = if err.is_finite() {
-            (SAFETY * err.powf(-CONTROL_EXPONENT)).clamp(FAC_MIN, 1.0)
-        } else {
-            FAC_MIN
-        };
+        let fac = controller::factor(err).min(1.0);
         match self.mode {
             Mode::Time => self.h *= fac,
             _ => self.hs_special *= fac,
         }
     }
 
-    fn grow_factor(err: f64) -> f64 {
-        if err == 0.0 {
-            FAC_MAX
-        } else {
-            (SAFETY * err.powf(-CONTROL_EXPONENT)).clamp(FAC_MIN, FAC_MAX)
-        }
-    }
 
     /// Gathers the integrated grains into `y0 = [x.., v.., t]`.
     fn gather(&mut self) {
@@ -884,7 +868,7 @@ impl<'a> Stepper<'a> {
             self.k.copy_within(tab::STAGES * nc..(tab::STAGES + 1) * nc, 0);
             self.first_stage = Some((self.inputs, Mode::Time));
         }
-        let fac = Self::grow_factor(err);
+        let fac = controller::factor(err);
         let leave = match self.mode {
             Mode::Time => {
                 // A step shortened to an event or a limit says nothing against the step size

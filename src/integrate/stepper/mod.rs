@@ -496,7 +496,6 @@ impl<'a> Stepper<'a> {
         }
     }
 
-
     /// Gathers the integrated grains into `y0 = [x.., v.., t]`.
     fn gather(&mut self) {
         let m = self.act.len();
@@ -865,7 +864,8 @@ impl<'a> Stepper<'a> {
             // right-hand side does not depend on the time component, so it is the next step's
             // first stage as long as nothing else changes (any change bumps `inputs`).
             let nc = 2 * m + 1;
-            self.k.copy_within(tab::STAGES * nc..(tab::STAGES + 1) * nc, 0);
+            self.k
+                .copy_within(tab::STAGES * nc..(tab::STAGES + 1) * nc, 0);
             self.first_stage = Some((self.inputs, Mode::Time));
         }
         let fac = controller::factor(err);
@@ -892,6 +892,14 @@ impl<'a> Stepper<'a> {
                 pending.is_some()
                     || err >= ROOT_LEAVE_ERROR
                     || self.v[contact] - self.v[contact + 1] < 0.5 * dv_ref
+            }
+            Mode::Gap(_) => {
+                // The step to an onset spans what the distance to it says, not what the
+                // controller asked for: the root steps after it start from the smaller of the
+                // two.
+                self.hs_special = hs * fac;
+                self.h = ((t1 - t0) * fac).min(self.h);
+                reached || pending.is_some()
             }
             _ => {
                 self.hs_special = hs * fac;

@@ -14,14 +14,20 @@
 use super::{Contact, Stepper};
 use crate::integrate::dense::{horner7, EventKind, NO_SLOT};
 
-/// How far the interpolant is extrapolated, in units of the step it describes: beyond a few
-/// steps a polynomial of degree 7 says little about the motion.
-const PREDICT_REACH: f64 = 2.0;
+/// How far the interpolant is extrapolated, in units of the step it describes: as far as the
+/// controller lets the next step grow (2 steps, measured, left a third of the retakes on the
+/// canonical scene at rtol 1e-8).
+const PREDICT_REACH: f64 = 5.0;
 /// Samples over the extrapolated range (as many as the event search uses within a step).
 const PREDICT_SAMPLES: usize = 8;
 /// Bisections that narrow a predicted crossing down (its time need not be precise: the
 /// treatment's step lands on the event by construction).
-const PREDICT_BISECTIONS: usize = 20;
+const PREDICT_BISECTIONS: usize = 12;
+/// A contact is looked at only if its overlap, moving on at its present relative velocity for
+/// this many times the extrapolated range, would cross: a cheap filter that leaves the
+/// polynomial to the few contacts near an event (one it misses is found as without a
+/// prediction).
+const PREDICT_LINEAR_MARGIN: f64 = 2.0;
 
 /// The accepted step's interpolant, read at `theta >= 1`. Valid until the integrated set or
 /// the step's arrays change (the next `gather`).
@@ -105,6 +111,7 @@ impl Stepper<'_> {
             return false;
         }
         let th_max = 1.0 + (h_next / h_old).min(PREDICT_REACH);
+        let reach = (th_max - 1.0) * h_old;
         let ex = Extrapolation {
             s: self,
             t0,
@@ -119,6 +126,11 @@ impl Stepper<'_> {
                 Contact::Dormant => return,
             };
             let sign = if kind == EventKind::Onset { 1.0 } else { -1.0 };
+            let d = self.position_now(j) - self.position_now(j + 1);
+            let dv = self.v[j] - self.v[j + 1];
+            if sign * d + PREDICT_LINEAR_MARGIN * (sign * dv).max(0.0) * reach <= 0.0 {
+                return;
+            }
             let bound = best.map_or(th_max, |b| b.2);
             let Some(th) = ex.crossing(j, sign, bound) else {
                 return;

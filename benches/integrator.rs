@@ -3,14 +3,17 @@
 //! adaptive steps, and the canonical scene (decorated, N = 50, r = 0.3, n = 5/2, to t = 100) at
 //! rtol 1e-10.
 //!
-//! "Adaptive steps": the integrator has no public single-step entry, so the proxy is a run of
-//! 64 step attempts (`max_steps = 64`, accepted or rejected) from the canonical state at t = 50
-//! (mid-pulse, wake active); criterion reports the time per attempt (throughput 64 elements),
-//! the run's setup (allocations, first step size, active window) amortized over the 64.
+//! "One step": [`Stepper::step`] from a stepper that has already taken 64 attempts from the
+//! canonical state at t = 50 (mid-pulse, wake active, the step size settled), cloned for every
+//! sample so that each call starts from the same state. "Adaptive steps": a run of 64 step
+//! attempts (`max_steps = 64`) from the same state, its setup (allocations, first step size,
+//! active window) amortized over the 64.
 //! Wall times live here and in `decochain bench`, never in tests.
 
+use criterion::BatchSize;
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use decochain::chain::Chain;
+use decochain::integrate::stepper::Stepper;
 use decochain::integrate::{integrate, RhsProbe, Settings, State, System, Until};
 use std::hint::black_box;
 
@@ -116,8 +119,29 @@ fn adaptive_steps(c: &mut Criterion) {
     group.finish();
 }
 
+fn one_step(c: &mut Criterion) {
+    let (system, state) = canonical();
+    let mid = mid_pulse(&system, &state);
+    let settings = Settings::dop853(1e-10, Until::Time(100.0));
+    let mut settled = Stepper::new(&system, &mid, &settings);
+    for _ in 0..64 {
+        settled.step(&mut ());
+    }
+    c.bench_function(
+        "one Stepper::step of the canonical scene mid-pulse (t = 50, rtol 1e-10)",
+        |b| {
+            b.iter_batched_ref(
+                || settled.clone(),
+                |s| black_box(s.step(&mut ())),
+                BatchSize::SmallInput,
+            )
+        },
+    );
+}
+
 criterion_group!(
     benches,
+    one_step,
     right_hand_side,
     stepper_rhs_and_stage_combination,
     adaptive_steps,

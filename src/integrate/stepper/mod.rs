@@ -88,6 +88,36 @@ impl Mode {
     }
 }
 
+/// What one call of [`Stepper::step`] did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Outcome {
+    /// A step was accepted; its dense output went to the observer.
+    Accepted,
+    /// A contact event was applied at the current time without a step (the observer saw a step
+    /// of length zero).
+    EventApplied,
+    /// The attempt was rejected; the next one retries from the same state.
+    Rejected(Rejection),
+    /// The attempt contained a contact event; it is retaken to end there.
+    CutAtEvent,
+    /// The run is over.
+    Stopped(StopReason),
+}
+
+/// Why an attempt was rejected.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Rejection {
+    /// The error norm exceeded 1 (or was not a number).
+    Error,
+    /// The change of variable turned singular: the relative velocity of its contact came
+    /// near zero or changed sign.
+    Singular,
+    /// A step in the overlap or its root spanned more time than the maximum step.
+    TooLong,
+    /// A stage met a force across the first dormant contact: the grain ahead joins first.
+    FrontWoke,
+}
+
 /// An event found in an attempted step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Found {
@@ -109,7 +139,9 @@ const ROOT_LEAVE_ERROR: f64 = 0.1;
 /// Zero-length event applications in a row before `event_stall`.
 const STALL_LIMIT: u32 = 64;
 
-/// The adaptive stepper. Construct with [`Stepper::new`], run with [`Stepper::run`].
+/// The adaptive stepper. Construct with [`Stepper::new`]; run with [`Stepper::run`], or one
+/// attempt at a time with [`Stepper::step`].
+#[derive(Clone)]
 pub struct Stepper<'a> {
     sys: &'a System,
     settings: &'a Settings,
@@ -158,6 +190,12 @@ pub struct Stepper<'a> {
     /// retry after a rejection or a retake, and the step after an accepted time step (first
     /// same as last), start from it without evaluating it again.
     first_stage: Option<(u64, Mode)>,
+    /// The step size and event an attempt is cut back to, after a retake.
+    forced: Option<(f64, Found)>,
+    /// Events applied without a step, in a row.
+    stalls: u32,
+    /// The reason the run stopped, once it did.
+    stopped: Option<StopReason>,
 }
 
 impl<'a> Stepper<'a> {
@@ -199,6 +237,9 @@ impl<'a> Stepper<'a> {
             dormant_force: false,
             inputs: 0,
             first_stage: None,
+            forced: None,
+            stalls: 0,
+            stopped: None,
         };
         let first_onset = s.classify_contacts();
         if !s.window {
@@ -264,156 +305,175 @@ impl<'a> Stepper<'a> {
     }
 
     fn main_loop(&mut self, observer: &mut dyn Observer) -> StopReason {
-        let mut forced: Option<(f64, Found)> = None;
-        let mut stalls = 0u32;
         loop {
-            if self.t >= self.t_stop() {
-                return StopReason::TimeReached;
-            }
-            if self.counters.attempts() >= self.settings.max_steps {
-                return StopReason::StepBudget;
-            }
-            self.promote_front();
-            // Also before any step: an event applied without a step, or the initial state, may
-            // leave the chain disintegrated (no coasting to the horizon first).
-            if self.disintegrated() {
-                return StopReason::Disintegrated;
-            }
-            let limit = self.limit();
-            if let (Some(j), true) = (limit.1, limit.0 <= self.t) {
-                // A gap closes now: no step is needed.
-                if let Some(r) = self.flip_now(j, EventKind::Onset, observer) {
-                    return r;
-                }
-                self.enter_root_after_onset(j);
-                continue;
-            }
-            if self.act.is_empty() {
-                if let Some(r) = self.coast_step(limit, observer) {
-                    return r;
-                }
-                continue;
-            }
-            let s0 = self.independent_start();
-            if let Some((j, kind)) = self.target_reached(s0) {
-                // Round-off of the positions already closed the gap or ended the overlap that
-                // the change of variable steps to: apply the event without a (zero) step.
-                self.leave_special_mode();
-                if let Some(r) = self.flip_now(j, kind, observer) {
-                    return r;
-                }
-                if kind == EventKind::Onset {
-                    self.enter_root_after_onset(j);
-                }
-                forced = None;
-                continue;
-            }
-            let hs = match forced {
-                Some((hs, _)) => hs,
-                None => match self.next_step_size(s0, limit.0) {
-                    Some(h) => h,
-                    None => return StopReason::StepUnderflow,
-                },
-            };
-            self.gather();
-            let err = self.attempt(s0, hs);
-            if self.redo_with_front_awake() {
-                continue;
-            }
-            let m = self.act.len();
-            if self.mode != Mode::Time {
-                // Time is monotone: a step in the overlap or its root whose time increment is
-                // below an ulp of t must not end before it began by round-off of the time
-                // component (a grain in free flight would then move backward and cross a gap).
-                self.y1[2 * m] = self.y1[2 * m].max(self.t);
-            }
-            let span = self.y1[2 * m] - self.t;
-            if self.mode != Mode::Time && span > self.settings.max_step {
-                // A step in the overlap or its root spans more time than the maximum step:
-                // shorten it in its own variable (the cap is in time, for every step).
-                self.counters.rejected_steps += 1;
-                forced = None;
-                self.hs_special *= SAFETY * self.settings.max_step / span;
-                continue;
-            }
-            let at_end = matches!(forced, Some((_, Found { flip: false, .. })));
-            if (self.mode == Mode::Time && hs == limit.0 - self.t) || at_end {
-                // The step was sized to end at the limit: it ends there exactly (a step cut
-                // back in its own variable lands on the limit to round-off of the inverted
-                // dense time).
-                self.y1[2 * m] = limit.0;
-            }
-            if err.is_nan() || err > 1.0 {
-                self.counters.rejected_steps += 1;
-                forced = None;
-                if self.at_special_floor(s0, hs) {
-                    // The change of variable cannot take a shorter step: give it up for this
-                    // contact until the next accepted step (the event is then located in time).
-                    self.treat_blocked = self.mode.special_contact();
-                    self.leave_special_mode();
-                    continue;
-                }
-                let proposed = self.h;
-                self.shrink(err);
-                // The attempt failed, but its dense output still predicts the events it
-                // crossed: handle them now instead of discovering them step by step. Its error
-                // then measures the kink at the event (and, with the active window, forces that
-                // grains outside the window did not feel past it), not the step the smooth
-                // motion before the event allows: step to the event first, and let that
-                // attempt's own error decide.
-                if self.mode == Mode::Time && err.is_finite() && self.settings.events {
-                    self.dense(s0, hs);
-                    let t1 = self.y1[2 * m];
-                    if let Some(f) = self.earliest_event(None, t1, limit) {
-                        self.h = proposed;
-                        if !self.try_treatment(f) {
-                            forced = Some((f.theta * hs, f));
-                        }
-                    }
-                }
-                continue;
-            }
-            if !self.mode_guard_ok() {
-                // The change of variable turned singular: give it up for this contact until
-                // the next accepted step.
-                self.counters.rejected_steps += 1;
-                forced = None;
-                self.treat_blocked = self.mode.special_contact();
-                self.leave_special_mode();
-                continue;
-            }
-            self.dense(s0, hs);
-            if self.redo_with_front_awake() {
-                continue;
-            }
-            let t1 = self.y1[2 * m];
-            let pending = forced.map(|(_, f)| f);
-            if let Some(f) = self.earliest_event(pending.map(|f| f.contact), t1, limit) {
-                self.counters.retakes += 1;
-                if f.theta * (t1 - self.t) <= 4.0 * ulp(self.t) {
-                    // The event is at the current time: apply it without a step (a release
-                    // there may be the stop `last_contact_opened`).
-                    if let Some(r) = self.flip_now(f.contact, f.kind, observer) {
-                        return r;
-                    }
-                    self.leave_special_mode();
-                    forced = None;
-                    stalls += 1;
-                    if stalls > STALL_LIMIT {
-                        return StopReason::EventStall;
-                    }
-                    continue;
-                }
-                if !(self.mode == Mode::Time && self.try_treatment(f)) {
-                    forced = Some((f.theta * hs, f));
-                }
-                continue;
-            }
-            stalls = 0;
-            forced = None;
-            if let Some(r) = self.accept(err, s0, hs, t1, pending, limit, observer) {
+            if let Outcome::Stopped(r) = self.step(observer) {
                 return r;
             }
+        }
+    }
+
+    /// One attempt (or one event applied without a step): what the controller proposes, the
+    /// workspace computes, the events cut, the window updates and the observer reads. After
+    /// [`Outcome::Stopped`] the run is over and further calls return it again.
+    pub fn step(&mut self, observer: &mut dyn Observer) -> Outcome {
+        if let Some(r) = self.stopped {
+            return Outcome::Stopped(r);
+        }
+        let outcome = self.step_once(observer);
+        if let Outcome::Stopped(r) = outcome {
+            self.stopped = Some(r);
+        }
+        outcome
+    }
+
+    fn step_once(&mut self, observer: &mut dyn Observer) -> Outcome {
+        if self.t >= self.t_stop() {
+            return Outcome::Stopped(StopReason::TimeReached);
+        }
+        if self.counters.attempts() >= self.settings.max_steps {
+            return Outcome::Stopped(StopReason::StepBudget);
+        }
+        self.promote_front();
+        // Also before any step: an event applied without a step, or the initial state, may
+        // leave the chain disintegrated (no coasting to the horizon first).
+        if self.disintegrated() {
+            return Outcome::Stopped(StopReason::Disintegrated);
+        }
+        let limit = self.limit();
+        if let (Some(j), true) = (limit.1, limit.0 <= self.t) {
+            // A gap closes now: no step is needed.
+            if let Some(r) = self.flip_now(j, EventKind::Onset, observer) {
+                return Outcome::Stopped(r);
+            }
+            self.enter_root_after_onset(j);
+            return Outcome::EventApplied;
+        }
+        if self.act.is_empty() {
+            if let Some(r) = self.coast_step(limit, observer) {
+                return Outcome::Stopped(r);
+            }
+            return Outcome::Accepted;
+        }
+        let s0 = self.independent_start();
+        if let Some((j, kind)) = self.target_reached(s0) {
+            // Round-off of the positions already closed the gap or ended the overlap that
+            // the change of variable steps to: apply the event without a (zero) step.
+            self.leave_special_mode();
+            if let Some(r) = self.flip_now(j, kind, observer) {
+                return Outcome::Stopped(r);
+            }
+            if kind == EventKind::Onset {
+                self.enter_root_after_onset(j);
+            }
+            self.forced = None;
+            return Outcome::EventApplied;
+        }
+        let hs = match self.forced {
+            Some((hs, _)) => hs,
+            None => match self.next_step_size(s0, limit.0) {
+                Some(h) => h,
+                None => return Outcome::Stopped(StopReason::StepUnderflow),
+            },
+        };
+        self.gather();
+        let err = self.attempt(s0, hs);
+        if self.redo_with_front_awake() {
+            return Outcome::Rejected(Rejection::FrontWoke);
+        }
+        let m = self.act.len();
+        if self.mode != Mode::Time {
+            // Time is monotone: a step in the overlap or its root whose time increment is
+            // below an ulp of t must not end before it began by round-off of the time
+            // component (a grain in free flight would then move backward and cross a gap).
+            self.y1[2 * m] = self.y1[2 * m].max(self.t);
+        }
+        let span = self.y1[2 * m] - self.t;
+        if self.mode != Mode::Time && span > self.settings.max_step {
+            // A step in the overlap or its root spans more time than the maximum step:
+            // shorten it in its own variable (the cap is in time, for every step).
+            self.counters.rejected_steps += 1;
+            self.forced = None;
+            self.hs_special *= SAFETY * self.settings.max_step / span;
+            return Outcome::Rejected(Rejection::TooLong);
+        }
+        let at_end = matches!(self.forced, Some((_, Found { flip: false, .. })));
+        if (self.mode == Mode::Time && hs == limit.0 - self.t) || at_end {
+            // The step was sized to end at the limit: it ends there exactly (a step cut
+            // back in its own variable lands on the limit to round-off of the inverted
+            // dense time).
+            self.y1[2 * m] = limit.0;
+        }
+        if err.is_nan() || err > 1.0 {
+            self.counters.rejected_steps += 1;
+            self.forced = None;
+            if self.at_special_floor(s0, hs) {
+                // The change of variable cannot take a shorter step: give it up for this
+                // contact until the next accepted step (the event is then located in time).
+                self.treat_blocked = self.mode.special_contact();
+                self.leave_special_mode();
+                return Outcome::Rejected(Rejection::Error);
+            }
+            let proposed = self.h;
+            self.shrink(err);
+            // The attempt failed, but its dense output still predicts the events it
+            // crossed: handle them now instead of discovering them step by step. Its error
+            // then measures the kink at the event (and, with the active window, forces that
+            // grains outside the window did not feel past it), not the step the smooth
+            // motion before the event allows: step to the event first, and let that
+            // attempt's own error decide.
+            if self.mode == Mode::Time && err.is_finite() && self.settings.events {
+                self.dense(s0, hs);
+                let t1 = self.y1[2 * m];
+                if let Some(f) = self.earliest_event(None, t1, limit) {
+                    self.h = proposed;
+                    if !self.try_treatment(f) {
+                        self.forced = Some((f.theta * hs, f));
+                    }
+                }
+            }
+            return Outcome::Rejected(Rejection::Error);
+        }
+        if !self.mode_guard_ok() {
+            // The change of variable turned singular: give it up for this contact until
+            // the next accepted step.
+            self.counters.rejected_steps += 1;
+            self.forced = None;
+            self.treat_blocked = self.mode.special_contact();
+            self.leave_special_mode();
+            return Outcome::Rejected(Rejection::Singular);
+        }
+        self.dense(s0, hs);
+        if self.redo_with_front_awake() {
+            return Outcome::Rejected(Rejection::FrontWoke);
+        }
+        let t1 = self.y1[2 * m];
+        let pending = self.forced.map(|(_, f)| f);
+        if let Some(f) = self.earliest_event(pending.map(|f| f.contact), t1, limit) {
+            self.counters.retakes += 1;
+            if f.theta * (t1 - self.t) <= 4.0 * ulp(self.t) {
+                // The event is at the current time: apply it without a step (a release
+                // there may be the stop `last_contact_opened`).
+                if let Some(r) = self.flip_now(f.contact, f.kind, observer) {
+                    return Outcome::Stopped(r);
+                }
+                self.leave_special_mode();
+                self.forced = None;
+                self.stalls += 1;
+                if self.stalls > STALL_LIMIT {
+                    return Outcome::Stopped(StopReason::EventStall);
+                }
+                return Outcome::EventApplied;
+            }
+            if !(self.mode == Mode::Time && self.try_treatment(f)) {
+                self.forced = Some((f.theta * hs, f));
+            }
+            return Outcome::CutAtEvent;
+        }
+        self.stalls = 0;
+        self.forced = None;
+        match self.accept(err, s0, hs, t1, pending, limit, observer) {
+            Some(r) => Outcome::Stopped(r),
+            None => Outcome::Accepted,
         }
     }
 
@@ -892,14 +952,6 @@ impl<'a> Stepper<'a> {
                 pending.is_some()
                     || err >= ROOT_LEAVE_ERROR
                     || self.v[contact] - self.v[contact + 1] < 0.5 * dv_ref
-            }
-            Mode::Gap(_) => {
-                // The step to an onset spans what the distance to it says, not what the
-                // controller asked for: the root steps after it start from the smaller of the
-                // two.
-                self.hs_special = hs * fac;
-                self.h = ((t1 - t0) * fac).min(self.h);
-                reached || pending.is_some()
             }
             _ => {
                 self.hs_special = hs * fac;

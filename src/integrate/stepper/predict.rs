@@ -23,6 +23,13 @@ const PREDICT_SAMPLES: usize = 8;
 /// Bisections that narrow a predicted crossing down (its time need not be precise: the
 /// treatment's step lands on the event by construction).
 const PREDICT_BISECTIONS: usize = 12;
+/// No prediction below this exponent, where the force `d^{n-1}` has an infinite slope at
+/// contact and the precursor ahead of the pulse chatters at round-off overlaps. Measured: on a
+/// decorated chain (N = 10, r = 0.3, n = 1.5, rtol 1e-12, to t = 20) the prediction left the
+/// last grain at rest while its contact overlapped (energy error 18, against 1e-15 without
+/// it); n = 1.8, 2, 2.2, 3 and 4 were right. Below it, events are found as without a
+/// prediction.
+const PREDICT_MIN_EXPONENT: f64 = 2.0;
 /// A contact is looked at only if its overlap, moving on at its present relative velocity for
 /// this many times the extrapolated range, would cross: a cheap filter that leaves the
 /// polynomial to the few contacts near an event (one it misses is found as without a
@@ -102,6 +109,9 @@ impl Stepper<'_> {
     /// next step. When it is one the change of variable treats, the next step is taken in
     /// that variable. Returns whether it is.
     pub(super) fn predict_treatment(&mut self, t0: f64) -> bool {
+        if self.sys.exponent() < PREDICT_MIN_EXPONENT {
+            return false;
+        }
         let h_old = self.t - t0;
         let h_next = self
             .h
@@ -131,8 +141,10 @@ impl Stepper<'_> {
             if sign * d + PREDICT_LINEAR_MARGIN * (sign * dv).max(0.0) * reach <= 0.0 {
                 return;
             }
-            let bound = best.map_or(th_max, |b| b.2);
-            let Some(th) = ex.crossing(j, sign, bound) else {
+            // Every contact is sampled over the same range: two crossings that are mirror
+            // images (tied releases) are then found at the same theta, and the tie goes to the
+            // first contact, as in the event search.
+            let Some(th) = ex.crossing(j, sign, th_max) else {
                 return;
             };
             // The event search skips a weak crossing between two grains of the window, and a

@@ -16,6 +16,8 @@ mod clusters;
 mod contact_edges;
 mod formula_properties;
 mod formulas;
+#[cfg(feature = "gsl")]
+mod gsl;
 mod hard_cases;
 mod integrator;
 mod no_alloc;

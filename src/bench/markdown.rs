@@ -1,8 +1,8 @@
 //! `performance.md` and its figures, rendered from what the bench measured. Lines that vary
 //! between runs (anything holding a wall time, the machine) carry `<!-- volatile -->`.
 
-use super::peers::Peer;
-use super::precision::{at_error_table, methods, SceneResult, ERROR_LEVELS};
+use super::peers::{Peer, GSL_INITIAL_STEP, GSL_RK8PD_KEY, GSL_RKF45_KEY};
+use super::precision::{at_error_table, cheapest_at, methods, SceneResult, ERROR_LEVELS};
 use super::scaling::{ScalingResult, MEMORY_BUDGET, OURS, SCALING_RTOL, SCALING_SMALL_RADIUS};
 use super::{BenchOptions, Measured, Row};
 use crate::report::plot::{Figure, Panel, Series, Style};
@@ -173,6 +173,14 @@ fn goals(out: &mut String, s: &SceneResult, quick: bool) {
         ),
     };
     let _ = writeln!(out, "{line}");
+    for c in &GSL_COMPARISONS {
+        let (text, volatile) = c.line(&s.rows, ours);
+        let _ = if volatile {
+            writeln!(out, "- {text} {VOLATILE}")
+        } else {
+            writeln!(out, "- {text}")
+        };
+    }
     let line = match at(1e-11, ours).and_then(|r| r.wall_seconds) {
         Some(o) => format!(
             "- error <= 1e-11 in <= 30 ms: {}: {} {VOLATILE}",
@@ -205,6 +213,86 @@ fn goals(out: &mut String, s: &SceneResult, quick: bool) {
         );
     }
     out.push('\n');
+}
+
+/// A comparison with one GSL method at the error level where it is the peer to beat: rkf45,
+/// the cheapest to moderate accuracy, and rk8pd, the most accurate GSL gets.
+struct GslComparison {
+    key: &'static str,
+    label: &'static str,
+    level: f64,
+}
+
+const GSL_COMPARISONS: [GslComparison; 2] = [
+    GslComparison {
+        key: GSL_RKF45_KEY,
+        label: "GSL rkf45",
+        level: 1e-8,
+    },
+    GslComparison {
+        key: GSL_RK8PD_KEY,
+        label: "GSL rk8pd",
+        level: 1e-11,
+    },
+];
+
+impl GslComparison {
+    /// The comparison as measured in `rows`, against the method `ours`, and whether it holds a
+    /// wall time (a volatile line); the rows carry no GSL method when the bench was built
+    /// without the feature `gsl`.
+    fn line(&self, rows: &[Row], ours: &str) -> (String, bool) {
+        let what = format!("error <= {:.0e}, against {}", self.level, self.label);
+        if !rows.iter().any(|r| r.method == self.key) {
+            return (format!("{what}: GSL not built (feature `gsl` off)"), false);
+        }
+        let o = cheapest_at(rows, ours, self.level).and_then(|r| r.wall_seconds);
+        let p = cheapest_at(rows, self.key, self.level);
+        let pt = p.and_then(|r| r.wall_seconds);
+        let setting = p.map_or("", |r| r.setting.as_str());
+        let text = match (o, pt) {
+            (Some(o), Some(t)) => format!(
+                "{what}: ours {} vs {} ({setting}), ratio {:.2} (> 1: ours is faster)",
+                secs(Some(o)),
+                secs(Some(t)),
+                t / o
+            ),
+            (Some(o), None) => format!(
+                "{what}: ours {}, {} never reached {:.0e}",
+                secs(Some(o)),
+                self.label,
+                self.level
+            ),
+            (None, Some(t)) => format!(
+                "{what}: ours never reached {:.0e}, {} {} ({setting})",
+                self.level,
+                self.label,
+                secs(Some(t))
+            ),
+            (None, None) => return (format!("{what}: neither reached {:.0e}", self.level), false),
+        };
+        (text, true)
+    }
+}
+
+/// The GSL line of the peers' description: what ran, or that this build has no GSL.
+fn gsl_description(rows: &[Row]) -> String {
+    let built = rows
+        .iter()
+        .any(|r| r.method == GSL_RKF45_KEY || r.method == GSL_RK8PD_KEY);
+    if built {
+        format!(
+            "- GSL odeiv2 (C; the cargo feature `gsl`, off by default because GSL is GPL-3.0): \
+             `rkf45` and `rk8pd`, one `gsl_odeiv2_evolve_apply` per accepted step with \
+             `gsl_odeiv2_control_y_new(tol, tol)`, first trial step {GSL_INITIAL_STEP:e} (GSL \
+             picks none, and without event location the error at a given tolerance depends \
+             on it), on the same right-hand side, full state, no events.\n\n"
+        )
+    } else {
+        "- GSL odeiv2: not built (feature `gsl` off; GSL is GPL-3.0, so the default build \
+         leaves it out): `apt-get install libgsl-dev`, then `cargo run --release --features \
+         gsl -- bench`.\n\n"
+            .to_string()
+    }
 }
 
 fn scaling_section(out: &mut String, s: &ScalingResult, options: &BenchOptions) {
@@ -531,6 +619,9 @@ pub fn headline(m: &Measured) -> Vec<String> {
                 p.map_or("not reached", |r| r.setting.as_str()),
             ));
         }
+        for c in &GSL_COMPARISONS {
+            out.push(format!("{} {}", s.scene, c.line(&s.rows, ours).0));
+        }
         out.push(format!(
             "{}: best error of ours {}",
             s.scene,
@@ -610,8 +701,9 @@ pub fn render(
          `differential-equations` 0.7 DOP853 **without events**: its events locate the zero \
          crossings of one scalar g(t, y) for output or termination and neither end a step at a \
          crossing nor restart there, so no faithful use as contact events exists; its output \
-         keeps only the last state. Peers integrate the full state (no active window).\n\n",
+         keeps only the last state. Peers integrate the full state (no active window).\n",
     );
+    out.push_str(&gsl_description(&m.canonical.rows));
 
     out.push_str("## Work-precision, canonical scene\n\n");
     out.push_str(
@@ -673,5 +765,42 @@ mod tests {
         assert_eq!(secs(Some(12.34)), "12.3 s");
         assert_eq!(secs(Some(1.5)), "1.500 s");
         assert_eq!(secs(None), "-");
+    }
+
+    fn row(method: &str, setting: &str, error: f64, wall: f64) -> Row {
+        let t = super::super::Timing::of(&[wall]).unwrap();
+        let mut r = Row::timed("canonical", method, setting.into(), 99, t);
+        r.error = Some(error);
+        r
+    }
+
+    #[test]
+    fn the_gsl_comparison_is_measured_or_says_gsl_is_not_built() {
+        let ours = "ours-dop853";
+        let mut rows = vec![row(ours, "rtol=1e-8", 5e-9, 0.020)];
+        let [rkf45, rk8pd] = &GSL_COMPARISONS;
+        assert_eq!(
+            rkf45.line(&rows, ours),
+            (
+                "error <= 1e-8, against GSL rkf45: GSL not built (feature `gsl` off)".into(),
+                false
+            )
+        );
+        rows.push(row(GSL_RKF45_KEY, "rtol=1e-12", 3e-10, 0.050));
+        rows.push(row(GSL_RKF45_KEY, "rtol=1e-11", 2e-9, 0.030));
+        rows.push(row(GSL_RK8PD_KEY, "rtol=1e-14", 5e-12, 0.070));
+        let (text, volatile) = rkf45.line(&rows, ours);
+        assert!(volatile);
+        assert_eq!(
+            text,
+            "error <= 1e-8, against GSL rkf45: ours 20.000 ms vs 30.000 ms (rtol=1e-11), ratio \
+             1.50 (> 1: ours is faster)"
+        );
+        // Ours never reaches 1e-11 in these rows; GSL rk8pd does.
+        assert_eq!(
+            rk8pd.line(&rows, ours).0,
+            "error <= 1e-11, against GSL rk8pd: ours never reached 1e-11, GSL rk8pd 70.000 ms \
+             (rtol=1e-14)"
+        );
     }
 }

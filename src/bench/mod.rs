@@ -3,8 +3,10 @@
 //!
 //! - Work-precision on the canonical scene ([`precision`]): ours (the
 //!   [`crate::work_precision`] variants), velocity Verlet, and the peers of [`peers`] on the same
-//!   right-hand side; the max absolute velocity error at t = 100 against the independent
-//!   reference, the relative energy error, wall time (median, min and max of the repetitions),
+//!   right-hand side (GSL odeiv2 among them only with the feature `gsl`, off by default:
+//!   GSL is GPL-3.0, and the default build must not link it); the max absolute velocity error
+//!   at t = 100 against the independent reference, the relative energy error, wall time
+//!   (median, min and max of the repetitions),
 //!   steps and RHS evaluations; "at error <= E" the cheapest point per method.
 //! - The same for the hard case r = 0.05, against our own run at rtol 1e-13, whose agreement
 //!   with rtol 1e-12 and with Richardson-extrapolated Verlet is measured and stated.
@@ -22,6 +24,8 @@
 //! where a scaling point's runs exceed its budget: the table then gives the repetitions done.
 //! Nothing is asserted about speed in tests; the numbers are whatever this run measured.
 
+#[cfg(feature = "gsl")]
+pub mod gsl;
 pub mod hard;
 pub mod markdown;
 pub mod order;

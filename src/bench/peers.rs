@@ -11,10 +11,14 @@
 //!   they neither end a step at a crossing nor restart the integration there, so they cannot play
 //!   the role of contact events (one per contact, ~800 crossings to t = 100). Its output here is a
 //!   custom `Solout` keeping only the last state (the crate's default stores every step).
+//! - With the cargo feature `gsl` (off by default: GSL is GPL-3.0): GSL odeiv2 `rkf45` and
+//!   `rk8pd` through `bench::gsl` (a module that exists only with the feature).
 //!
-//! Both see the state as `y = (x_0..x_{N-1}, v_0..v_{N-1})` and compute `dy = (v, a)` with
+//! All see the state as `y = (x_0..x_{N-1}, v_0..v_{N-1})` and compute `dy = (v, a)` with
 //! [`System::acceleration`], the physics of our integrator ([`derivatives`]).
 
+#[cfg(feature = "gsl")]
+use super::gsl::{run as gsl_run, Stepper};
 use crate::integrate::{State, System};
 use std::cell::RefCell;
 use std::time::{Duration, Instant};
@@ -154,6 +158,16 @@ fn proc_status_kib(key: &str) -> Option<u64> {
     line[key.len()..].split_whitespace().next()?.parse().ok()
 }
 
+/// The method key of GSL's `rkf45` ([`Peer::key`] when built with the feature `gsl`); the
+/// report looks its rows up by it whether or not this build has GSL.
+pub const GSL_RKF45_KEY: &str = "gsl-rkf45";
+/// The method key of GSL's `rk8pd`, as [`GSL_RKF45_KEY`].
+pub const GSL_RK8PD_KEY: &str = "gsl-rk8pd";
+/// The first trial step of the GSL peers. GSL picks none itself; its controller grows the step
+/// at most fivefold per step, so starting small costs a few steps out of thousands. Fixed, not
+/// tuned: the report states it.
+pub const GSL_INITIAL_STEP: f64 = 1e-6;
+
 /// A peer method.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
@@ -164,14 +178,27 @@ pub enum Peer {
     OdeSolversDopri5,
     /// `differential_equations` `ExplicitRungeKutta::dop853()`, no events.
     DiffEqDop853,
+    /// GSL odeiv2 `rkf45` (feature `gsl`).
+    #[cfg(feature = "gsl")]
+    GslRkf45,
+    /// GSL odeiv2 `rk8pd` (feature `gsl`).
+    #[cfg(feature = "gsl")]
+    GslRk8pd,
 }
 
+/// How many peers this build has: the GSL pair counts only with the feature `gsl`.
+const PEER_COUNT: usize = 3 + if cfg!(feature = "gsl") { 2 } else { 0 };
+
 impl Peer {
-    /// Every peer.
-    pub const ALL: [Peer; 3] = [
+    /// Every peer of this build.
+    pub const ALL: [Peer; PEER_COUNT] = [
         Peer::OdeSolversDop853,
         Peer::OdeSolversDopri5,
         Peer::DiffEqDop853,
+        #[cfg(feature = "gsl")]
+        Peer::GslRkf45,
+        #[cfg(feature = "gsl")]
+        Peer::GslRk8pd,
     ];
     /// A short name for tables and legends.
     pub fn name(self) -> &'static str {
@@ -179,6 +206,10 @@ impl Peer {
             Peer::OdeSolversDop853 => "ode_solvers Dop853 (Sparse)",
             Peer::OdeSolversDopri5 => "ode_solvers Dopri5 (Sparse)",
             Peer::DiffEqDop853 => "differential-equations DOP853 (no events)",
+            #[cfg(feature = "gsl")]
+            Peer::GslRkf45 => "GSL odeiv2 rkf45",
+            #[cfg(feature = "gsl")]
+            Peer::GslRk8pd => "GSL odeiv2 rk8pd",
         }
     }
     /// The name used on the hidden child command line and in JSON.
@@ -187,6 +218,10 @@ impl Peer {
             Peer::OdeSolversDop853 => "ode_solvers-dop853",
             Peer::OdeSolversDopri5 => "ode_solvers-dopri5",
             Peer::DiffEqDop853 => "differential-equations-dop853",
+            #[cfg(feature = "gsl")]
+            Peer::GslRkf45 => GSL_RKF45_KEY,
+            #[cfg(feature = "gsl")]
+            Peer::GslRk8pd => GSL_RK8PD_KEY,
         }
     }
     /// The peer of a [`Peer::key`].
@@ -231,6 +266,10 @@ pub fn run(
             ode_solvers_run(peer, rhs, initial.t, t_end, tol, y0)
         }
         Peer::DiffEqDop853 => diffeq_run(rhs, &budget, initial.t, t_end, tol, y0),
+        #[cfg(feature = "gsl")]
+        Peer::GslRkf45 => gsl_run(Stepper::Rkf45, system, &budget, initial.t, t_end, tol, y0),
+        #[cfg(feature = "gsl")]
+        Peer::GslRk8pd => gsl_run(Stepper::Rk8pd, system, &budget, initial.t, t_end, tol, y0),
     };
     let n = system.len();
     let state = State {
@@ -255,12 +294,12 @@ pub fn run(
 
 /// What a crate returned: time and state reached, counters (0 when the crate returned an
 /// error without them), the crate's error.
-struct RawRun {
-    t: f64,
-    y: Vec<f64>,
-    steps: u64,
-    rhs_evals: u64,
-    error: Option<String>,
+pub(super) struct RawRun {
+    pub(super) t: f64,
+    pub(super) y: Vec<f64>,
+    pub(super) steps: u64,
+    pub(super) rhs_evals: u64,
+    pub(super) error: Option<String>,
 }
 
 fn ode_solvers_run(

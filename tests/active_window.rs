@@ -255,9 +255,11 @@ fn chain_length_ahead_of_the_pulse_costs_nothing() {
     // right-hand sides or grain-stage updates this run needs shows here (update the numbers
     // deliberately, with the reason in the commit message).
     assert_eq!(s.steps, 4309, "steps (pinned)");
-    assert_eq!(s.rhs_evals, 84430, "RHS evaluations (pinned)");
+    assert_eq!(s.rejected_steps, 628, "rejected steps (pinned)");
+    assert_eq!(s.retakes, 15, "retakes (pinned)");
+    assert_eq!(s.rhs_evals, 74444, "RHS evaluations (pinned)");
     assert_eq!(
-        s.grain_stage_updates, 3_589_206,
+        s.grain_stage_updates, 3_127_322,
         "grain-stage updates (pinned)"
     );
 }

@@ -109,7 +109,10 @@ impl Stepper<'_> {
     /// next step. When it is one the change of variable treats, the next step is taken in
     /// that variable. Returns whether it is.
     pub(super) fn predict_treatment(&mut self, t0: f64) -> bool {
-        if self.sys.exponent() < PREDICT_MIN_EXPONENT {
+        // With the window off (the debug switch), grains outside it are read from the
+        // interpolant rather than from their exact free flight: an ulp there would change the
+        // decisions the two modes must share, so that run finds its events without prediction.
+        if !self.window || self.sys.exponent() < PREDICT_MIN_EXPONENT {
             return false;
         }
         let h_old = self.t - t0;
@@ -129,6 +132,8 @@ impl Stepper<'_> {
             nc: 2 * self.act.len() + 1,
         };
         let mut best: Option<(usize, EventKind, f64)> = None;
+        // The earliest crossing among the others, to tell a tie.
+        let mut runner_up = f64::INFINITY;
         let mut consider = |j: usize| {
             let kind = match self.contacts[j] {
                 Contact::Closed => EventKind::Release,
@@ -141,9 +146,8 @@ impl Stepper<'_> {
             if sign * d + PREDICT_LINEAR_MARGIN * (sign * dv).max(0.0) * reach <= 0.0 {
                 return;
             }
-            // Every contact is sampled over the same range: two crossings that are mirror
-            // images (tied releases) are then found at the same theta, and the tie goes to the
-            // first contact, as in the event search.
+            // Every contact is sampled over the same range, so that two crossings that are mirror
+            // images (tied releases) are found at the same theta and seen as a tie.
             let Some(th) = ex.crossing(j, sign, th_max) else {
                 return;
             };
@@ -152,8 +156,15 @@ impl Stepper<'_> {
             let both = self.member[j] && self.member[j + 1];
             let dv = ex.relative_velocity(j, th);
             let skipped = (kind == EventKind::Release || both) && self.is_weak(j, dv, h_next);
-            if !skipped && best.is_none_or(|b| th < b.2) {
-                best = Some((j, kind, th));
+            if skipped {
+                return;
+            }
+            match best {
+                Some(b) if th >= b.2 => runner_up = runner_up.min(th),
+                _ => {
+                    runner_up = runner_up.min(best.map_or(f64::INFINITY, |b| b.2));
+                    best = Some((j, kind, th));
+                }
             }
         };
         for &g in self.act.iter().filter(|&&g| self.member[g]) {
@@ -167,6 +178,14 @@ impl Stepper<'_> {
         let Some((j, kind, th)) = best else {
             return false;
         };
+        // Two events closer than the prediction resolves (tied releases of a symmetric
+        // collision): which comes first is for the event search on the attempt's own dense
+        // output to say.
+        let resolution =
+            (th_max - 1.0) / (PREDICT_SAMPLES as f64 * (1u64 << PREDICT_BISECTIONS) as f64);
+        if runner_up - th <= 2.0 * resolution {
+            return false;
+        }
         let sign = if kind == EventKind::Onset { 1.0 } else { -1.0 };
         let monotone = (0..=PREDICT_SAMPLES)
             .map(|i| 1.0 + (th - 1.0) * i as f64 / PREDICT_SAMPLES as f64)

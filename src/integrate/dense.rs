@@ -7,6 +7,7 @@
 //! then one of the interpolated components. [`Segment::time`] gives `t(theta)` and
 //! [`Segment::theta_at`] inverts it.
 
+use super::dop853::DENSE_ROWS;
 use super::system::System;
 use serde::Serialize;
 
@@ -104,6 +105,47 @@ pub(crate) fn horner7(c: &[f64], ncomp: usize, k: usize, th: f64) -> f64 {
     let u = 1.0 - th;
     let f = |r: usize| c[r * ncomp + k];
     th * (f(0) + u * (f(1) + th * (f(2) + u * (f(3) + th * (f(4) + u * (f(5) + th * f(6)))))))
+}
+
+/// Lower and upper bounds over `theta` in [0, 1] of `sum_r f_r m_r(theta)`, the nested form of
+/// [`horner7`] without its constant: the smallest and largest of its coefficients in the
+/// Bernstein basis of degree 7 and 0 (its value at `theta = 0`), since the polynomial lies in
+/// the convex hull of those. Exact up to the round-off of the sums.
+pub(crate) fn hull(f: &[f64; DENSE_ROWS]) -> (f64, f64) {
+    (0..=DENSE_ROWS)
+        .map(|i| (0..DENSE_ROWS).map(|r| f[r] * BERNSTEIN[r][i]).sum::<f64>())
+        .fold((0.0f64, 0.0f64), |(lo, hi), c| (lo.min(c), hi.max(c)))
+}
+
+/// `BERNSTEIN[r][i]`: the coefficient of the Bernstein polynomial
+/// `B_i(theta) = C(7, i) theta^i (1 - theta)^{7-i}` in the term of row `r` of the nested form
+/// `theta (F0 + (1-theta)(F1 + theta (F2 + ...)))`, which is `theta^a (1-theta)^b` with
+/// `a = r / 2 + 1`, `b = (r + 1) / 2`: `C(7-a-b, i-a) / C(7, i)` for `a <= i <= 7 - b`.
+const BERNSTEIN: [[f64; DENSE_ROWS + 1]; DENSE_ROWS] = bernstein_weights();
+
+const fn bernstein_weights() -> [[f64; DENSE_ROWS + 1]; DENSE_ROWS] {
+    const fn choose(n: usize, k: usize) -> f64 {
+        let mut c = 1.0;
+        let mut i = 0;
+        while i < k {
+            c = c * (n - i) as f64 / (i + 1) as f64;
+            i += 1;
+        }
+        c
+    }
+    let deg = DENSE_ROWS;
+    let mut w = [[0.0; DENSE_ROWS + 1]; DENSE_ROWS];
+    let mut r = 0;
+    while r < deg {
+        let (a, b) = (r / 2 + 1, r.div_ceil(2));
+        let mut i = a;
+        while i + b <= deg {
+            w[r][i] = choose(deg - a - b, i - a) / choose(deg, i);
+            i += 1;
+        }
+        r += 1;
+    }
+    w
 }
 
 impl<'a> Segment<'a> {
@@ -234,12 +276,13 @@ impl<'a> Segment<'a> {
     }
 
     /// Lower and upper bounds of grain `i`'s velocity over the whole step, from the
-    /// interpolant's coefficients: `|v(theta) - v(0)| <= sum_r |F_r|` for DOP853's continuous
-    /// extension (every factor `theta`, `1 - theta` of its nested form lies in [0, 1]), and
+    /// interpolant's coefficients: the hull of its Bernstein coefficients ([`hull`]) for DOP853's
+    /// continuous extension, and
     /// `min(v0, v1) - 4/27 h (|a0| + |a1|)`, `max(v0, v1) + 4/27 h (|a0| + |a1|)` for the cubic
     /// Hermite (its weights of the end values are a convex pair, those of the derivatives at
-    /// most 4/27 in size). The bounds are widened by 1e-13 of the terms' size, more than the
-    /// round-off of evaluating the interpolant, so that no evaluated velocity lies outside.
+    /// most 4/27 in size). The bounds are widened by 1e-13 of the terms' size (for DOP853, the
+    /// sum of the coefficients' sizes), more than the round-off of evaluating the interpolant,
+    /// so that no evaluated velocity lies outside.
     pub fn velocity_range(&self, i: usize) -> (f64, f64) {
         let s = self.slot[i];
         if s == NO_SLOT {
@@ -249,10 +292,11 @@ impl<'a> Segment<'a> {
         let (low, high, spread) = match self.interp {
             Interpolant::Rk { y0, coeffs, ncomp } => {
                 let k = (ncomp - 1) / 2 + s;
-                let spread: f64 = (0..super::dop853::DENSE_ROWS)
-                    .map(|r| coeffs[r * ncomp + k].abs())
-                    .sum();
-                (y0[k], y0[k], spread)
+                let f: [f64; DENSE_ROWS] = std::array::from_fn(|r| coeffs[r * ncomp + k]);
+                let size: f64 = f.iter().map(|c| c.abs()).sum();
+                let (lo, hi) = hull(&f);
+                let widen = |base: f64| 1e-13 * (base.abs() + size);
+                return (y0[k] + lo - widen(y0[k]), y0[k] + hi + widen(y0[k]));
             }
             Interpolant::Hermite { v0, a0, v1, a1, .. } => {
                 let h = (self.t1 - self.t0).abs();
@@ -334,4 +378,35 @@ pub(crate) fn invert_monotone(g: impl Fn(f64) -> f64, guess: f64) -> f64 {
         }
     }
     0.5 * (lo + hi)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The Bernstein coefficients reproduce the nested form: `sum_i c_i B_i(theta)` equals the
+    /// interpolant at every theta, and the hull contains it.
+    #[test]
+    fn bernstein_weights_reproduce_the_nested_form() {
+        let f = [0.3, -1.7, 2.9, 0.45, -3.2, 1.1, -0.6];
+        let c: Vec<f64> = (0..=DENSE_ROWS)
+            .map(|i| (0..DENSE_ROWS).map(|r| f[r] * BERNSTEIN[r][i]).sum())
+            .collect();
+        let (lo, hi) = c
+            .iter()
+            .fold((0.0f64, 0.0f64), |(l, h), &x| (l.min(x), h.max(x)));
+        let binom = [1.0, 7.0, 21.0, 35.0, 35.0, 21.0, 7.0, 1.0];
+        for k in 0..=100 {
+            let th = k as f64 / 100.0;
+            let nested = horner7(&f, 1, 0, th);
+            let bern: f64 = (0..=7)
+                .map(|i| c[i] * binom[i] * th.powi(i as i32) * (1.0 - th).powi(7 - i as i32))
+                .sum();
+            assert!(
+                (nested - bern).abs() < 1e-13,
+                "theta {th}: {nested} vs {bern}"
+            );
+            assert!(nested >= lo - 1e-13 && nested <= hi + 1e-13);
+        }
+    }
 }

@@ -1,6 +1,6 @@
 //! Locating contact events on the dense output of a step.
 
-use crate::integrate::dense::{EventKind, Interpolant, Segment, NO_SLOT};
+use crate::integrate::dense::{hull, EventKind, Interpolant, Segment, NO_SLOT};
 use crate::integrate::dop853 as tab;
 
 /// Samples per step for the event search (interior points plus the ends).
@@ -8,7 +8,8 @@ pub(super) const EVENT_SAMPLES: usize = 8;
 
 /// The first crossing of contact `j`'s overlap in the direction of `kind` before `bound`.
 ///
-/// First an exact bound of the interpolant's variation over the step rules most contacts out;
+/// First an exact bound of the interpolant over the step (the hull of its Bernstein
+/// coefficients) rules most contacts out;
 /// then the overlap is sampled, and between samples where the relative velocity changes sign
 /// (an extremum of the overlap) the extremum is located, so that a grazing contact that closes
 /// and reopens between two samples is not missed.
@@ -34,7 +35,7 @@ pub(super) fn find_crossing(
         // its end) that no step applied. It is at the current time.
         return Some(0.0);
     }
-    if g0 + overlap_variation_bound(seg, coeffs, j) <= 0.0 {
+    if g0 + overlap_rise_bound(seg, coeffs, j, sign) <= 0.0 {
         return None;
     }
     let (mut prev_th, mut prev_g, mut prev_d) = (0.0, g0, d0);
@@ -84,9 +85,11 @@ pub(super) fn reapproach(seg: &Segment<'_>, j: usize, bound: f64) -> Option<f64>
     None
 }
 
-/// An upper bound of `|d(theta) - d(0)|` over the step from the interpolant's coefficients:
-/// in the nested form `theta (F0 + (1-theta)(F1 + theta (...)))` every factor is in [0, 1].
-fn overlap_variation_bound(seg: &Segment<'_>, coeffs: &[f64], j: usize) -> f64 {
+/// An upper bound of `sign (d(theta) - d(0))` over the step, from the interpolant's
+/// coefficients in the Bernstein basis of degree 7: the interpolant lies in the convex hull of
+/// its Bernstein coefficients, a bound much tighter than the sum of the coefficients' sizes. It
+/// is widened by `1e-12` of that sum, more than the round-off of evaluating the interpolant.
+fn overlap_rise_bound(seg: &Segment<'_>, coeffs: &[f64], j: usize, sign: f64) -> f64 {
     let Interpolant::Rk { ncomp, .. } = seg.interp else {
         return f64::INFINITY;
     };
@@ -99,10 +102,9 @@ fn overlap_variation_bound(seg: &Segment<'_>, coeffs: &[f64], j: usize) -> f64 {
             coeffs[r * ncomp + sl as usize]
         }
     };
-    let sum: f64 = (0..tab::DENSE_ROWS)
-        .map(|r| (row(j, r) - row(j + 1, r)).abs())
-        .sum();
-    sum * (1.0 + 1e-12)
+    let f: [f64; tab::DENSE_ROWS] = std::array::from_fn(|r| sign * (row(j, r) - row(j + 1, r)));
+    let size: f64 = f.iter().map(|x| x.abs()).sum();
+    hull(&f).1 + 1e-12 * size
 }
 
 /// Root of `g` in [a, b] with g(a) <= 0 < g(b), by the Illinois variant of regula falsi

@@ -204,19 +204,20 @@ fn integrator_section(md: &mut String, contents: &Contents) {
         ev.work_precision.title(),
         ev.work_precision.label
     );
-    let _ = writeln!(md, "| setting | rtol or dt | max velocity error | energy error | steps | rejected | RHS evaluations | events |");
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "| setting | rtol or dt | max velocity error | energy error | steps | rejected | retaken at events | RHS evaluations | events |");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
     for p in &ev.points {
         let c = &p.counters;
         let _ = writeln!(
             md,
-            "| {} | {:.0e} | {:.2e} | {:.2e} | {} | {} | {} | {} |",
+            "| {} | {:.0e} | {:.2e} | {:.2e} | {} | {} | {} | {} | {} |",
             p.variant.name(),
             p.parameter,
             p.error,
             p.energy_error,
             c.steps,
             c.rejected_steps,
+            c.retakes,
             c.rhs_evals,
             c.events
         );

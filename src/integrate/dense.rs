@@ -276,7 +276,7 @@ impl<'a> Segment<'a> {
     }
 
     /// Lower and upper bounds of grain `i`'s velocity over the whole step, from the
-    /// interpolant's coefficients: the hull of its Bernstein coefficients ([`hull`]) for DOP853's
+    /// interpolant's coefficients: the hull of its Bernstein coefficients for DOP853's
     /// continuous extension, and
     /// `min(v0, v1) - 4/27 h (|a0| + |a1|)`, `max(v0, v1) + 4/27 h (|a0| + |a1|)` for the cubic
     /// Hermite (its weights of the end values are a convex pair, those of the derivatives at

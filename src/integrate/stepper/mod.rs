@@ -8,7 +8,10 @@
 //! cut back to end at the earliest one (`events`). A closed contact found already open and
 //! opening at the start of a step (its release tied with the event the last step ended at) is
 //! released at once. An event applied at the current time, without a step, reaches the
-//! observer as a step of length zero.
+//! observer as a step of length zero. After an accepted time step the next event is predicted
+//! from the step's interpolant (`predict`), so that a treated onset or release starts in its
+//! own variable without an attempt in time thrown away; such an attempt is a retake
+//! (`Counters::retakes`), apart from the rejections.
 //!
 //! # Restoring the order at onset and release
 //! Ending a step at an event is not enough: from an onset the force grows like `s^{n-1}` (s the

@@ -275,6 +275,25 @@ impl<'a> Segment<'a> {
         self.velocity_range(i).1
     }
 
+    /// Whether grain `i`'s velocity may exceed `v` during the step: false exactly when the upper
+    /// bound of [`Segment::velocity_range`] does not exceed it, found with the sum of the
+    /// coefficients' sizes first (cheap, enough for most grains) and the Bernstein hull only
+    /// when that does not decide.
+    pub fn velocity_may_exceed(&self, i: usize, v: f64) -> bool {
+        let s = self.slot[i];
+        let Interpolant::Rk { y0, coeffs, ncomp } = self.interp else {
+            return self.velocity_range(i).1 > v;
+        };
+        if s == NO_SLOT {
+            return self.free.v[i] > v;
+        }
+        let k = (ncomp - 1) / 2 + s as usize;
+        let f: [f64; DENSE_ROWS] = std::array::from_fn(|r| coeffs[r * ncomp + k]);
+        let size: f64 = f.iter().map(|c| c.abs()).sum();
+        let widen = 1e-13 * (y0[k].abs() + size);
+        y0[k] + size + widen > v && y0[k] + hull(&f).1 + widen > v
+    }
+
     /// Lower and upper bounds of grain `i`'s velocity over the whole step, from the
     /// interpolant's coefficients: the hull of its Bernstein coefficients for DOP853's
     /// continuous extension, and

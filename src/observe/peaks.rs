@@ -19,8 +19,9 @@
 //! larger, so the first time is kept. The sampled positions are computed once per grain and
 //! step, for the grains whose acceleration is sampled ([`StepPositions`]). A grain not
 //! integrated in a step (at rest or in free flight) has a constant velocity there and is
-//! checked at the step start only. A step whose velocity bound ([`Segment::velocity_bound`])
-//! does not exceed the running peak is skipped: none of its candidates could replace the peak.
+//! checked at the step start only. A step whose velocity bound
+//! ([`Segment::velocity_may_exceed`]) does not exceed the running peak is skipped: none of its
+//! candidates could replace the peak.
 
 use super::roots;
 use super::SAMPLES_PER_STEP;
@@ -112,7 +113,7 @@ impl Peak {
         let i = self.grain;
         // A step whose velocity bound does not exceed the running peak holds no candidate that
         // could replace it (a candidate must be strictly larger).
-        if i >= segment.len() || segment.velocity_bound(i) <= self.velocity {
+        if i >= segment.len() || !segment.velocity_may_exceed(i, self.velocity) {
             return;
         }
         self.offer(segment.t0(), segment.velocity(i, 0.0));

@@ -35,7 +35,7 @@ pub(super) fn find_crossing(
         // its end) that no step applied. It is at the current time.
         return Some(0.0);
     }
-    if g0 + overlap_rise_bound(seg, coeffs, j, sign) <= 0.0 {
+    if !may_cross(seg, coeffs, j, sign, g0) {
         return None;
     }
     let (mut prev_th, mut prev_g, mut prev_d) = (0.0, g0, d0);
@@ -85,13 +85,13 @@ pub(super) fn reapproach(seg: &Segment<'_>, j: usize, bound: f64) -> Option<f64>
     None
 }
 
-/// An upper bound of `sign (d(theta) - d(0))` over the step, from the interpolant's
-/// coefficients in the Bernstein basis of degree 7: the interpolant lies in the convex hull of
-/// its Bernstein coefficients, a bound much tighter than the sum of the coefficients' sizes. It
-/// is widened by `1e-12` of that sum, more than the round-off of evaluating the interpolant.
-fn overlap_rise_bound(seg: &Segment<'_>, coeffs: &[f64], j: usize, sign: f64) -> f64 {
+/// Whether `g0 + sign (d(theta) - d(0))` may become positive during the step, from exact
+/// bounds of the interpolant: first the sum of its coefficients' sizes (cheap, enough for most
+/// contacts), then the hull of its Bernstein coefficients ([`hull`]), much tighter. Both are
+/// widened by `1e-12` of that sum, more than the round-off of evaluating the interpolant.
+fn may_cross(seg: &Segment<'_>, coeffs: &[f64], j: usize, sign: f64, g0: f64) -> bool {
     let Interpolant::Rk { ncomp, .. } = seg.interp else {
-        return f64::INFINITY;
+        return true;
     };
     let tcomp = ncomp - 1;
     let row = |g: usize, r: usize| -> f64 {
@@ -104,7 +104,8 @@ fn overlap_rise_bound(seg: &Segment<'_>, coeffs: &[f64], j: usize, sign: f64) ->
     };
     let f: [f64; tab::DENSE_ROWS] = std::array::from_fn(|r| sign * (row(j, r) - row(j + 1, r)));
     let size: f64 = f.iter().map(|x| x.abs()).sum();
-    hull(&f).1 + 1e-12 * size
+    let slack = 1e-12 * size;
+    g0 + size + slack > 0.0 && g0 + hull(&f).1 + slack > 0.0
 }
 
 /// Root of `g` in [a, b] with g(a) <= 0 < g(b), by the Illinois variant of regula falsi

@@ -1,4 +1,4 @@
-//! The long-chain measurements of issue 5 (part B): Sec. V of the paper, Figs. 5, 6, 8, 9, 11
+//! The long-chain measurements: Sec. V of the paper, Figs. 5, 6, 8, 9, 11
 //! and 12 (labels `figure3`, `figure4`, `figure6`, `error`, `figure7`, `figure8`).
 //!
 //! Each function runs the exact integrator on the paper's chains (the embedded scenes of

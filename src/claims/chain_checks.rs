@@ -1,5 +1,5 @@
 //! The checks of the six long-chain claims of Sec. V: verdicts on the measurements of
-//! [`super::chain`] (part B of issue 5).
+//! [`super::chain`].
 //!
 //! Each measurement carries its integrator `rtol` and, in `stability`, its headline numbers
 //! re-measured at rtol / 10 ([`chain::Stability`]); the stability figure of a verdict is

@@ -112,9 +112,29 @@ pub(crate) fn horner7(c: &[f64], ncomp: usize, k: usize, th: f64) -> f64 {
 /// Bernstein basis of degree 7 and 0 (its value at `theta = 0`), since the polynomial lies in
 /// the convex hull of those. Exact up to the round-off of the sums.
 pub(crate) fn hull(f: &[f64; DENSE_ROWS]) -> (f64, f64) {
-    (0..=DENSE_ROWS)
-        .map(|i| (0..DENSE_ROWS).map(|r| f[r] * BERNSTEIN[r][i]).sum::<f64>())
+    bernstein(f)
+        .into_iter()
         .fold((0.0f64, 0.0f64), |(lo, hi), c| (lo.min(c), hi.max(c)))
+}
+
+/// The coefficients of `sum_r f_r m_r(theta)` (see [`hull`]) in the Bernstein basis of degree 7.
+fn bernstein(f: &[f64; DENSE_ROWS]) -> [f64; DENSE_ROWS + 1] {
+    std::array::from_fn(|i| (0..DENSE_ROWS).map(|r| f[r] * BERNSTEIN[r][i]).sum())
+}
+
+/// DOP853's velocity of slot `s` over a step: its value at the start, the coefficients of its
+/// nested form, and the widening of its bounds, 1e-13 of the terms' size (the value and the sum
+/// of the coefficients' sizes), more than the round-off of evaluating the interpolant.
+fn velocity_terms(
+    y0: &[f64],
+    coeffs: &[f64],
+    ncomp: usize,
+    s: usize,
+) -> (f64, [f64; DENSE_ROWS], f64, f64) {
+    let k = (ncomp - 1) / 2 + s;
+    let f: [f64; DENSE_ROWS] = std::array::from_fn(|r| coeffs[r * ncomp + k]);
+    let size: f64 = f.iter().map(|c| c.abs()).sum();
+    (y0[k], f, size, 1e-13 * (y0[k].abs() + size))
 }
 
 /// `BERNSTEIN[r][i]`: the coefficient of the Bernstein polynomial
@@ -287,11 +307,8 @@ impl<'a> Segment<'a> {
         if s == NO_SLOT {
             return self.free.v[i] > v;
         }
-        let k = (ncomp - 1) / 2 + s as usize;
-        let f: [f64; DENSE_ROWS] = std::array::from_fn(|r| coeffs[r * ncomp + k]);
-        let size: f64 = f.iter().map(|c| c.abs()).sum();
-        let widen = 1e-13 * (y0[k].abs() + size);
-        y0[k] + size + widen > v && y0[k] + hull(&f).1 + widen > v
+        let (v0, f, size, widen) = velocity_terms(y0, coeffs, ncomp, s as usize);
+        v0 + size + widen > v && v0 + hull(&f).1 + widen > v
     }
 
     /// Lower and upper bounds of grain `i`'s velocity over the whole step, from the
@@ -308,26 +325,20 @@ impl<'a> Segment<'a> {
             return (self.free.v[i], self.free.v[i]);
         }
         let s = s as usize;
-        let (low, high, spread) = match self.interp {
+        match self.interp {
             Interpolant::Rk { y0, coeffs, ncomp } => {
-                let k = (ncomp - 1) / 2 + s;
-                let f: [f64; DENSE_ROWS] = std::array::from_fn(|r| coeffs[r * ncomp + k]);
-                let size: f64 = f.iter().map(|c| c.abs()).sum();
+                let (v0, f, _, widen) = velocity_terms(y0, coeffs, ncomp, s);
                 let (lo, hi) = hull(&f);
-                let widen = |base: f64| 1e-13 * (base.abs() + size);
-                return (y0[k] + lo - widen(y0[k]), y0[k] + hi + widen(y0[k]));
+                (v0 + lo - widen, v0 + hi + widen)
             }
             Interpolant::Hermite { v0, a0, v1, a1, .. } => {
                 let h = (self.t1 - self.t0).abs();
-                (
-                    v0[s].min(v1[s]),
-                    v0[s].max(v1[s]),
-                    4.0 / 27.0 * h * (a0[s].abs() + a1[s].abs()),
-                )
+                let (low, high) = (v0[s].min(v1[s]), v0[s].max(v1[s]));
+                let spread = 4.0 / 27.0 * h * (a0[s].abs() + a1[s].abs());
+                let widen = |base: f64| spread + 1e-13 * (base.abs() + spread);
+                (low - widen(low), high + widen(high))
             }
-        };
-        let widen = |base: f64| spread + 1e-13 * (base.abs() + spread);
-        (low - widen(low), high + widen(high))
+        }
     }
 
     /// Overlap `x_j - x_{j+1}` of contact `j` at `theta`.
@@ -408,12 +419,8 @@ mod tests {
     #[test]
     fn bernstein_weights_reproduce_the_nested_form() {
         let f = [0.3, -1.7, 2.9, 0.45, -3.2, 1.1, -0.6];
-        let c: Vec<f64> = (0..=DENSE_ROWS)
-            .map(|i| (0..DENSE_ROWS).map(|r| f[r] * BERNSTEIN[r][i]).sum())
-            .collect();
-        let (lo, hi) = c
-            .iter()
-            .fold((0.0f64, 0.0f64), |(l, h), &x| (l.min(x), h.max(x)));
+        let c = bernstein(&f);
+        let (lo, hi) = hull(&f);
         let binom = [1.0, 7.0, 21.0, 35.0, 35.0, 21.0, 7.0, 1.0];
         for k in 0..=100 {
             let th = k as f64 / 100.0;

@@ -20,10 +20,7 @@ pub(super) fn find_crossing(
     kind: EventKind,
     bound: f64,
 ) -> Option<f64> {
-    let sign = match kind {
-        EventKind::Onset => 1.0,
-        EventKind::Release => -1.0,
-    };
+    let sign = direction(kind);
     // g > 0 means "past the event".
     let g = |th: f64| sign * seg.overlap(j, th);
     let g0 = g(0.0);
@@ -106,6 +103,15 @@ fn may_cross(seg: &Segment<'_>, coeffs: &[f64], j: usize, sign: f64, g0: f64) ->
     let size: f64 = f.iter().map(|x| x.abs()).sum();
     let slack = 1e-12 * size;
     g0 + size + slack > 0.0 && g0 + hull(&f).1 + slack > 0.0
+}
+
+/// The sign that makes `sign * overlap` rise through zero at an event of this kind: the overlap
+/// rises through zero at an onset and falls through it at a release.
+pub(super) fn direction(kind: EventKind) -> f64 {
+    match kind {
+        EventKind::Onset => 1.0,
+        EventKind::Release => -1.0,
+    }
 }
 
 /// Root of `g` in [a, b] with g(a) <= 0 < g(b), by the Illinois variant of regula falsi

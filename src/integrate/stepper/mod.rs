@@ -47,7 +47,7 @@ use super::dop853 as tab;
 use super::{Counters, Flow, Observer, Run, Settings, State, StopReason};
 use super::{System, Until};
 use controller::{CONTROL_EXPONENT, SAFETY};
-use events::{find_crossing, reapproach, ulp, EVENT_SAMPLES};
+use events::{direction, find_crossing, reapproach, ulp, EVENT_SAMPLES};
 use rk::{rhs, stages, Ctx};
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
@@ -790,11 +790,7 @@ impl<'a> Stepper<'a> {
             let seg = self.step_segment(self.y1[2 * self.act.len()]);
             let j = f.contact;
             let rel = |th: f64| seg.velocity(j, th) - seg.velocity(j + 1, th);
-            let sign = if f.kind == EventKind::Onset {
-                1.0
-            } else {
-                -1.0
-            };
+            let sign = direction(f.kind);
             let monotone = (0..=EVENT_SAMPLES)
                 .map(|i| f.theta * i as f64 / EVENT_SAMPLES as f64)
                 .all(|th| sign * rel(th) > 0.0);

@@ -11,6 +11,7 @@
 //! attempt, so a wrong prediction costs at most a rejected attempt and changes no result's
 //! exactness.
 
+use super::events::direction;
 use super::{Contact, Stepper};
 use crate::integrate::dense::{horner7, EventKind, NO_SLOT};
 
@@ -140,7 +141,7 @@ impl Stepper<'_> {
                 Contact::Open => EventKind::Onset,
                 Contact::Dormant => return,
             };
-            let sign = if kind == EventKind::Onset { 1.0 } else { -1.0 };
+            let sign = direction(kind);
             let d = self.position_now(j) - self.position_now(j + 1);
             let dv = self.v[j] - self.v[j + 1];
             if sign * d + PREDICT_LINEAR_MARGIN * (sign * dv).max(0.0) * reach <= 0.0 {
@@ -186,7 +187,7 @@ impl Stepper<'_> {
         if runner_up - th <= 2.0 * resolution {
             return false;
         }
-        let sign = if kind == EventKind::Onset { 1.0 } else { -1.0 };
+        let sign = direction(kind);
         let monotone = (0..=PREDICT_SAMPLES)
             .map(|i| 1.0 + (th - 1.0) * i as f64 / PREDICT_SAMPLES as f64)
             .all(|x| sign * ex.relative_velocity(j, x) > 0.0);

@@ -1,5 +1,5 @@
-//! A timing probe for `decochain bench` (issue 7, "the right-hand side against the cost of each
-//! active contact force"): the stepper's own right-hand side ([`rk::rhs`](super::rk)) and stage
+//! A timing probe for `decochain bench`, which measures the right-hand side against the cost
+//! of each active contact force: the stepper's own right-hand side ([`rk::rhs`](super::rk)) and stage
 //! combination ([`rk::combine`](super::rk)) at a given state, without taking a step.
 //!
 //! The probe builds the integrated set exactly as [`Stepper::new`] does from that state (the

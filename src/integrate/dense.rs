@@ -96,6 +96,15 @@ pub(crate) enum Cover<'a> {
     },
 }
 
+/// The course of a velocity over a step (see [`Segment::velocity_trend`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Trend {
+    /// Strictly increasing: its maximum over the step is at the end.
+    Rising,
+    /// Strictly decreasing: its maximum over the step is at the start.
+    Falling,
+}
+
 /// Marks a grain in free flight during a step.
 pub(crate) const NO_SLOT: u32 = u32::MAX;
 
@@ -311,6 +320,52 @@ impl<'a> Segment<'a> {
         v0 + size + widen > v && v0 + hull(&f).1 + widen > v
     }
 
+    /// Whether grain `i`'s velocity rises or falls throughout the step, by more than the
+    /// round-off of evaluating its interpolant: the differences of consecutive Bernstein
+    /// coefficients of DOP853's continuous extension are the derivative's coefficients (up to
+    /// the degree), so when they all exceed the widening of [`Segment::velocity_range`] the
+    /// interpolant is strictly increasing, and when they all fall below its negative, strictly
+    /// decreasing. `None` when neither holds, for a grain in free flight (its velocity is
+    /// constant) and for the cubic Hermite interpolant.
+    pub(crate) fn velocity_trend(&self, i: usize) -> Option<Trend> {
+        let s = self.slot[i];
+        let Interpolant::Rk { y0, coeffs, ncomp } = self.interp else {
+            return None;
+        };
+        if s == NO_SLOT {
+            return None;
+        }
+        let (_, f, _, widen) = velocity_terms(y0, coeffs, ncomp, s as usize);
+        let c = bernstein(&f);
+        let rises = c.windows(2).all(|w| w[1] - w[0] > widen);
+        let falls = c.windows(2).all(|w| w[1] - w[0] < -widen);
+        match (rises, falls) {
+            (true, _) => Some(Trend::Rising),
+            (_, true) => Some(Trend::Falling),
+            _ => None,
+        }
+    }
+
+    /// Lower and upper bounds of `v_i - v_j` over the whole step: for DOP853's continuous
+    /// extension the hull of the Bernstein coefficients of the difference of the two
+    /// interpolants (tighter than the difference of the two ranges), widened as in
+    /// [`Segment::velocity_range`]; otherwise the difference of the two ranges.
+    pub(crate) fn velocity_difference_range(&self, i: usize, j: usize) -> (f64, f64) {
+        let Interpolant::Rk { y0, coeffs, ncomp } = self.interp else {
+            let ((ilo, ihi), (jlo, jhi)) = (self.velocity_range(i), self.velocity_range(j));
+            return (ilo - jhi, ihi - jlo);
+        };
+        let terms = |g: usize| match self.slot[g] {
+            NO_SLOT => (self.free.v[g], [0.0; DENSE_ROWS], 0.0, 0.0),
+            s => velocity_terms(y0, coeffs, ncomp, s as usize),
+        };
+        let ((vi, fi, _, wi), (vj, fj, _, wj)) = (terms(i), terms(j));
+        let f: [f64; DENSE_ROWS] = std::array::from_fn(|r| fi[r] - fj[r]);
+        let (lo, hi) = hull(&f);
+        let widen = wi + wj;
+        (vi - vj + lo - widen, vi - vj + hi + widen)
+    }
+
     /// Lower and upper bounds of grain `i`'s velocity over the whole step, from the
     /// interpolant's coefficients: the hull of its Bernstein coefficients for DOP853's
     /// continuous extension, and
@@ -413,6 +468,73 @@ pub(crate) fn invert_monotone(g: impl Fn(f64) -> f64, guess: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A two-grain DOP853 segment whose velocity rows are `f0` and `f1` (positions and time
+    /// unused), both grains integrated.
+    fn two_grain_check(f0: [f64; DENSE_ROWS], f1: [f64; DENSE_ROWS], check: impl Fn(&Segment)) {
+        let system = match System::new(vec![1.0; 2], vec![1.0], 2.0) {
+            Ok(s) => s,
+            Err(e) => panic!("test system: {e}"),
+        };
+        let ncomp = 5;
+        let y0 = [0.0, 0.0, 0.5, 0.25, 0.0];
+        let mut coeffs = vec![0.0; DENSE_ROWS * ncomp];
+        for r in 0..DENSE_ROWS {
+            coeffs[r * ncomp + 2] = f0[r];
+            coeffs[r * ncomp + 3] = f1[r];
+        }
+        let (x, v, t_ref) = ([0.0; 2], [0.0; 2], [0.0; 2]);
+        let seg = Segment {
+            system: &system,
+            t0: 0.0,
+            t1: 1.0,
+            time_linear: true,
+            interp: Interpolant::Rk {
+                y0: &y0,
+                coeffs: &coeffs,
+                ncomp,
+            },
+            slot: &[0, 1],
+            integrated: &[0, 1],
+            free: FreeFlight {
+                x_ref: &x,
+                v: &v,
+                t_ref: &t_ref,
+            },
+            events: &[],
+            cover: Cover::All,
+        };
+        check(&seg);
+    }
+
+    /// The trend is claimed only where the sampled interpolant is monotone, and the range of a
+    /// difference contains every sampled difference.
+    #[test]
+    fn velocity_trend_and_difference_range_hold_on_samples() {
+        // theta (1 + (1 - theta) 0.5): rising (derivative 1.5 - theta > 0); its negative falls;
+        // theta (0 + (1 - theta) 2): a maximum inside, no trend.
+        let rising = [1.0, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0];
+        let falling = rising.map(|c| -c);
+        let bump = [0.0, 2.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        two_grain_check(rising, bump, |seg| {
+            assert_eq!(seg.velocity_trend(0), Some(Trend::Rising));
+            assert_eq!(seg.velocity_trend(1), None);
+            let (lo, hi) = seg.velocity_difference_range(0, 1);
+            for k in 0..=100 {
+                let th = k as f64 / 100.0;
+                let g = seg.velocity(0, th) - seg.velocity(1, th);
+                assert!(g >= lo && g <= hi, "theta {th}: {g} outside [{lo}, {hi}]");
+            }
+            // The two ranges, [0.5, 1.5] and [0.25, 0.75], would give a width of 1.5.
+            assert!(
+                hi - lo < 1.3,
+                "no tighter than the two ranges: [{lo}, {hi}]"
+            );
+        });
+        two_grain_check(falling, rising, |seg| {
+            assert_eq!(seg.velocity_trend(0), Some(Trend::Falling));
+        });
+    }
 
     /// The Bernstein coefficients reproduce the nested form: `sum_i c_i B_i(theta)` equals the
     /// interpolant at every theta, and the hull contains it.

@@ -13,7 +13,8 @@
 //! sample pair with `g <= 0` then `g > 0` is refined by [`roots::sign_boundary`], and the
 //! arrival is the final bracket's `after` end (the first time known to have `g > 0`). A sign
 //! change between the end of one step and the start of the next (two interpolants that differ
-//! by round-off at the shared point) counts as a crossing at the step start.
+//! by round-off at the shared point) counts as a crossing at the step start. A step whose exact
+//! bounds rule a crossing out (`Arrival::may_cross`) is not sampled.
 
 use super::peaks::sample_theta;
 use super::roots;
@@ -51,6 +52,20 @@ impl Arrival {
         segment.velocity(self.grain, theta) > ARRIVAL_GUARD
     }
 
+    /// Whether `g` may cross from `<= 0` to `> 0` inside the step with the arriving granule
+    /// above the guard: false when neither granule is integrated (both velocities are then
+    /// constant), and, from exact bounds of the interpolants
+    /// ([`Segment::velocity_difference_range`], [`Segment::velocity_bound`]), when `g` stays
+    /// `<= 0`, when it starts and stays `> 0`, or when the arriving granule stays at or below
+    /// the guard. The samples would find no crossing there either.
+    fn may_cross(&self, segment: &Segment<'_>, g0: f64) -> bool {
+        if !(segment.is_integrated(self.grain) || segment.is_integrated(self.previous)) {
+            return false;
+        }
+        let (lo, hi) = segment.velocity_difference_range(self.grain, self.previous);
+        hi > 0.0 && !(g0 > 0.0 && lo > 0.0) && segment.velocity_bound(self.grain) > ARRIVAL_GUARD
+    }
+
     /// Takes one step into account (nothing once the arrival is known).
     pub fn update(&mut self, segment: &Segment<'_>) {
         if self.time.is_some() || self.grain.max(self.previous) >= segment.len() {
@@ -61,7 +76,7 @@ impl Arrival {
             self.time = Some(segment.t0());
             return;
         }
-        if segment.is_integrated(self.grain) || segment.is_integrated(self.previous) {
+        if self.may_cross(segment, g0) {
             let mut g_prev = g0;
             for j in 1..=SAMPLES_PER_STEP {
                 let g = self.g(segment, sample_theta(j));

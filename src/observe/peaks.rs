@@ -19,13 +19,15 @@
 //! larger, so the first time is kept. The sampled positions are computed once per grain and
 //! step, for the grains whose acceleration is sampled ([`StepPositions`]). A grain not
 //! integrated in a step (at rest or in free flight) has a constant velocity there and is
-//! checked at the step start only. A step whose velocity bound
+//! checked at the step start only. A grain whose velocity rises or falls throughout the step
+//! ([`Segment::velocity_trend`]) has no interior maximum: its candidates are the step's ends,
+//! and the acceleration is not sampled. A step whose velocity bound
 //! ([`Segment::velocity_may_exceed`]) does not exceed the running peak is skipped: none of its
 //! candidates could replace the peak.
 
 use super::roots;
 use super::SAMPLES_PER_STEP;
-use crate::integrate::Segment;
+use crate::integrate::{Segment, Trend};
 
 /// The sample points theta = j / 8, j = 0..=8.
 pub(crate) fn sample_theta(j: usize) -> f64 {
@@ -119,6 +121,13 @@ impl Peak {
         self.offer(segment.t0(), segment.velocity(i, 0.0));
         if !segment.is_integrated(i) {
             return;
+        }
+        match segment.velocity_trend(i) {
+            // Every interior candidate lies below the end the velocity rises to, or below the
+            // start it falls from: those decide alone.
+            Some(Trend::Rising) => return self.offer(segment.t1(), segment.velocity(i, 1.0)),
+            Some(Trend::Falling) => return,
+            None => {}
         }
         let mut a_prev = positions.acceleration(segment, 0, i);
         for j in 1..=SAMPLES_PER_STEP {

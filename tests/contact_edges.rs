@@ -266,3 +266,28 @@ fn three_grain_chain_long_after_it_disintegrates() {
         "already disintegrated: stops at once"
     );
 }
+
+/// A release that leaves a neighbouring contact open while it overlaps closes that contact at
+/// once; both of its grains then join the window, also the one beyond the released pair. On a
+/// decorated chain with n = 1.5 the round-off precursor ahead of the pulse chatters through
+/// such releases; if the grain beyond stayed out, the pulse would run through the last grain
+/// (energy error 17.8 on this scene) instead of moving it.
+#[test]
+fn a_contact_closed_by_a_neighbouring_release_moves_both_its_grains() {
+    let chain = Chain::decorated(10, 0.3, 1.5).unwrap();
+    let sys = System::of_chain(&chain).unwrap();
+    let init = State::impact(sys.len(), 1.0);
+    let (run, _) = run(&sys, &init, &Settings::dop853(1e-12, Until::Time(20.0)));
+    assert_eq!(run.stop, StopReason::TimeReached);
+    assert!(
+        run.energy_error <= 1e-12,
+        "energy error {:e}",
+        run.energy_error
+    );
+    let last = init.v.len() - 1;
+    assert!(
+        run.state.v[last] > 0.1,
+        "the last grain moves: v = {}",
+        run.state.v[last]
+    );
+}

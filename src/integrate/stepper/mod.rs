@@ -46,7 +46,7 @@ use super::dense::{ContactEvent, Cover, EventKind, FreeFlight, Interpolant, Segm
 use super::dop853 as tab;
 use super::{Counters, Flow, Observer, Run, Settings, State, StopReason};
 use super::{System, Until};
-use controller::{CONTROL_EXPONENT, SAFETY};
+use controller::{SigmaModel, CONTROL_EXPONENT, SAFETY};
 use events::{direction, find_crossing, reapproach, ulp, EVENT_SAMPLES};
 use rk::{rhs, stages, Ctx};
 use std::cmp::Reverse;
@@ -182,6 +182,14 @@ pub struct Stepper<'a> {
     counters: Counters,
     h: f64,
     hs_special: f64,
+    /// The error of steps in the root of an overlap, learned from those taken.
+    sigma: SigmaModel,
+    /// The time step in use when the steps toward a release began, to resume with when they
+    /// end. (Not after an onset: the contact is then closed, and its force, still growing like
+    /// a power of the time since onset, needs the short steps the controller grows out of;
+    /// resuming there cost accuracy, 1.6e-11 against 1.3e-12 on the canonical scene at rtol
+    /// 1e-12.)
+    h_resume: Option<f64>,
     mode: Mode,
     /// Whether a stage of the last attempt met a non-zero force across the first dormant
     /// contact (see `rk::rhs`): the attempt is then redone with that contact awake.
@@ -236,6 +244,8 @@ impl<'a> Stepper<'a> {
             counters: Counters::default(),
             h: (1e-2 * settings.rtol.powf(CONTROL_EXPONENT)).min(settings.max_step),
             hs_special: 0.0,
+            sigma: SigmaModel::default(),
+            h_resume: None,
             mode: Mode::Time,
             dormant_force: false,
             inputs: 0,
@@ -380,6 +390,9 @@ impl<'a> Stepper<'a> {
         };
         self.gather();
         let err = self.attempt(s0, hs);
+        if let Some(dv) = self.root_velocity() {
+            self.sigma.learn(err, hs, dv);
+        }
         if self.redo_with_front_awake() {
             return Outcome::Rejected(Rejection::FrontWoke);
         }
@@ -413,7 +426,7 @@ impl<'a> Stepper<'a> {
                 // The change of variable cannot take a shorter step: give it up for this
                 // contact until the next accepted step (the event is then located in time).
                 self.treat_blocked = self.mode.special_contact();
-                self.leave_special_mode();
+                self.abandon_special_mode();
                 return Outcome::Rejected(Rejection::Error);
             }
             let proposed = self.h;
@@ -442,7 +455,7 @@ impl<'a> Stepper<'a> {
             self.counters.rejected_steps += 1;
             self.forced = None;
             self.treat_blocked = self.mode.special_contact();
-            self.leave_special_mode();
+            self.abandon_special_mode();
             return Outcome::Rejected(Rejection::Singular);
         }
         self.dense(s0, hs);
@@ -478,6 +491,16 @@ impl<'a> Stepper<'a> {
             Some(r) => Outcome::Stopped(r),
             None => Outcome::Accepted,
         }
+    }
+
+    /// In a step in the root of an overlap, the relative velocity of its contact at the step's
+    /// start.
+    fn root_velocity(&self) -> Option<f64> {
+        let Mode::Root { contact: j, .. } = self.mode else {
+            return None;
+        };
+        let m = self.act.len();
+        Some(self.y0[m + self.slot[j] as usize] - self.y0[m + self.slot[j + 1] as usize])
     }
 
     /// The value of the independent variable at the current state.
@@ -819,10 +842,13 @@ impl<'a> Stepper<'a> {
                     release: true,
                     dv_ref: 0.0,
                 };
-                self.hs_special = -d0.sqrt();
+                // The whole way, unless the steps in sigma so far say it is too long.
+                let dv = self.v[j] - self.v[j + 1];
+                self.hs_special = -self.sigma.step(dv).map_or(d0.sqrt(), |h| h.min(d0.sqrt()));
             }
             _ => return false,
         }
+        self.h_resume = (kind == EventKind::Release).then_some(self.h);
         self.pin(j);
         true
     }
@@ -846,7 +872,8 @@ impl<'a> Stepper<'a> {
             release: false,
             dv_ref: dv,
         };
-        self.hs_special = (dv * self.h).sqrt();
+        // Before any step in sigma: the step that spans about the time step in time.
+        self.hs_special = self.sigma.step(dv).unwrap_or_else(|| (dv * self.h).sqrt());
         self.pin(j);
     }
 
@@ -869,6 +896,13 @@ impl<'a> Stepper<'a> {
         self.unpin();
     }
 
+    /// Gives the change of variable up before it reached its event: the steps in time go on
+    /// from the controller's present size.
+    fn abandon_special_mode(&mut self) {
+        self.h_resume = None;
+        self.leave_special_mode();
+    }
+
     /// Accepts the attempted step: the events that end it, the observer, the state update and
     /// the next mode.
     #[allow(clippy::too_many_arguments)]
@@ -888,6 +922,7 @@ impl<'a> Stepper<'a> {
         let m = self.act.len();
         let t0 = self.t;
         let reached = self.remaining(s0).is_some_and(|r| hs == r);
+        let released = reached && matches!(self.mode, Mode::Root { release: true, .. });
         self.events.clear();
         let mut flips: [Option<(usize, EventKind)>; 3] = [None; 3];
         flips[0] = pending.filter(|f| f.flip).map(|f| (f.contact, f.kind));
@@ -974,6 +1009,14 @@ impl<'a> Stepper<'a> {
             .find(|(_, kind)| *kind == EventKind::Onset);
         if let (Some(&(j, _)), true, Mode::Time) = (onset, self.treat, self.mode) {
             self.enter_root_after_onset(j);
+        }
+        if !stepped_in_time && self.mode == Mode::Time {
+            // Back in time after a release: the contact is open, the motion as smooth as
+            // before the release, so the steps resume at the size they had then. (Back in
+            // time for another reason, the size saved is dropped.)
+            if let (Some(h), true) = (self.h_resume.take(), released) {
+                self.h = self.h.max(h);
+            }
         }
         if stepped_in_time && no_flips && self.treat && flow == Flow::Continue {
             self.predict_treatment(t0);

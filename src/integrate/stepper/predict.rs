@@ -24,13 +24,6 @@ const PREDICT_SAMPLES: usize = 8;
 /// Bisections that narrow a predicted crossing down (its time need not be precise: the
 /// treatment's step lands on the event by construction).
 const PREDICT_BISECTIONS: usize = 12;
-/// No prediction below this exponent, where the force `d^{n-1}` has an infinite slope at
-/// contact and the precursor ahead of the pulse chatters at round-off overlaps. Measured: on a
-/// decorated chain (N = 10, r = 0.3, n = 1.5, rtol 1e-12, to t = 20) the prediction left the
-/// last grain at rest while its contact overlapped (energy error 18, against 1e-15 without
-/// it); n = 1.8, 2, 2.2, 3 and 4 were right. Below it, events are found as without a
-/// prediction.
-const PREDICT_MIN_EXPONENT: f64 = 2.0;
 /// A contact is looked at only if its overlap, moving on at its present relative velocity for
 /// this many times the extrapolated range, would cross: a cheap filter that leaves the
 /// polynomial to the few contacts near an event (one it misses is found as without a
@@ -113,7 +106,7 @@ impl Stepper<'_> {
         // With the window off (the debug switch), grains outside it are read from the
         // interpolant rather than from their exact free flight: an ulp there would change the
         // decisions the two modes must share, so that run finds its events without prediction.
-        if !self.window || self.sys.exponent() < PREDICT_MIN_EXPONENT {
+        if !self.window {
             return false;
         }
         let h_old = self.t - t0;

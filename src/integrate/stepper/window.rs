@@ -231,6 +231,10 @@ impl Stepper<'_> {
                     self.contacts[k] = Contact::Closed;
                     self.closed += 1;
                     self.counters.events += 1;
+                    // Both grains of the contact join the window (one of them may be neither
+                    // `j` nor `j + 1`).
+                    self.refresh(k);
+                    self.refresh(k + 1);
                 }
             }
         }

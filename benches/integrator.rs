@@ -1,4 +1,5 @@
-//! Criterion benchmarks of the exact integrator: one right-hand side of the canonical chain,
+//! Criterion benchmarks of the exact integrator: one right-hand side of the canonical chain (by
+//! the force kernel, and grain by grain),
 //! the stepper's own right-hand side and stage combination at the canonical state at t = 50,
 //! adaptive steps, and the canonical scene (decorated, N = 50, r = 0.3, n = 5/2, to t = 100) at
 //! rtol 1e-10.
@@ -33,17 +34,22 @@ fn right_hand_side(c: &mut Criterion) {
     let (system, _) = canonical();
     let x = compressed_positions(system.len());
     let mut a = vec![0.0; system.len()];
-    c.bench_function(
-        "rhs canonical chain (99 grains, all contacts closed)",
-        |b| {
-            b.iter(|| {
-                for (i, ai) in a.iter_mut().enumerate() {
-                    *ai = system.acceleration(black_box(&x), i);
-                }
-                black_box(&a);
-            })
-        },
-    );
+    let mut group = c.benchmark_group("rhs canonical chain (99 grains, all contacts closed)");
+    group.bench_function("force kernel (System::accelerations)", |b| {
+        b.iter(|| {
+            system.accelerations(black_box(&x), &mut a);
+            black_box(&a);
+        })
+    });
+    group.bench_function("grain by grain (System::acceleration)", |b| {
+        b.iter(|| {
+            for (i, ai) in a.iter_mut().enumerate() {
+                *ai = system.acceleration(black_box(&x), i);
+            }
+            black_box(&a);
+        })
+    });
+    group.finish();
 }
 
 /// The canonical state at t = 50 (mid-pulse, wake active).

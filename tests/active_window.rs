@@ -254,12 +254,12 @@ fn chain_length_ahead_of_the_pulse_costs_nothing() {
     // Pinned to detect changes in work: any change of the stepper that alters how many steps,
     // right-hand sides or grain-stage updates this run needs shows here (update the numbers
     // deliberately, with the reason in the commit message).
-    assert_eq!(s.steps, 3821, "steps (pinned)");
-    assert_eq!(s.rejected_steps, 187, "rejected steps (pinned)");
+    assert_eq!(s.steps, 3820, "steps (pinned)");
+    assert_eq!(s.rejected_steps, 186, "rejected steps (pinned)");
     assert_eq!(s.retakes, 62, "retakes (pinned)");
-    assert_eq!(s.rhs_evals, 62692, "RHS evaluations (pinned)");
+    assert_eq!(s.rhs_evals, 62664, "RHS evaluations (pinned)");
     assert_eq!(
-        s.grain_stage_updates, 2_574_544,
+        s.grain_stage_updates, 2_573_424,
         "grain-stage updates (pinned)"
     );
 }

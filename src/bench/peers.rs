@@ -23,15 +23,14 @@ use crate::integrate::{State, System};
 use std::cell::RefCell;
 use std::time::{Duration, Instant};
 
-/// `dy = (v, a)` of `y = (x, v)`, `a_i` by [`System::acceleration`].
+/// `dy = (v, a)` of `y = (x, v)`, `a` by [`System::accelerations`] (the integrators' force
+/// kernel).
 pub fn derivatives(system: &System, y: &[f64], dy: &mut [f64]) {
     let n = system.len();
     let (x, v) = y.split_at(n);
     let (dx, dv) = dy.split_at_mut(n);
     dx.copy_from_slice(v);
-    for (i, a) in dv.iter_mut().enumerate() {
-        *a = system.acceleration(x, i);
-    }
+    system.accelerations(x, dv);
 }
 
 /// The right-hand side as the peers see it; `ode_solvers` checks the budget in its `solout`.

@@ -96,6 +96,34 @@ pub(crate) enum Cover<'a> {
     },
 }
 
+/// The overlap of one contact and its rate over a step of DOP853's continuous extension, as
+/// polynomials in theta in the nested form of [`horner7`]: the two grains' rows subtracted once,
+/// so that each sample is one evaluation over contiguous coefficients rather than two over the
+/// step's strided ones (with a time evaluation for a grain in free flight).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct ContactCourse {
+    /// The overlap at the step start, as [`Segment::overlap`] gives it.
+    pub overlap0: f64,
+    /// The overlap's rows.
+    pub overlap: [f64; DENSE_ROWS],
+    /// The relative velocity `v_j - v_{j+1}` at the step start.
+    pub rate0: f64,
+    /// The relative velocity's rows.
+    pub rate: [f64; DENSE_ROWS],
+}
+
+impl ContactCourse {
+    /// The overlap at `theta`.
+    pub fn overlap_at(&self, theta: f64) -> f64 {
+        self.overlap0 + horner7(&self.overlap, 1, 0, theta)
+    }
+
+    /// The relative velocity at `theta`.
+    pub fn rate_at(&self, theta: f64) -> f64 {
+        self.rate0 + horner7(&self.rate, 1, 0, theta)
+    }
+}
+
 /// The course of a velocity over a step (see [`Segment::velocity_trend`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Trend {
@@ -394,6 +422,40 @@ impl<'a> Segment<'a> {
                 (low - widen(low), high + widen(high))
             }
         }
+    }
+
+    /// The overlap of contact `j` and its rate as polynomials ([`ContactCourse`]); `None` for
+    /// the cubic Hermite interpolant.
+    pub(crate) fn contact_course(&self, j: usize) -> Option<ContactCourse> {
+        let Interpolant::Rk { y0, coeffs, ncomp } = self.interp else {
+            return None;
+        };
+        let (m, tcomp) = ((ncomp - 1) / 2, ncomp - 1);
+        // A grain's position and velocity at the start and their rows (the values of
+        // `position` and `velocity` at theta = 0): a grain in free flight moves with the time
+        // component at its constant velocity.
+        let course = |g: usize| -> (f64, [f64; DENSE_ROWS], f64, [f64; DENSE_ROWS]) {
+            match self.slot[g] {
+                NO_SLOT => {
+                    let (x, v) = (self.free.x_ref[g], self.free.v[g]);
+                    let x0 = x + v * (self.t0 - self.free.t_ref[g]);
+                    let rows = std::array::from_fn(|r| v * coeffs[r * ncomp + tcomp]);
+                    (x0, rows, v, [0.0; DENSE_ROWS])
+                }
+                s => {
+                    let s = s as usize;
+                    let rows = |k: usize| std::array::from_fn(|r| coeffs[r * ncomp + k]);
+                    (y0[s], rows(s), y0[m + s], rows(m + s))
+                }
+            }
+        };
+        let ((xa, fa, va, ga), (xb, fb, vb, gb)) = (course(j), course(j + 1));
+        Some(ContactCourse {
+            overlap0: xa - xb,
+            overlap: std::array::from_fn(|r| fa[r] - fb[r]),
+            rate0: va - vb,
+            rate: std::array::from_fn(|r| ga[r] - gb[r]),
+        })
     }
 
     /// Overlap `x_j - x_{j+1}` of contact `j` at `theta`.

@@ -162,6 +162,56 @@ impl System {
         }
     }
 
+    /// The accelerations `a` of the contiguous run of grains `first..first + x.len()` at
+    /// positions `x`, from the contacts inside the run only (the run's end contacts carry no
+    /// force on it), with the force of contact `special.0` (inside the run) replaced by
+    /// `special.1`. The one force kernel of the integrators: the forces of the run's contacts in
+    /// one branch-free pass (`c_j max(d, 0)^{n-1}`, the law chosen once for the pass), written
+    /// into `a`, then the accelerations from neighbouring forces in place. The values are those
+    /// of [`System::contact_force`] and [`System::acceleration`], bit for bit.
+    pub(crate) fn run_accelerations(
+        &self,
+        first: usize,
+        x: &[f64],
+        a: &mut [f64],
+        special: Option<(usize, f64)>,
+    ) {
+        let len = x.len().min(a.len());
+        if len == 0 {
+            return;
+        }
+        let c = &self.stiffnesses[first..first + len - 1];
+        let (forces, last) = a[..len].split_at_mut(len - 1);
+        match self.power {
+            Power::ThreeHalves => contact_forces(c, x, forces, |d| d * d.sqrt()),
+            Power::One => contact_forces(c, x, forces, |d| d),
+            Power::Two => contact_forces(c, x, forces, |d| d * d),
+            Power::General(p) => contact_forces(c, x, forces, |d| d.powf(p)),
+        }
+        last[0] = 0.0;
+        if let Some((j, f)) = special {
+            if (first..first + len - 1).contains(&j) {
+                a[j - first] = f;
+            }
+        }
+        let mut left = 0.0;
+        for (ai, &inv) in a[..len]
+            .iter_mut()
+            .zip(&self.inv_masses[first..first + len])
+        {
+            let right = *ai;
+            *ai = (left - right) * inv;
+            left = right;
+        }
+    }
+
+    /// The accelerations of every grain (a chain of at least one grain) by the integrators'
+    /// force kernel: the contacts' forces in one branch-free pass, then the accelerations from
+    /// neighbouring forces; bit for bit the values of [`System::acceleration`].
+    pub fn accelerations(&self, x: &[f64], a: &mut [f64]) {
+        self.run_accelerations(0, x, a, None);
+    }
+
     /// Acceleration of grain `i` given all positions.
     pub fn acceleration(&self, x: &[f64], i: usize) -> f64 {
         let left = if i > 0 {
@@ -207,5 +257,14 @@ impl System {
     /// Total momentum.
     pub fn momentum(&self, v: &[f64]) -> f64 {
         self.masses.iter().zip(v).map(|(m, v)| m * v).sum()
+    }
+}
+
+/// `forces[j] = c[j] law(max(x[j] - x[j + 1], 0))` for the contacts of a run; `law(0)` is 0, so
+/// an open contact carries none, as in [`System::contact_force`].
+#[inline(always)]
+fn contact_forces(c: &[f64], x: &[f64], forces: &mut [f64], law: impl Fn(f64) -> f64) {
+    for ((f, &cj), w) in forces.iter_mut().zip(c).zip(x.windows(2)) {
+        *f = cj * law((w[0] - w[1]).max(0.0));
     }
 }

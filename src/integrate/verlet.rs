@@ -120,10 +120,11 @@ fn touched(x: &[f64], v: &[f64]) -> Option<usize> {
     (0..x.len()).rev().find(|&i| x[i] != 0.0 || v[i] != 0.0)
 }
 
+/// The accelerations of grains `0..=hi` (and of `hi + 1`, from its contact with `hi` alone: a
+/// value no step reads, recomputed when that grain joins).
 fn accelerations(system: &System, x: &[f64], a: &mut [f64], hi: usize) {
-    for (i, ai) in a.iter_mut().enumerate().take(hi + 1) {
-        *ai = system.acceleration(x, i);
-    }
+    let end = (hi + 2).min(x.len());
+    system.run_accelerations(0, &x[..end], &mut a[..end], None);
 }
 
 fn disintegrated(x: &[f64], v: &[f64]) -> bool {

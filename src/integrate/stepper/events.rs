@@ -1,6 +1,8 @@
 //! Locating contact events on the dense output of a step.
 
-use crate::integrate::dense::{hull, EventKind, Interpolant, Segment, NO_SLOT};
+#[cfg(doc)]
+use crate::integrate::dense::ContactCourse;
+use crate::integrate::dense::{hull, EventKind, Segment};
 use crate::integrate::dop853 as tab;
 
 /// Samples per step for the event search (interior points plus the ends).
@@ -10,21 +12,25 @@ pub(super) const EVENT_SAMPLES: usize = 8;
 ///
 /// First an exact bound of the interpolant over the step (the hull of its Bernstein
 /// coefficients) rules most contacts out;
-/// then the overlap is sampled, and between samples where the relative velocity changes sign
+/// then the overlap is sampled (on the contact's own polynomials, [`ContactCourse`]), and
+/// between samples where the relative velocity changes sign
 /// (an extremum of the overlap) the extremum is located, so that a grazing contact that closes
 /// and reopens between two samples is not missed.
 pub(super) fn find_crossing(
     seg: &Segment<'_>,
-    coeffs: &[f64],
     j: usize,
     kind: EventKind,
     bound: f64,
 ) -> Option<f64> {
     let sign = direction(kind);
+    let course = seg.contact_course(j);
     // g > 0 means "past the event".
-    let g = |th: f64| sign * seg.overlap(j, th);
+    let g = |th: f64| sign * course.map_or_else(|| seg.overlap(j, th), |c| c.overlap_at(th));
     let g0 = g(0.0);
-    let gd = |th: f64| sign * (seg.velocity(j, th) - seg.velocity(j + 1, th));
+    let gd = |th: f64| {
+        let rate = |th| seg.velocity(j, th) - seg.velocity(j + 1, th);
+        sign * course.map_or_else(|| rate(th), |c| c.rate_at(th))
+    };
     let d0 = gd(0.0);
     if kind == EventKind::Release && g0 > 0.0 && d0 > 0.0 {
         // A closed contact already open and opening further: a release at the very end of
@@ -32,7 +38,7 @@ pub(super) fn find_crossing(
         // its end) that no step applied. It is at the current time.
         return Some(0.0);
     }
-    if !may_cross(seg, coeffs, j, sign, g0) {
+    if course.is_some_and(|c| !may_cross(&c.overlap, sign, g0)) {
         return None;
     }
     let (mut prev_th, mut prev_g, mut prev_d) = (0.0, g0, d0);
@@ -82,24 +88,13 @@ pub(super) fn reapproach(seg: &Segment<'_>, j: usize, bound: f64) -> Option<f64>
     None
 }
 
-/// Whether `g0 + sign (d(theta) - d(0))` may become positive during the step, from exact
-/// bounds of the interpolant: first the sum of its coefficients' sizes (cheap, enough for most
-/// contacts), then the hull of its Bernstein coefficients ([`hull`]), much tighter. Both are
-/// widened by `1e-12` of that sum, more than the round-off of evaluating the interpolant.
-fn may_cross(seg: &Segment<'_>, coeffs: &[f64], j: usize, sign: f64, g0: f64) -> bool {
-    let Interpolant::Rk { ncomp, .. } = seg.interp else {
-        return true;
-    };
-    let tcomp = ncomp - 1;
-    let row = |g: usize, r: usize| -> f64 {
-        let sl = seg.slot[g];
-        if sl == NO_SLOT {
-            seg.free.v[g] * coeffs[r * ncomp + tcomp]
-        } else {
-            coeffs[r * ncomp + sl as usize]
-        }
-    };
-    let f: [f64; tab::DENSE_ROWS] = std::array::from_fn(|r| sign * (row(j, r) - row(j + 1, r)));
+/// Whether `g0 + sign (d(theta) - d(0))`, with `rows` those of the overlap `d`, may become
+/// positive during the step, from exact bounds of the interpolant: first the sum of its
+/// coefficients' sizes (cheap, enough for most contacts), then the hull of its Bernstein
+/// coefficients ([`hull`]), much tighter. Both are widened by `1e-12` of that sum, more than the
+/// round-off of evaluating the interpolant.
+fn may_cross(rows: &[f64; tab::DENSE_ROWS], sign: f64, g0: f64) -> bool {
+    let f: [f64; tab::DENSE_ROWS] = std::array::from_fn(|r| sign * rows[r]);
     let size: f64 = f.iter().map(|x| x.abs()).sum();
     let slack = 1e-12 * size;
     g0 + size + slack > 0.0 && g0 + hull(&f).1 + slack > 0.0

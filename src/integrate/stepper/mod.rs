@@ -48,7 +48,7 @@ use super::{Counters, Flow, Observer, Run, Settings, State, StopReason};
 use super::{System, Until};
 use controller::{SigmaModel, CONTROL_EXPONENT, SAFETY};
 use events::{direction, find_crossing, reapproach, ulp, EVENT_SAMPLES};
-use rk::{rhs, stages, Ctx};
+use rk::{add_terms, rhs, stages, Ctx};
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 use window::Closing;
@@ -334,9 +334,29 @@ impl<'a> Stepper<'a> {
         }
         let outcome = self.step_once(observer);
         if let Outcome::Stopped(r) = outcome {
+            if r == StopReason::LastContactOpened {
+                self.release_tied(observer);
+            }
             self.stopped = Some(r);
         }
         outcome
+    }
+
+    /// At the stop `last_contact_opened`: releases every closed contact that is opening and
+    /// whose overlap it crosses within the time resolution of event location (the resolution
+    /// of `events::root`), that is, whose release is tied with the last contact's. Without
+    /// this, which of two tied releases the run sees would depend on which one the round-off
+    /// put first.
+    fn release_tied(&mut self, observer: &mut dyn Observer) {
+        let resolution = 1e-12f64.max(4.0 * ulp(self.t));
+        for j in 0..self.contacts.len() {
+            let d = self.position_now(j) - self.position_now(j + 1);
+            let opening = self.v[j + 1] - self.v[j];
+            if self.contacts[j] == Contact::Closed && opening > 0.0 && d <= opening * resolution {
+                // The run stops anyway: an observer's stop changes nothing.
+                let _ = self.flip_now(j, EventKind::Release, observer);
+            }
+        }
     }
 
     fn step_once(&mut self, observer: &mut dyn Observer) -> Outcome {
@@ -621,12 +641,16 @@ impl<'a> Stepper<'a> {
         }
         self.counters.rhs_evals += evaluated as u64;
         self.counters.grain_stage_updates += (evaluated * m) as u64;
-        self.error_norm(hs, nc)
+        // The stage workspace is free again: it takes the error estimate.
+        let e = &mut self.ys[..nc];
+        e.fill(0.0);
+        add_terms(hs, tab::E5, &self.k, nc, e);
+        self.error_norm(nc)
     }
 
-    /// Max norm of the plain 5th-order estimate over positions and velocities of the window's
-    /// grains (and time, when time is integrated).
-    fn error_norm(&self, hs: f64, nc: usize) -> f64 {
+    /// Max norm of the plain 5th-order estimate (in `ys`, see `attempt`) over positions and
+    /// velocities of the window's grains (and time, when time is integrated).
+    fn error_norm(&self, nc: usize) -> f64 {
         let (rtol, atol) = (self.settings.rtol, self.settings.atol);
         let last = if self.mode == Mode::Time { nc - 1 } else { nc };
         let m = self.act.len();
@@ -637,9 +661,8 @@ impl<'a> Stepper<'a> {
             if !self.window && i < 2 * m && !self.member[self.act[i % m]] {
                 continue;
             }
-            let e: f64 = tab::E5.iter().map(|&(j, w)| w * self.k[j * nc + i]).sum();
             let scale = atol + rtol * self.y0[i].abs().max(self.y1[i].abs());
-            let r = (hs * e).abs() / scale;
+            let r = self.ys[i].abs() / scale;
             if r.is_nan() || r > worst {
                 worst = r;
             }
@@ -693,10 +716,11 @@ impl<'a> Stepper<'a> {
             self.coeffs[i] = f0;
             self.coeffs[nc + i] = hs * k0 - f0;
             self.coeffs[2 * nc + i] = 2.0 * f0 - hs * (k12 + k0);
-            for (r, row) in tab::D.iter().enumerate() {
-                let sum: f64 = row.iter().map(|&(j, w)| w * k[j * nc + i]).sum();
-                self.coeffs[(3 + r) * nc + i] = hs * sum;
-            }
+        }
+        for (r, row) in tab::D.iter().enumerate() {
+            let out = &mut self.coeffs[(3 + r) * nc..(4 + r) * nc];
+            out.fill(0.0);
+            add_terms(hs, row, k, nc, out);
         }
     }
 
@@ -758,7 +782,7 @@ impl<'a> Stepper<'a> {
             let crossing = if kind == EventKind::Onset && !both && seg.overlap(j, 0.0) > 0.0 {
                 reapproach(&seg, j, bound)
             } else {
-                find_crossing(&seg, &self.coeffs, j, kind, bound)
+                find_crossing(&seg, j, kind, bound)
             };
             if let Some(theta) = crossing {
                 // A weak crossing (see `is_weak`) between two grains of the window, or a weak

@@ -17,8 +17,7 @@ pub(super) struct Ctx<'a> {
     pub front: usize,
 }
 
-/// `ys = y0 + hs sum_j a_j k_j` over the sparse row `row`, each component summed in the row's
-/// order; the terms are added four per pass over the components.
+/// `ys = y0 + hs sum_j a_j k_j` over the sparse row `row` ([`add_terms`]).
 #[inline]
 pub(super) fn combine(
     y0: &[f64],
@@ -29,6 +28,15 @@ pub(super) fn combine(
     ys: &mut [f64],
 ) {
     ys.copy_from_slice(y0);
+    add_terms(hs, row, k, nc, ys);
+}
+
+/// `ys += hs sum_j a_j k_j` over the sparse row `row` of stages `k` (`nc` components each),
+/// each component summed in the row's order; the terms are added four per pass over the
+/// contiguous components, which the compiler vectorizes. The stage combinations, the dense
+/// output's rows and the error estimate are all such passes.
+#[inline]
+pub(super) fn add_terms(hs: f64, row: &[(usize, f64)], k: &[f64], nc: usize, ys: &mut [f64]) {
     let stage = |j: usize| &k[j * nc..(j + 1) * nc];
     let mut terms = row.chunks_exact(4);
     for q in terms.by_ref() {
@@ -100,28 +108,32 @@ pub(super) fn rhs(c: Ctx<'_>, s: f64, y: &[f64], dy: &mut [f64]) -> bool {
             c.sys.contact_force(j, d)
         }
     };
-    let inv = c.sys.inv_masses();
+    let (x, v) = y[..2 * m].split_at(m);
+    let (dx, a) = dy[..2 * m].split_at_mut(m);
+    dx.copy_from_slice(v);
+    let patch = special.map(|j| (j, force(j, 0.0)));
     let mut dormant_force = false;
-    // The force of the contact behind the current grain (zero unless that grain is integrated).
-    let mut left = 0.0;
-    for (sidx, &g) in c.act.iter().enumerate() {
-        let xg = y[sidx];
-        // A contact with a grain outside the integration carries no force on either side: that
-        // grain is in free flight (the contact is open: a closing gap is an event that ends
-        // the step) or dormant ahead of the pulse (a non-zero force there wakes it and the
-        // attempt is redone). Applied to one side only, round-off overlaps would break the
-        // conservation of momentum, visibly so for n < 2, where the force d^{n-1} has an
-        // infinite slope at d = 0. The integrated grains are in chain order, so grain `g + 1`
-        // is integrated exactly when it is the next one.
-        let right = if c.act.get(sidx + 1) == Some(&(g + 1)) {
-            force(g, xg - y[sidx + 1])
-        } else {
-            dormant_force |= g + 1 < n && g >= c.front && force(g, xg - c.x_ref[g + 1]) != 0.0;
-            0.0
-        };
-        dy[sidx] = y[m + sidx];
-        dy[m + sidx] = (left - right) * inv[g];
-        left = right;
+    // The integrated grains are in chain order; each run of consecutive grains is one pass of
+    // the force kernel. A contact with a grain outside the integration carries no force on
+    // either side: that grain is in free flight (the contact is open: a closing gap is an event
+    // that ends the step) or dormant ahead of the pulse (a non-zero force there wakes it and
+    // the attempt is redone). Applied to one side only, round-off overlaps would break the
+    // conservation of momentum, visibly so for n < 2, where the force d^{n-1} has an infinite
+    // slope at d = 0.
+    let mut start = 0;
+    while start < m {
+        let first = c.act[start];
+        let end = start
+            + c.act[start..]
+                .iter()
+                .zip(first..)
+                .take_while(|(&g, k)| g == *k)
+                .count();
+        c.sys
+            .run_accelerations(first, &x[start..end], &mut a[start..end], patch);
+        let g = c.act[end - 1];
+        dormant_force |= g + 1 < n && g >= c.front && force(g, x[end - 1] - c.x_ref[g + 1]) != 0.0;
+        start = end;
     }
     let rel = |j: usize| y[m + c.slot[j] as usize] - y[m + c.slot[j + 1] as usize];
     let w = match c.mode {

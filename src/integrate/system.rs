@@ -176,7 +176,8 @@ impl System {
         a: &mut [f64],
         special: Option<(usize, f64)>,
     ) {
-        let len = x.len().min(a.len());
+        // Entries beyond the chain's end are left alone.
+        let len = x.len().min(a.len()).min(self.len().saturating_sub(first));
         if len == 0 {
             return;
         }
@@ -205,7 +206,8 @@ impl System {
         }
     }
 
-    /// The accelerations of every grain (a chain of at least one grain) by the integrators'
+    /// The accelerations of every grain (entries of `x` and `a` beyond the chain are ignored) by
+    /// the integrators'
     /// force kernel: the contacts' forces in one branch-free pass, then the accelerations from
     /// neighbouring forces; bit for bit the values of [`System::acceleration`].
     pub fn accelerations(&self, x: &[f64], a: &mut [f64]) {
@@ -266,5 +268,45 @@ impl System {
 fn contact_forces(c: &[f64], x: &[f64], forces: &mut [f64], law: impl Fn(f64) -> f64) {
     for ((f, &cj), w) in forces.iter_mut().zip(c).zip(x.windows(2)) {
         *f = cj * law((w[0] - w[1]).max(0.0));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The force kernel gives bit for bit the grain-by-grain accelerations, for each form of the
+    /// force law, with closed and open contacts mixed; a patched contact changes exactly the two
+    /// accelerations beside it.
+    #[test]
+    fn force_kernel_matches_grain_by_grain_accelerations() {
+        let x: Vec<f64> = (0..9).map(|i| 0.01 * ((i * 7 % 5) as f64 - 2.0)).collect();
+        for n in [2.5, 2.0, 3.0, 1.7] {
+            let masses = (0..9).map(|i| 1.0 + 0.1 * i as f64).collect();
+            let system = match System::new(masses, vec![1.3; 8], n) {
+                Ok(s) => s,
+                Err(e) => panic!("test system: {e}"),
+            };
+            let mut a = vec![f64::NAN; 9];
+            system.accelerations(&x, &mut a);
+            for (i, &ai) in a.iter().enumerate() {
+                assert_eq!(
+                    ai.to_bits(),
+                    system.acceleration(&x, i).to_bits(),
+                    "n {n}, grain {i}"
+                );
+            }
+            let mut patched = vec![0.0; 5];
+            system.run_accelerations(2, &x[2..7], &mut patched, Some((4, 0.5)));
+            let inv = system.inv_masses();
+            assert_eq!(
+                patched[2],
+                (system.contact_force(3, x[3] - x[4]) - 0.5) * inv[4]
+            );
+            assert_eq!(
+                patched[3],
+                (0.5 - system.contact_force(5, x[5] - x[6])) * inv[5]
+            );
+        }
     }
 }

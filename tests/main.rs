@@ -14,6 +14,7 @@ mod cli_bad_input;
 mod cli_run;
 mod clusters;
 mod contact_edges;
+mod differential;
 mod formula_properties;
 mod formulas;
 #[cfg(feature = "gsl")]

@@ -59,7 +59,7 @@ pub const EXACT_AGREEMENT_RTOL: f64 = 1e-8;
 pub const PERCENT_MARGIN: f64 = 3.0;
 
 /// The stated margin of "about r = 0.4" / "roughly less than 40%": 0.05 in the size ratio
-/// (the window [0.35, 0.45] of issue 5).
+/// (the window [0.35, 0.45] around the paper's 0.4).
 pub const SIZE_RATIO_MARGIN: f64 = 0.05;
 
 /// The paper's size ratio of the effective theory's limit: "up to about r = 0.4" (Fig. 9,
@@ -69,7 +69,7 @@ pub const PAPER_SIZE_RATIO: f64 = 0.4;
 
 /// "Rises sharply" (Fig. 9, error): the mean slope of the average amplitude difference over
 /// [r1, r1 + [`SHARP_RISE_WINDOW`]] is at least this many times its mean slope over
-/// [[`SHARP_RISE_START`], r1] (issue 5).
+/// [[`SHARP_RISE_START`], r1].
 pub const SHARP_RISE_FACTOR: f64 = 5.0;
 
 /// The width of the window above r1 of the sharp-rise test.
@@ -83,7 +83,7 @@ pub const SHARP_RISE_START: f64 = 0.1;
 pub const VALIDITY_PERCENT: f64 = 1.0;
 
 /// The margin (percentage points) of the departure of `tapered-residence`: the first k where the
-/// r = 0.4 deviation exceeds the r = 0.3 run's largest deviation by this much (issue 5).
+/// r = 0.4 deviation exceeds the r = 0.3 run's largest deviation by this much.
 pub const DEPARTURE_MARGIN_PP: f64 = 1.0;
 
 /// The rtol divisor of the stability re-run.

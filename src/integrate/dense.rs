@@ -159,6 +159,11 @@ fn bernstein(f: &[f64; DENSE_ROWS]) -> [f64; DENSE_ROWS + 1] {
     std::array::from_fn(|i| (0..DENSE_ROWS).map(|r| f[r] * BERNSTEIN[r][i]).sum())
 }
 
+/// The rows of component `k` of DOP853's continuous extension (`coeffs`: rows of `ncomp`).
+fn rows(coeffs: &[f64], ncomp: usize, k: usize) -> [f64; DENSE_ROWS] {
+    std::array::from_fn(|r| coeffs[r * ncomp + k])
+}
+
 /// DOP853's velocity of slot `s` over a step: its value at the start, the coefficients of its
 /// nested form, and the widening of its bounds, 1e-13 of the terms' size (the value and the sum
 /// of the coefficients' sizes), more than the round-off of evaluating the interpolant.
@@ -169,7 +174,7 @@ fn velocity_terms(
     s: usize,
 ) -> (f64, [f64; DENSE_ROWS], f64, f64) {
     let k = (ncomp - 1) / 2 + s;
-    let f: [f64; DENSE_ROWS] = std::array::from_fn(|r| coeffs[r * ncomp + k]);
+    let f = rows(coeffs, ncomp, k);
     let size: f64 = f.iter().map(|c| c.abs()).sum();
     (y0[k], f, size, 1e-13 * (y0[k].abs() + size))
 }
@@ -439,13 +444,13 @@ impl<'a> Segment<'a> {
                 NO_SLOT => {
                     let (x, v) = (self.free.x_ref[g], self.free.v[g]);
                     let x0 = x + v * (self.t0 - self.free.t_ref[g]);
-                    let rows = std::array::from_fn(|r| v * coeffs[r * ncomp + tcomp]);
-                    (x0, rows, v, [0.0; DENSE_ROWS])
+                    let moved = rows(coeffs, ncomp, tcomp).map(|dt| v * dt);
+                    (x0, moved, v, [0.0; DENSE_ROWS])
                 }
                 s => {
                     let s = s as usize;
-                    let rows = |k: usize| std::array::from_fn(|r| coeffs[r * ncomp + k]);
-                    (y0[s], rows(s), y0[m + s], rows(m + s))
+                    let (x, v) = (rows(coeffs, ncomp, s), rows(coeffs, ncomp, m + s));
+                    (y0[s], x, y0[m + s], v)
                 }
             }
         };

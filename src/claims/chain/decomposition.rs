@@ -1,4 +1,4 @@
-//! Error decomposition of the chain claims (issue 5, item 4): exact decorated -> exact effective
+//! Error decomposition of the chain claims: exact decorated -> exact effective
 //! chain (the effective theory's error) -> BCA (the BCA's own error), with the BCA on a
 //! monodisperse chain as the baseline of that own error, and the effective chain's start.
 
@@ -100,7 +100,7 @@ pub struct ErrorDecomposition {
     pub stability: Vec<Stability>,
 }
 
-/// Error decomposition (issue 5, item 4) of the runs of the chain claims `arrival-linear`
+/// Error decomposition of the runs of the chain claims `arrival-linear`
 /// (Fig. 8, `figure6`), `tapered-amplitude` (Fig. 11, `figure7`) and `tapered-residence`
 /// (Fig. 12, `figure8`): for peak velocities and residence times, exact decorated -> exact
 /// effective chain -> BCA, the BCA on a monodisperse chain of N = 50 as baseline, and the

@@ -24,8 +24,8 @@ pub const QUICK_CURVE_STEP: f64 = 0.025;
 /// Spacing of the full-mode curve: r = 0.05, 0.06, ..., 0.70 (the grid is every fifth point).
 /// Fine enough to see the bump of D above 1% near r = 0.36-0.37 that the grid steps over.
 pub const CURVE_STEP: f64 = 0.01;
-/// The accuracy in r the claim asks of every crossing (issue 5: "refined by Brent's method on
-/// r to 0.002"); every reported bracket is at most this wide.
+/// The accuracy in r the claim asks of every crossing (the claim's specification: crossings "refined by Brent's method
+/// on r to 0.002"); every reported bracket is at most this wide.
 pub const R_TOLERANCE: f64 = 0.002;
 /// The bracket width at which Brent's method actually stops: well inside [`R_TOLERANCE`], for
 /// a few more evaluations (its convergence is superlinear), so that D at the estimate is 1% to

@@ -47,7 +47,7 @@ use super::dop853 as tab;
 use super::{Counters, Flow, Observer, Run, Settings, State, StopReason};
 use super::{System, Until};
 use controller::{SigmaModel, CONTROL_EXPONENT, SAFETY};
-use events::{direction, find_crossing, reapproach, ulp, EVENT_SAMPLES};
+use events::{direction, find_crossing, reapproach, time_resolution, ulp, EVENT_SAMPLES};
 use rk::{add_terms, rhs, stages, Ctx};
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
@@ -343,12 +343,12 @@ impl<'a> Stepper<'a> {
     }
 
     /// At the stop `last_contact_opened`: releases every closed contact that is opening and
-    /// whose overlap it crosses within the time resolution of event location (the resolution
-    /// of `events::root`), that is, whose release is tied with the last contact's. Without
+    /// whose overlap it crosses within the time resolution of event location
+    /// (`events::time_resolution`), that is, whose release is tied with the last contact's. Without
     /// this, which of two tied releases the run sees would depend on which one the round-off
     /// put first.
     fn release_tied(&mut self, observer: &mut dyn Observer) {
-        let resolution = 1e-12f64.max(4.0 * ulp(self.t));
+        let resolution = time_resolution(self.t);
         for j in 0..self.contacts.len() {
             let d = self.position_now(j) - self.position_now(j + 1);
             let opening = self.v[j + 1] - self.v[j];
@@ -519,8 +519,14 @@ impl<'a> Stepper<'a> {
         let Mode::Root { contact: j, .. } = self.mode else {
             return None;
         };
+        Some(self.relative_velocity(&self.y0, j))
+    }
+
+    /// `v_j - v_{j+1}` in the state `y = [x.., v.., t]` of the integrated grains (both grains
+    /// of contact `j` integrated).
+    fn relative_velocity(&self, y: &[f64], j: usize) -> f64 {
         let m = self.act.len();
-        Some(self.y0[m + self.slot[j] as usize] - self.y0[m + self.slot[j + 1] as usize])
+        y[m + self.slot[j] as usize] - y[m + self.slot[j + 1] as usize]
     }
 
     /// The value of the independent variable at the current state.
@@ -676,10 +682,10 @@ impl<'a> Stepper<'a> {
         let Some(j) = self.mode.special_contact() else {
             return true;
         };
-        let m = self.act.len();
-        let (a, b) = (self.slot[j] as usize, self.slot[j + 1] as usize);
-        let dv0 = self.y0[m + a] - self.y0[m + b];
-        let dv1 = self.y1[m + a] - self.y1[m + b];
+        let (dv0, dv1) = (
+            self.relative_velocity(&self.y0, j),
+            self.relative_velocity(&self.y1, j),
+        );
         match self.mode {
             Mode::Gap(_) => dv0 > 0.0 && dv1 > 0.25 * dv0,
             Mode::Root {

@@ -615,6 +615,11 @@ impl Progress {
 }
 
 impl Observer for Progress {
+    /// The progress shown is read at the ends of steps.
+    fn reads_interior(&mut self, _: &Segment<'_>, _: f64) -> bool {
+        false
+    }
+
     fn observe(&mut self, segment: &Segment<'_>) -> Flow {
         let Some(bar) = self.bar.clone() else {
             return Flow::Continue;

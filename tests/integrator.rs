@@ -85,6 +85,45 @@ fn canonical_scene_matches_the_reference_solution() {
     assert!(best <= 1e-12, "best velocity error {best:e}");
 }
 
+/// Work for accuracy on the canonical scene, bare integrator (no observer reads the steps'
+/// interiors, so the continuous extension is completed only where the event search or the
+/// prediction of the next event needs it): the velocity error against the reference at t = 100
+/// reaches 3e-9 within 40,000 right-hand-side evaluations and 1.5e-12 within 125,000, and at
+/// most 15% of the attempts are rejected at every rtol from 1e-6 to 1e-12. Counters are
+/// deterministic, so the work is asserted exactly as measured, not timed.
+#[test]
+fn canonical_scene_reaches_its_accuracy_within_its_work_budget() {
+    let reference = canonical_reference();
+    for (rtol, error, work) in [(7e-9, 3e-9, 40_000), (1e-12, 1.5e-12, 125_000)] {
+        let run = canonical(&Settings::dop853(rtol, Until::Time(100.0)));
+        let err = max_abs_diff(&run.state.v, &reference);
+        let c = run.counters;
+        println!("rtol {rtol:e}: error {err:.3e}, {c:?}");
+        assert!(
+            err <= error,
+            "rtol {rtol:e}: velocity error {err:e} > {error:e}"
+        );
+        assert!(
+            c.rhs_evals <= work,
+            "rtol {rtol:e}: {} RHS evaluations > {work}",
+            c.rhs_evals
+        );
+    }
+    for rtol in [1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12] {
+        let c = canonical(&Settings::dop853(rtol, Until::Time(100.0))).counters;
+        let share = c.rejected_steps as f64 / c.attempts() as f64;
+        println!(
+            "rtol {rtol:e}: {:.1}% of the attempts rejected",
+            100.0 * share
+        );
+        assert!(
+            share <= 0.15,
+            "rtol {rtol:e}: {:.1}% rejected",
+            100.0 * share
+        );
+    }
+}
+
 /// Slope of log(error) against log(RHS evaluations) of `(evaluations, error)` points.
 fn order_of(curve: &[(u64, f64)]) -> f64 {
     let x: Vec<f64> = curve.iter().map(|&(w, _)| (w as f64).ln()).collect();

@@ -701,6 +701,7 @@ impl<'a> Driver<'a> {
                     hi: tape.hi,
                     clustered: &self.clustered,
                 },
+                interior: true,
             };
             if observer.observe(&segment) == Flow::Stop {
                 flow = Flow::Stop;
@@ -739,6 +740,7 @@ impl<'a> Driver<'a> {
             },
             events: &[],
             cover: Cover::All,
+            interior: true,
         })
     }
 

@@ -302,6 +302,20 @@ pub trait Observer {
     /// step comes as a step of length zero (`t0 == t1`, the state unchanged) with that event.
     fn observe(&mut self, segment: &Segment<'_>) -> Flow;
 
+    /// Whether [`Observer::observe`] will read `segment` anywhere but at its ends (theta = 0
+    /// and 1), asked before each accepted step is observed. `segment` is then exact at its
+    /// ends and the cubic Hermite interpolant of the ends' values and slopes between them.
+    /// Answering false lets the integrator skip the three stages of the interior of its
+    /// continuous extension (when its own event search did not need them either), and
+    /// `observe` gets that same segment. `resolution` is far below the absolute accuracy the
+    /// integrator keeps (a thousandth of its absolute tolerance): a value the interior could
+    /// change by less is known from the ends as well as the integration knows it. The default,
+    /// true, is always right.
+    fn reads_interior(&mut self, segment: &Segment<'_>, resolution: f64) -> bool {
+        let _ = (segment, resolution);
+        true
+    }
+
     /// With clusters ([`Settings::clusters`]): the first grain from which this observer needs
     /// every grain in every segment. The grains from there to the front then advance as one
     /// cluster. The default, 0, keeps the whole chain in one cluster, so that every segment
@@ -316,6 +330,10 @@ pub trait Observer {
 impl Observer for () {
     fn observe(&mut self, _: &Segment<'_>) -> Flow {
         Flow::Continue
+    }
+
+    fn reads_interior(&mut self, _: &Segment<'_>, _: f64) -> bool {
+        false
     }
 }
 

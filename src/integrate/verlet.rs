@@ -86,6 +86,7 @@ pub fn run(
             },
             events: &[],
             cover: Cover::All,
+            interior: true,
         });
         std::mem::swap(&mut x0, &mut x1);
         std::mem::swap(&mut v0, &mut v1);

@@ -152,6 +152,15 @@ impl Observer for Tee<'_> {
         }
     }
 
+    fn reads_interior(&mut self, segment: &Segment<'_>, resolution: f64) -> bool {
+        // Every observer is asked (no short cut): each may prepare for the segment.
+        let mut reads = false;
+        for observer in self.deciders.iter_mut().chain(self.watchers.iter_mut()) {
+            reads |= observer.reads_interior(segment, resolution);
+        }
+        reads
+    }
+
     fn coupled_from(&self) -> usize {
         let deciders = self.deciders.iter().map(|o| o.coupled_from());
         let watchers = self.watchers.iter().map(|o| o.coupled_from());

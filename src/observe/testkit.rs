@@ -91,6 +91,7 @@ impl<'f> Analytic<'f> {
             },
             events: &ev,
             cover: Cover::All,
+            interior: true,
         };
         observer.observe(&segment)
     }

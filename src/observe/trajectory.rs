@@ -96,12 +96,26 @@ fn number(x: f64) -> String {
     }
 }
 
-impl Observer for TrajectorySampler {
-    fn observe(&mut self, segment: &Segment<'_>) -> Flow {
-        let (t0, t1) = (segment.t0(), segment.t1());
+impl TrajectorySampler {
+    /// Moves the next sample to the first grid time at or after the step start `t0`.
+    fn catch_up(&mut self, t0: f64) {
         if (self.next as f64) * self.dt < t0 {
             self.next = (t0 / self.dt).ceil() as u64;
         }
+    }
+}
+
+impl Observer for TrajectorySampler {
+    /// Only a sample strictly inside the step reads its interior.
+    fn reads_interior(&mut self, segment: &Segment<'_>, _: f64) -> bool {
+        self.catch_up(segment.t0());
+        let t = self.next as f64 * self.dt;
+        t > segment.t0() && t < segment.t1()
+    }
+
+    fn observe(&mut self, segment: &Segment<'_>) -> Flow {
+        let t1 = segment.t1();
+        self.catch_up(segment.t0());
         loop {
             let t = self.next as f64 * self.dt;
             if t > t1 {

@@ -2,7 +2,7 @@
 
 #[cfg(doc)]
 use crate::integrate::dense::ContactCourse;
-use crate::integrate::dense::{hull, EventKind, Segment};
+use crate::integrate::dense::{hull, EndJet, EventKind, Segment};
 use crate::integrate::dop853 as tab;
 
 /// Samples per step for the event search (interior points plus the ends).
@@ -98,6 +98,30 @@ fn may_cross(rows: &[f64; tab::DENSE_ROWS], sign: f64, g0: f64) -> bool {
     let size: f64 = f.iter().map(|x| x.abs()).sum();
     let slack = 1e-12 * size;
     g0 + size + slack > 0.0 && g0 + hull(&f).1 + slack > 0.0
+}
+
+/// How many times the ends' largest term [`weak_rate_bound`] allows for inside a step.
+const END_WEAK_FACTOR: f64 = 1e3;
+
+/// Whether the ends of a step rule out an event in the direction `sign` ([`direction`]) of the
+/// contact whose overlap is `overlap` ([`EndJet`]): `sign * overlap` stays below zero.
+pub(super) fn ends_rule_out(overlap: &EndJet, sign: f64) -> bool {
+    overlap.times(sign).stays_negative()
+}
+
+/// A generous bound of a contact's relative velocity during a step of size `h`, from its
+/// overlap's jet: [`END_WEAK_FACTOR`] times the largest of the ends' values, slopes and
+/// curvatures, per unit of time. It decides only whether an event would be weak
+/// (`Stepper::is_weak`), that is, whether its force is far below the tolerance, which at the
+/// front of a pulse (overlaps of 1e-20 and far below, growing by orders of magnitude per step)
+/// holds by a wide margin whatever the course inside the step.
+pub(super) fn weak_rate_bound(overlap: &EndJet, h: f64) -> f64 {
+    let ends = overlap
+        .value
+        .iter()
+        .chain(&overlap.slope)
+        .chain(&overlap.curvature);
+    END_WEAK_FACTOR * ends.fold(0.0f64, |a, x| a.max(x.abs())) / h
 }
 
 /// The sign that makes `sign * overlap` rise through zero at an event of this kind: the overlap

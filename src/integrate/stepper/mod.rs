@@ -42,12 +42,17 @@ mod window;
 #[doc(hidden)]
 pub use probe::RhsProbe;
 
-use super::dense::{ContactEvent, Cover, EventKind, FreeFlight, Interpolant, Segment, NO_SLOT};
+use super::dense::{
+    ContactEvent, Cover, EndJet, EventKind, FreeFlight, Interpolant, Segment, NO_SLOT,
+};
 use super::dop853 as tab;
 use super::{Counters, Flow, Observer, Run, Settings, State, StopReason};
 use super::{System, Until};
 use controller::{SigmaModel, CONTROL_EXPONENT, SAFETY};
-use events::{direction, find_crossing, reapproach, time_resolution, ulp, EVENT_SAMPLES};
+use events::{
+    direction, ends_rule_out, find_crossing, reapproach, time_resolution, ulp, weak_rate_bound,
+    EVENT_SAMPLES,
+};
 use rk::{add_terms, rhs, stages, Ctx};
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
@@ -178,6 +183,15 @@ pub struct Stepper<'a> {
     y1: Vec<f64>,
     k: Vec<f64>,
     coeffs: Vec<f64>,
+    /// The last attempt, `(s0, hs, mode)`, whose continuous extension `coeffs` describes.
+    described: (f64, f64, Mode),
+    /// Whether `coeffs` holds the whole continuous extension of that attempt (rows 3-6, from
+    /// three more stages), or only its ends (rows 0-2: the cubic Hermite interpolant of the
+    /// step's ends and slopes, rows 3-6 zero). The rest is built when an event search, an
+    /// observer or a prediction needs it ([`Stepper::interior`]).
+    interior: bool,
+    /// Contacts whose crossing the step's ends do not rule out (see `events::ends_rule_out`).
+    suspects: Vec<usize>,
     events: Vec<ContactEvent>,
     counters: Counters,
     h: f64,
@@ -240,6 +254,9 @@ impl<'a> Stepper<'a> {
             y1: vec![0.0; cap],
             k: vec![0.0; tab::STAGES_DENSE * cap],
             coeffs: vec![0.0; tab::DENSE_ROWS * cap],
+            described: (0.0, 0.0, Mode::Time),
+            interior: false,
+            suspects: Vec::with_capacity(n),
             events: Vec::with_capacity(4),
             counters: Counters::default(),
             h: (1e-2 * settings.rtol.powf(CONTROL_EXPONENT)).min(settings.max_step),
@@ -458,7 +475,7 @@ impl<'a> Stepper<'a> {
             // motion before the event allows: step to the event first, and let that
             // attempt's own error decide.
             if self.mode == Mode::Time && err.is_finite() && self.settings.events {
-                self.dense(s0, hs);
+                self.ends(s0, hs);
                 let t1 = self.y1[2 * m];
                 if let Some(f) = self.earliest_event(None, t1, limit) {
                     self.h = proposed;
@@ -478,13 +495,14 @@ impl<'a> Stepper<'a> {
             self.abandon_special_mode();
             return Outcome::Rejected(Rejection::Singular);
         }
-        self.dense(s0, hs);
+        self.ends(s0, hs);
+        let t1 = self.y1[2 * m];
+        let pending = self.forced.map(|(_, f)| f);
+        let found = self.earliest_event(pending.map(|f| f.contact), t1, limit);
         if self.redo_with_front_awake() {
             return Outcome::Rejected(Rejection::FrontWoke);
         }
-        let t1 = self.y1[2 * m];
-        let pending = self.forced.map(|(_, f)| f);
-        if let Some(f) = self.earliest_event(pending.map(|f| f.contact), t1, limit) {
+        if let Some(f) = found {
             self.counters.retakes += 1;
             if f.theta * (t1 - self.t) <= 4.0 * ulp(self.t) {
                 // The event is at the current time: apply it without a step (a release
@@ -697,24 +715,11 @@ impl<'a> Stepper<'a> {
         }
     }
 
-    /// The continuous extension: three more stages and the seven coefficient rows.
-    fn dense(&mut self, s0: f64, hs: f64) {
-        let m = self.act.len();
-        let nc = 2 * m + 1;
-        let ctx = Ctx {
-            sys: self.sys,
-            act: &self.act,
-            slot: &self.slot,
-            x_ref: &self.x_ref,
-            mode: self.mode,
-            front: self.front,
-        };
-        let (y0, ys, k) = (&self.y0[..nc], &mut self.ys[..nc], &mut self.k);
-        let rows = tab::STAGES + 1..tab::STAGES_DENSE;
-        self.dormant_force |= stages(ctx, s0, hs, y0, ys, k, nc, rows);
-        let extra = tab::STAGES_DENSE - tab::STAGES - 1;
-        self.counters.rhs_evals += extra as u64;
-        self.counters.grain_stage_updates += (extra * m) as u64;
+    /// The ends of the continuous extension of the attempt `(s0, hs)` just made: rows 0-2 from
+    /// the step's ends and its first and last stages, rows 3-6 zero (the cubic Hermite
+    /// interpolant, exact at theta = 0 and 1). No stage is evaluated.
+    fn ends(&mut self, s0: f64, hs: f64) {
+        let nc = 2 * self.act.len() + 1;
         let k = &self.k;
         for i in 0..nc {
             let f0 = self.y1[i] - self.y0[i];
@@ -723,10 +728,40 @@ impl<'a> Stepper<'a> {
             self.coeffs[nc + i] = hs * k0 - f0;
             self.coeffs[2 * nc + i] = 2.0 * f0 - hs * (k12 + k0);
         }
+        self.coeffs[3 * nc..tab::DENSE_ROWS * nc].fill(0.0);
+        self.described = (s0, hs, self.mode);
+        self.interior = false;
+    }
+
+    /// Completes the continuous extension of the attempt described by `ends`: three more
+    /// stages and rows 3-6. Valid until the next attempt overwrites the stages (the first
+    /// stage is kept until then, see `accept`). Called at most once per attempt.
+    fn interior(&mut self) {
+        if self.interior {
+            return;
+        }
+        self.interior = true;
+        let (s0, hs, mode) = self.described;
+        let m = self.act.len();
+        let nc = 2 * m + 1;
+        let ctx = Ctx {
+            sys: self.sys,
+            act: &self.act,
+            slot: &self.slot,
+            x_ref: &self.x_ref,
+            mode,
+            front: self.front,
+        };
+        let (y0, ys, k) = (&self.y0[..nc], &mut self.ys[..nc], &mut self.k);
+        let rows = tab::STAGES + 1..tab::STAGES_DENSE;
+        self.dormant_force |= stages(ctx, s0, hs, y0, ys, k, nc, rows);
+        let extra = tab::STAGES_DENSE - tab::STAGES - 1;
+        self.counters.rhs_evals += extra as u64;
+        self.counters.grain_stage_updates += (extra * m) as u64;
         for (r, row) in tab::D.iter().enumerate() {
             let out = &mut self.coeffs[(3 + r) * nc..(4 + r) * nc];
             out.fill(0.0);
-            add_terms(hs, row, k, nc, out);
+            add_terms(hs, row, &self.k, nc, out);
         }
     }
 
@@ -750,6 +785,7 @@ impl<'a> Stepper<'a> {
             },
             events: &self.events,
             cover: Cover::All,
+            interior: self.interior,
         }
     }
 
@@ -757,12 +793,91 @@ impl<'a> Stepper<'a> {
         self.segment(t1, 2 * self.act.len() + 1)
     }
 
+    /// The contacts the event search looks at, in chain order: each contact of a grain of the
+    /// window, except the special mode's own, the one the step was cut back to (`pending`) and
+    /// dormant ones.
+    fn searched_contacts(&self, pending: Option<usize>, mut visit: impl FnMut(usize, EventKind)) {
+        let special = self.mode.special_contact();
+        let mut consider = |j: usize| {
+            if Some(j) == special || Some(j) == pending {
+                return;
+            }
+            match self.contacts[j] {
+                Contact::Closed => visit(j, EventKind::Release),
+                Contact::Open => visit(j, EventKind::Onset),
+                Contact::Dormant => {}
+            }
+        };
+        for &g in self.act.iter().filter(|&&g| self.member[g]) {
+            if g > 0 && !self.member[g - 1] {
+                consider(g - 1);
+            }
+            if g + 1 < self.n {
+                consider(g);
+            }
+        }
+    }
+
+    /// Contact `j`'s overlap over the step just attempted, which spans the time `h`, from the
+    /// step's ends: positions, velocities and accelerations, as functions of the time across
+    /// the step.
+    fn end_course(&self, j: usize, h: f64) -> EndJet {
+        let m = self.act.len();
+        let grain = |g: usize| match self.slot[g] {
+            NO_SLOT => {
+                let x0 = self.position_now(g);
+                ([x0, x0 + self.v[g] * h], [self.v[g]; 2], [0.0; 2])
+            }
+            s => {
+                let (x, v) = (s as usize, m + s as usize);
+                (
+                    [self.y0[x], self.y1[x]],
+                    [self.y0[v], self.y1[v]],
+                    [self.end_acceleration(g, 0), self.end_acceleration(g, 1)],
+                )
+            }
+        };
+        let (a, b) = (grain(j), grain(j + 1));
+        EndJet {
+            value: [a.0[0] - b.0[0], a.0[1] - b.0[1]],
+            slope: [h * (a.1[0] - b.1[0]), h * (a.1[1] - b.1[1])],
+            curvature: [h * h * (a.2[0] - b.2[0]), h * h * (a.2[1] - b.2[1])],
+        }
+    }
+
+    /// The acceleration of the integrated grain `g` at the start (`end` 0) or the end (1) of
+    /// the step just attempted: the first or last stage's `dv/ds` over its `dt/ds` (1 in a time
+    /// step). Where `dt/ds` is zero (`sigma = 0` of a step in the root of an overlap, where that
+    /// contact's force is zero too), from the forces of the grain's integrated neighbours.
+    fn end_acceleration(&self, g: usize, end: usize) -> f64 {
+        let m = self.act.len();
+        let nc = 2 * m + 1;
+        let stage = &self.k[end * tab::STAGES * nc..][..nc];
+        let s = self.slot[g] as usize;
+        let w = stage[2 * m];
+        if w != 0.0 {
+            return stage[m + s] / w;
+        }
+        let y = if end == 0 { &self.y0 } else { &self.y1 };
+        let force = |j: usize| match (self.slot[j], self.slot[j + 1]) {
+            (NO_SLOT, _) | (_, NO_SLOT) => 0.0,
+            (a, b) => self.sys.contact_force(j, y[a as usize] - y[b as usize]),
+        };
+        let left = if g > 0 { force(g - 1) } else { 0.0 };
+        let right = if g + 1 < self.n { force(g) } else { 0.0 };
+        (left - right) * self.sys.inv_masses()[g]
+    }
+
     /// The earliest contact event inside the attempted step, if any. Events at its very end
     /// belong to it and are applied on acceptance; `pending` is the contact the step was cut
     /// back to. A step whose independent variable is not time and whose end passed the next
     /// scheduled closing is cut back to it.
+    ///
+    /// Contacts whose crossing the step's ends rule out (`events::ends_rule_out`), or whose
+    /// event would be weak and skipped, are not searched, and the continuous extension's interior is built only when some contact
+    /// is left to search on it.
     fn earliest_event(
-        &self,
+        &mut self,
         pending: Option<usize>,
         t1: f64,
         limit: (f64, Option<usize>),
@@ -770,21 +885,36 @@ impl<'a> Stepper<'a> {
         if !self.settings.events {
             return None;
         }
-        let seg = self.step_segment(t1);
         let h = t1 - self.t;
         let special = self.mode.special_contact();
-        let mut best: Option<Found> = None;
-        let mut consider = |j: usize| {
-            if Some(j) == special || Some(j) == pending {
-                return;
+        let mut suspects = std::mem::take(&mut self.suspects);
+        suspects.clear();
+        self.searched_contacts(pending, |j, kind| {
+            let ruled_out = {
+                let course = self.end_course(j, h);
+                let skipped_if_weak = kind == EventKind::Release || self.both_members(j);
+                ends_rule_out(&course, direction(kind))
+                    || (skipped_if_weak && self.is_weak(j, weak_rate_bound(&course, h), h))
+            };
+            if !ruled_out {
+                suspects.push(j);
             }
+        });
+        let cut_to_limit = special.is_some() && t1 > limit.0;
+        if suspects.is_empty() && !cut_to_limit {
+            self.suspects = suspects;
+            return None;
+        }
+        self.interior();
+        let seg = self.step_segment(t1);
+        let mut best: Option<Found> = None;
+        for &j in &suspects {
             let kind = match self.contacts[j] {
                 Contact::Closed => EventKind::Release,
-                Contact::Open => EventKind::Onset,
-                Contact::Dormant => return,
+                _ => EventKind::Onset,
             };
             let bound = best.map_or(1.0, |b| b.theta);
-            let both = self.member[j] && self.member[j + 1];
+            let both = self.both_members(j);
             let crossing = if kind == EventKind::Onset && !both && seg.overlap(j, 0.0) > 0.0 {
                 reapproach(&seg, j, bound)
             } else {
@@ -805,16 +935,8 @@ impl<'a> Stepper<'a> {
                     });
                 }
             }
-        };
-        for &g in self.act.iter().filter(|&&g| self.member[g]) {
-            if g > 0 && !self.member[g - 1] {
-                consider(g - 1);
-            }
-            if g + 1 < self.n {
-                consider(g);
-            }
         }
-        if let (Some(special), true) = (special, t1 > limit.0) {
+        if let (Some(special), true) = (special, cut_to_limit) {
             // The next scheduled closing, or the end of the run: a step whose independent
             // variable is not time cannot be sized to it, so it is cut back to end there.
             let (contact, flip) = limit.1.map_or((special, false), |c| (c, true));
@@ -830,6 +952,7 @@ impl<'a> Stepper<'a> {
                 }
             }
         }
+        self.suspects = suspects;
         best
     }
 
@@ -881,6 +1004,11 @@ impl<'a> Stepper<'a> {
         self.h_resume = (kind == EventKind::Release).then_some(self.h);
         self.pin(j);
         true
+    }
+
+    /// Whether both grains of contact `j` are in the window.
+    pub(super) fn both_members(&self, j: usize) -> bool {
+        self.member[j] && self.member[j + 1]
     }
 
     /// A contact whose force over a step of the current size changes no velocity by more than
@@ -975,6 +1103,10 @@ impl<'a> Stepper<'a> {
                 t: t1,
             });
         }
+        let resolution = WEAK_FRACTION * self.settings.atol;
+        if observer.reads_interior(&self.step_segment(t1), resolution) {
+            self.interior();
+        }
         let flow = observer.observe(&self.step_segment(t1));
         for (s, &g) in self.act.iter().enumerate() {
             self.x_ref[g] = self.y1[s];
@@ -983,15 +1115,12 @@ impl<'a> Stepper<'a> {
         }
         self.t = t1;
         self.inputs += 1;
-        if self.mode == Mode::Time {
-            // First same as last: the last stage was evaluated at the new state. In time the
-            // right-hand side does not depend on the time component, so it is the next step's
-            // first stage as long as nothing else changes (any change bumps `inputs`).
-            let nc = 2 * m + 1;
-            self.k
-                .copy_within(tab::STAGES * nc..(tab::STAGES + 1) * nc, 0);
-            self.first_stage = Some((self.inputs, Mode::Time));
-        }
+        // First same as last: the last stage was evaluated at the new state. In time the
+        // right-hand side does not depend on the time component, so it is the next step's
+        // first stage as long as nothing else changes (any change bumps `inputs`). It moves
+        // into place at the end (`reuse_last_stage`): until then the step's first stage may
+        // still be needed for the interior of its continuous extension (the prediction).
+        let last_stage = (self.mode == Mode::Time).then_some(self.inputs);
         let fac = controller::factor(err);
         let leave = match self.mode {
             Mode::Time => {
@@ -1051,6 +1180,9 @@ impl<'a> Stepper<'a> {
         if stepped_in_time && no_flips && self.treat && flow == Flow::Continue {
             self.predict_treatment(t0);
         }
+        if let Some(inputs) = last_stage {
+            self.reuse_last_stage(inputs);
+        }
         // The observer asked to stop: that is the reason even when a physical stop falls in
         // the same step.
         if flow == Flow::Stop {
@@ -1060,6 +1192,19 @@ impl<'a> Stepper<'a> {
             return stop;
         }
         self.disintegrated().then_some(StopReason::Disintegrated)
+    }
+
+    /// The last stage of the accepted time step becomes the next attempt's first stage, valid
+    /// while the right-hand side's inputs stay at `inputs` (a change since the step, which also
+    /// covers a change of the integrated set, leaves nothing to reuse).
+    fn reuse_last_stage(&mut self, inputs: u64) {
+        if self.inputs != inputs {
+            return;
+        }
+        let nc = 2 * self.act.len() + 1;
+        self.k
+            .copy_within(tab::STAGES * nc..(tab::STAGES + 1) * nc, 0);
+        self.first_stage = Some((inputs, Mode::Time));
     }
 
     /// Applies the event `kind` of contact `j` at the current time, without a step, and shows
@@ -1076,6 +1221,7 @@ impl<'a> Stepper<'a> {
         self.gather();
         let nc = 2 * self.act.len() + 1;
         self.coeffs[..tab::DENSE_ROWS * nc].fill(0.0);
+        self.interior = true;
         self.events.clear();
         self.events.push(ContactEvent {
             contact: j,
@@ -1098,6 +1244,7 @@ impl<'a> Stepper<'a> {
         self.y0[0] = self.t;
         self.coeffs[..tab::DENSE_ROWS].fill(0.0);
         self.coeffs[0] = t1 - self.t;
+        self.interior = true;
         let flow = observer.observe(&self.segment(t1, 1));
         self.counters.steps += 1;
         self.t = t1;

@@ -119,6 +119,23 @@ impl Stepper<'_> {
         }
         let th_max = 1.0 + (h_next / h_old).min(PREDICT_REACH);
         let reach = (th_max - 1.0) * h_old;
+        // The linear filter first: the interior of the step's continuous extension is built
+        // only when some contact is left for the polynomial.
+        let mut suspects = std::mem::take(&mut self.suspects);
+        suspects.clear();
+        self.searched_contacts(None, |j, kind| {
+            let sign = direction(kind);
+            let d = self.position_now(j) - self.position_now(j + 1);
+            let dv = self.v[j] - self.v[j + 1];
+            if sign * d + PREDICT_LINEAR_MARGIN * (sign * dv).max(0.0) * reach > 0.0 {
+                suspects.push(j);
+            }
+        });
+        if suspects.is_empty() {
+            self.suspects = suspects;
+            return false;
+        }
+        self.interior();
         let ex = Extrapolation {
             s: self,
             t0,
@@ -128,30 +145,24 @@ impl Stepper<'_> {
         let mut best: Option<(usize, EventKind, f64)> = None;
         // The earliest crossing among the others, to tell a tie.
         let mut runner_up = f64::INFINITY;
-        let mut consider = |j: usize| {
+        for &j in &suspects {
             let kind = match self.contacts[j] {
                 Contact::Closed => EventKind::Release,
-                Contact::Open => EventKind::Onset,
-                Contact::Dormant => return,
+                _ => EventKind::Onset,
             };
             let sign = direction(kind);
-            let d = self.position_now(j) - self.position_now(j + 1);
-            let dv = self.v[j] - self.v[j + 1];
-            if sign * d + PREDICT_LINEAR_MARGIN * (sign * dv).max(0.0) * reach <= 0.0 {
-                return;
-            }
             // Every contact is sampled over the same range, so that two crossings that are mirror
             // images (tied releases) are found at the same theta and seen as a tie.
             let Some(th) = ex.crossing(j, sign, th_max) else {
-                return;
+                continue;
             };
             // The event search skips a weak crossing between two grains of the window, and a
             // weak release: no step ends there, so it predicts nothing either.
-            let both = self.member[j] && self.member[j + 1];
+            let both = self.both_members(j);
             let dv = ex.relative_velocity(j, th);
             let skipped = (kind == EventKind::Release || both) && self.is_weak(j, dv, h_next);
             if skipped {
-                return;
+                continue;
             }
             match best {
                 Some(b) if th >= b.2 => runner_up = runner_up.min(th),
@@ -160,34 +171,26 @@ impl Stepper<'_> {
                     best = Some((j, kind, th));
                 }
             }
-        };
-        for &g in self.act.iter().filter(|&&g| self.member[g]) {
-            if g > 0 && !self.member[g - 1] {
-                consider(g - 1);
-            }
-            if g + 1 < self.n {
-                consider(g);
-            }
         }
-        let Some((j, kind, th)) = best else {
-            return false;
-        };
-        // Two events closer than the prediction resolves (tied releases of a symmetric
-        // collision): which comes first is for the event search on the attempt's own dense
-        // output to say.
         let resolution =
             (th_max - 1.0) / (PREDICT_SAMPLES as f64 * (1u64 << PREDICT_BISECTIONS) as f64);
-        if runner_up - th <= 2.0 * resolution {
+        let chosen = best.filter(|&(j, kind, th)| {
+            // Two events closer than the prediction resolves (tied releases of a symmetric
+            // collision): which comes first is for the event search on the attempt's own
+            // dense output to say.
+            if runner_up - th <= 2.0 * resolution {
+                return false;
+            }
+            let sign = direction(kind);
+            let monotone = (0..=PREDICT_SAMPLES)
+                .map(|i| 1.0 + (th - 1.0) * i as f64 / PREDICT_SAMPLES as f64)
+                .all(|x| sign * ex.relative_velocity(j, x) > 0.0);
+            monotone && !self.is_weak(j, ex.relative_velocity(j, th), h_next)
+        });
+        self.suspects = suspects;
+        let Some((j, kind, _)) = chosen else {
             return false;
-        }
-        let sign = direction(kind);
-        let monotone = (0..=PREDICT_SAMPLES)
-            .map(|i| 1.0 + (th - 1.0) * i as f64 / PREDICT_SAMPLES as f64)
-            .all(|x| sign * ex.relative_velocity(j, x) > 0.0);
-        let weak = self.is_weak(j, ex.relative_velocity(j, th), h_next);
-        if !monotone || weak {
-            return false;
-        }
+        };
         let d0 = self.position_now(j) - self.position_now(j + 1);
         self.enter_treatment(j, kind, d0)
     }

@@ -374,6 +374,11 @@ impl<'a> Driver<'a> {
             if self.counters.attempts() >= self.settings.max_steps {
                 return StopReason::StepBudget;
             }
+            // At a synchronisation point (the sub-runs, which share the halt, end the run at
+            // the last one too: a failed interval is not committed).
+            if let Some(r) = self.settings.halt.reached(0) {
+                return r;
+            }
             if self.settings.until == Until::Disintegrated && self.disintegrated() {
                 return StopReason::Disintegrated;
             }

@@ -26,6 +26,7 @@
 pub mod clusters;
 mod dense;
 mod dop853;
+mod halt;
 pub mod stepper;
 mod system;
 mod verlet;
@@ -35,6 +36,7 @@ pub use dense::{ContactEvent, EventKind, Segment};
 /// For the observers' unit tests, which build segments from analytic motions.
 #[cfg(test)]
 pub(crate) use dense::{Cover, FreeFlight, Interpolant, NO_SLOT};
+pub use halt::{Halt, CLOCK_EVERY};
 /// For `decochain bench` and the criterion benches only: the stepper's right-hand side and stage
 /// combination at a state, timed against the cost of the contact forces.
 #[doc(hidden)]
@@ -102,7 +104,8 @@ pub enum Until {
     Disintegrated,
 }
 
-/// Why a run stopped. The first four are physical stops; the last three are failures.
+/// Why a run stopped. The first four are physical stops; the last five are failures (the last
+/// two asked for from outside, through [`Settings::halt`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum StopReason {
@@ -120,14 +123,23 @@ pub enum StopReason {
     StepBudget,
     /// Contact events stopped the time from advancing.
     EventStall,
+    /// The wall-clock deadline ([`Halt::deadline`]) was reached.
+    WallBudget,
+    /// The run was interrupted ([`Halt::interrupt`] was set).
+    Interrupted,
 }
 
 impl StopReason {
-    /// True for `step_underflow`, `step_budget` and `event_stall`.
+    /// True for `step_underflow`, `step_budget`, `event_stall`, `wall_budget` and
+    /// `interrupted`: the run did not reach the end it was asked for.
     pub fn is_failure(self) -> bool {
         matches!(
             self,
-            StopReason::StepUnderflow | StopReason::StepBudget | StopReason::EventStall
+            StopReason::StepUnderflow
+                | StopReason::StepBudget
+                | StopReason::EventStall
+                | StopReason::WallBudget
+                | StopReason::Interrupted
         )
     }
     /// The name used in JSON (`time_reached`, ...).
@@ -140,6 +152,8 @@ impl StopReason {
             StopReason::StepUnderflow => "step_underflow",
             StopReason::StepBudget => "step_budget",
             StopReason::EventStall => "event_stall",
+            StopReason::WallBudget => "wall_budget",
+            StopReason::Interrupted => "interrupted",
         }
     }
 }
@@ -185,6 +199,8 @@ pub struct Settings {
     /// Clusters that do not touch advance with their own step sizes (default false; DOP853
     /// with events and the active window only). See [`clusters`] for what changes.
     pub clusters: bool,
+    /// Ends the run early on a deadline or an interruption (default: never).
+    pub halt: Halt,
 }
 
 impl Settings {
@@ -203,6 +219,7 @@ impl Settings {
             max_steps: 50_000_000,
             max_step: f64::INFINITY,
             clusters: false,
+            halt: Halt::default(),
         }
     }
 

@@ -46,6 +46,9 @@ pub fn run(
         if counters.steps >= settings.max_steps {
             break StopReason::StepBudget;
         }
+        if let Some(r) = settings.halt.reached(counters.steps) {
+            break r;
+        }
         let next = initial.t + (counters.steps + 1) as f64 * dt;
         let h = if next >= t_stop { t_stop - t } else { next - t };
         for i in 0..=hi {

@@ -366,6 +366,9 @@ impl<'a> Stepper<'a> {
         if self.counters.attempts() >= self.settings.max_steps {
             return Outcome::Stopped(StopReason::StepBudget);
         }
+        if let Some(r) = self.settings.halt.reached(self.counters.attempts()) {
+            return Outcome::Stopped(r);
+        }
         self.promote_front();
         // Also before any step: an event applied without a step, or the initial state, may
         // leave the chain disintegrated (no coasting to the horizon first).

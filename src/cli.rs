@@ -3,7 +3,7 @@
 //! Exit status: 0 success, 1 a run (or check) failed, 2 bad input. Bad input is reported as
 //! one line on stderr naming the field and the allowed range, before any output is written.
 
-use crate::integrate::{Flow, Observer, Segment, Until};
+use crate::integrate::{Flow, Observer, Segment, StopReason, Until};
 use crate::output::{self, OutputError, RunJson};
 use crate::scene::{Outcome, Overrides, Scene, SceneError, SceneFile};
 use clap::error::{ContextKind, ContextValue, ErrorKind};
@@ -13,6 +13,8 @@ use std::ffi::OsString;
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, OnceLock};
 use std::time::{Duration, Instant};
 use thiserror::Error;
 
@@ -67,6 +69,17 @@ pub struct RunArgs {
     /// Write t, x_1..x_N, v_1..v_N every --sample-dt (on the dense output) as CSV to FILE.
     #[arg(long, value_name = "FILE", help_heading = "Output")]
     pub trajectory: Option<PathBuf>,
+    /// Without a terminal on stderr: print a progress line (simulated time, steps, wall time)
+    /// on stderr every S seconds (default 10), so that a batch job's log shows the run is alive.
+    /// On a terminal a progress bar is shown anyway.
+    #[arg(
+        long,
+        value_name = "S",
+        num_args = 0..=1,
+        default_missing_value = "10",
+        help_heading = "Output"
+    )]
+    pub progress: Option<f64>,
 }
 
 const RUN_AFTER_HELP: &str = "\
@@ -76,8 +89,13 @@ the flags above with '_' for '-' (--chain is [chain] kind). Unknown keys are err
 flag changes the chain kind (or the method), the scene's values that do not apply to the new
 kind are dropped; a flag that does not apply is an error.
 
-Exit status: 0 success, 1 the run failed (step_underflow, step_budget, event_stall; the JSON
-is still written, with completed = false), 2 bad input (one line on stderr).";
+Before the run, lower bounds of its steps and memory are computed from the scene; a run whose
+bound exceeds --max-steps or --max-memory is refused (README: 'When a run cannot finish').
+
+Exit status: 0 success, 1 the run failed (step_underflow, step_budget, event_stall,
+wall_budget; the outputs are still written, with completed = false), 2 bad input or a run
+refused by its budgets (one line on stderr, nothing written), 130 interrupted by SIGINT or
+SIGTERM (the outputs are written with stop_reason interrupted, completed = false).";
 
 /// `decochain verify`.
 #[derive(Debug, Args)]
@@ -152,6 +170,10 @@ pub enum CliError {
     TrajectoryWithoutSampleDt,
     #[error("{0} (written: what was reached)")]
     RunFailed(String),
+    #[error("{0} (written: what was reached)")]
+    Interrupted(String),
+    #[error("progress: {value}, allowed: finite and > 0 (seconds between lines)")]
+    ProgressPeriod { value: f64 },
     #[error(transparent)]
     Output(#[from] OutputError),
     #[error("out: {0}: exists and is not a directory, allowed: a directory (created if missing)")]
@@ -169,9 +191,11 @@ pub enum CliError {
 }
 
 impl CliError {
-    /// The exit status: 1 for a failed run or a failed write after it, 2 for bad input.
+    /// The exit status: 1 for a failed run or a failed write after it, 2 for bad input, 130
+    /// (128 + SIGINT, as shells report it) for an interrupted run.
     pub fn status(&self) -> u8 {
         match self {
+            CliError::Interrupted(_) => INTERRUPTED_STATUS,
             CliError::RunFailed(_)
             | CliError::Output(_)
             | CliError::Report(_)
@@ -184,9 +208,45 @@ impl CliError {
     }
 }
 
+/// Exit status of an interrupted command: 128 + SIGINT, as shells report it.
+pub const INTERRUPTED_STATUS: u8 = 130;
+
+/// The flag the SIGINT/SIGTERM handler of `run` sets; `None` when no handler could be installed
+/// (another one already is: then the signals keep their default action).
+fn interrupt_flag() -> Option<Arc<AtomicBool>> {
+    static FLAG: OnceLock<Option<Arc<AtomicBool>>> = OnceLock::new();
+    FLAG.get_or_init(|| {
+        let flag = Arc::new(AtomicBool::new(false));
+        let set = flag.clone();
+        ctrlc::set_handler(move || set.store(true, Ordering::Relaxed))
+            .ok()
+            .map(|()| flag)
+    })
+    .clone()
+}
+
+/// For `report` and `bench`, whose outputs are replaced only once everything is computed: on
+/// SIGINT or SIGTERM, says on stderr that the old outputs in `out` were kept, removes the
+/// report's staging folder and exits with [`INTERRUPTED_STATUS`].
+fn keep_old_outputs_on_interrupt(command: &'static str, out: &Path) {
+    let out = out.to_path_buf();
+    // Without a handler (one is installed already) the signals keep their default action,
+    // which leaves the old outputs as they are too.
+    let _ = ctrlc::set_handler(move || {
+        let _ =
+            std::fs::remove_dir_all(out.join(format!(".report-staging-{}", std::process::id())));
+        eprintln!(
+            "decochain: {command} interrupted: the old outputs in {} were kept (nothing was replaced)",
+            out.display()
+        );
+        std::process::exit(i32::from(INTERRUPTED_STATUS));
+    });
+}
+
 /// `decochain report`: regenerates the report in `--out`.
 fn report(args: &ReportArgs) -> Result<(), CliError> {
     check_out_dir(&args.out)?;
+    keep_old_outputs_on_interrupt("report", &args.out);
     let options = crate::report::ReportOptions {
         out: args.out.clone(),
         quick: args.quick,
@@ -221,6 +281,7 @@ fn check_out_dir(out: &std::path::Path) -> Result<(), CliError> {
 /// `decochain bench`: measures and writes `performance.md`, its figures and the JSON rows.
 fn bench(args: &BenchArgs) -> Result<(), CliError> {
     check_out_dir(&args.out)?;
+    keep_old_outputs_on_interrupt("bench", &args.out);
     if let Some(json) = &args.json {
         check_target("json", json)?;
     }
@@ -423,25 +484,33 @@ fn check_outputs(args: &RunArgs, scene: &Scene) -> Result<(), CliError> {
 fn run(args: &RunArgs) -> Result<(), CliError> {
     let mut scene = scene_of(args)?;
     check_outputs(args, &scene)?;
+    let period = match args.progress {
+        Some(value) if value.is_finite() && value > 0.0 => {
+            Some(Duration::try_from_secs_f64(value).unwrap_or(Duration::MAX))
+        }
+        Some(value) => return Err(CliError::ProgressPeriod { value }),
+        None => None,
+    };
     if args.trajectory.is_none() {
         scene.observation.sample_dt = None;
     }
     let outcome = {
-        let mut progress = Progress::new(&scene);
-        scene.run_observed(&mut progress)?
+        let mut progress = Progress::new(&scene, period);
+        scene.run_halted(&mut progress, interrupt_flag())?
     };
     write_outputs(args, &scene, &outcome)?;
     if args.json.as_deref() != Some(Path::new("-")) {
         print_summary(&scene, &outcome);
     }
-    if outcome.completed() {
-        Ok(())
-    } else {
-        Err(CliError::RunFailed(format!(
-            "run failed: {} at t = {}",
-            outcome.run.stop.name(),
-            outcome.run.state.t
-        )))
+    let failure = format!(
+        "run failed: {} at t = {}",
+        outcome.run.stop.name(),
+        outcome.run.state.t
+    );
+    match outcome.run.stop {
+        _ if outcome.completed() => Ok(()),
+        StopReason::Interrupted => Err(CliError::Interrupted(failure)),
+        _ => Err(CliError::RunFailed(failure)),
     }
 }
 
@@ -561,6 +630,7 @@ fn verify(args: &VerifyArgs) -> Result<(), CliError> {
 
 /// A progress bar on stderr, shown only on a terminal and only once a run has lasted a second:
 /// simulated time against t_end, or the pulse front (the furthest granule set moving) against N.
+/// Without a terminal, with `--progress`, a line every period instead.
 struct Progress {
     bar: Option<ProgressBar>,
     start: Instant,
@@ -568,12 +638,15 @@ struct Progress {
     t_end: Option<f64>,
     front: usize,
     steps: u64,
+    /// The period of the progress lines, without a terminal.
+    lines: Option<Duration>,
+    next_line: Duration,
 }
 
 const PROGRESS_DELAY: Duration = Duration::from_secs(1);
 
 impl Progress {
-    fn new(scene: &Scene) -> Progress {
+    fn new(scene: &Scene, lines: Option<Duration>) -> Progress {
         let grains = scene.kinds().len();
         let t_end = match scene.settings.until {
             Until::Time(t) => Some(t),
@@ -600,7 +673,30 @@ impl Progress {
             t_end,
             front: 0,
             steps: 0,
+            lines: lines.filter(|_| !std::io::stderr().is_terminal()),
+            next_line: lines.unwrap_or(Duration::MAX),
         }
+    }
+
+    /// The line without a terminal: how far the run is and how long it has taken.
+    fn print_line(&mut self, segment: &Segment<'_>, period: Duration) {
+        let elapsed = self.start.elapsed();
+        if elapsed < self.next_line {
+            return;
+        }
+        while self.next_line <= elapsed {
+            self.next_line = self.next_line.saturating_add(period);
+        }
+        let t = segment.t1();
+        let place = match self.t_end {
+            Some(t_end) => format!("t = {t:.6} of {t_end} ({:.1}%)", 100.0 * t / t_end),
+            None => format!("t = {t:.6}, pulse at granule {}", self.front + 1),
+        };
+        eprintln!(
+            "decochain: running: {place}, {} steps, {:.1} s",
+            self.steps,
+            elapsed.as_secs_f64()
+        );
     }
 
     fn advance_front(&mut self, segment: &Segment<'_>) {
@@ -616,9 +712,9 @@ impl Progress {
 
 impl Observer for Progress {
     fn observe(&mut self, segment: &Segment<'_>) -> Flow {
-        let Some(bar) = self.bar.clone() else {
+        if self.bar.is_none() && self.lines.is_none() {
             return Flow::Continue;
-        };
+        }
         self.steps += 1;
         if self.t_end.is_none() {
             self.advance_front(segment);
@@ -626,6 +722,12 @@ impl Observer for Progress {
         if self.steps % 64 != 0 {
             return Flow::Continue;
         }
+        if let Some(period) = self.lines {
+            self.print_line(segment, period);
+        }
+        let Some(bar) = self.bar.clone() else {
+            return Flow::Continue;
+        };
         if !self.shown && self.start.elapsed() >= PROGRESS_DELAY {
             bar.set_draw_target(ProgressDrawTarget::stderr());
             self.shown = true;

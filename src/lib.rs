@@ -36,6 +36,7 @@
 pub mod alloc_count;
 pub mod bca;
 pub mod bench;
+pub mod budget;
 pub mod chain;
 pub mod claims;
 pub mod cli;

@@ -9,7 +9,7 @@
 //! - `[chain]` ([`ChainSection`]): `kind`, `large`, `small_radius`, `taper`, `exponent`,
 //!   `radii`, `kinds`, `effective`, `effective_start`;
 //! - `[integrator]` ([`IntegratorSection`]): `method`, `rtol`, `atol`, `dt`, `max_steps`,
-//!   `clusters`;
+//!   `clusters`, `max_memory`, `max_seconds`;
 //! - `[observe]` ([`ObserveSection`]): `grains`, `quantities`, `until`, `t_end`, `sample_dt`;
 //! - `[units]` ([`UnitsSection`], optional): `radius`, `density`, `youngs_modulus`,
 //!   `poisson_ratio`, `impact_velocity` (physical units, n = 5/2);
@@ -30,16 +30,19 @@ pub use resolve::{
     DEFAULT_SMALL_RADIUS, DEFAULT_TAPER,
 };
 
+use crate::budget::{BudgetError, Budgets};
 use crate::chain::{Chain, ChainError, Kind};
 use crate::effective::{EffectiveError, EffectiveStart};
 use crate::integrate::{
-    integrate, IntegrateError, Observer, Run, Settings, State, System, SystemError,
+    integrate, Halt, IntegrateError, Observer, Run, Settings, State, System, SystemError,
 };
 use crate::observe::{ObserveSpec, Recorder, Selection, Tee, TrajectorySampler};
 use crate::units::{PhysicalUnits, Scales, UnitsError};
 use clap::{Args, Command};
 use serde::Serialize;
-use std::time::Instant;
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
 use thiserror::Error;
 
 /// The canonical scenes, name (file stem) -> TOML text, embedded from `verification/scenes/`.
@@ -237,6 +240,8 @@ pub enum SceneError {
     #[error("max-steps: 0, allowed: >= 1")]
     MaxSteps,
     #[error(transparent)]
+    Budget(#[from] BudgetError),
+    #[error(transparent)]
     Chain(#[from] ChainError),
     #[error(transparent)]
     Units(#[from] UnitsError),
@@ -297,6 +302,8 @@ pub struct Scene {
     pub effective: Option<EffectiveStart>,
     /// The integrator settings.
     pub settings: Settings,
+    /// The memory and wall-time budgets (the step budget is `settings.max_steps`).
+    pub budgets: Budgets,
     /// What is observed.
     pub observation: Observation,
     /// Physical units, if given.
@@ -366,7 +373,8 @@ pub struct Outcome {
 }
 
 impl Outcome {
-    /// False when the run stopped on a failure (`step_underflow`, `step_budget`, `event_stall`).
+    /// False when the run stopped on a failure (`step_underflow`, `step_budget`, `event_stall`)
+    /// or was stopped from outside (`wall_budget`, `interrupted`).
     pub fn completed(&self) -> bool {
         !self.run.stop.is_failure()
     }
@@ -565,6 +573,31 @@ impl Scene {
     /// # Errors
     /// As [`Scene::run`].
     pub fn run_observed(&self, extra: &mut dyn Observer) -> Result<Outcome, SceneError> {
+        self.run_halted(extra, None)
+    }
+
+    /// Runs the scene as [`Scene::run_observed`] does, ending it with `interrupted` once
+    /// `interrupt` is set (by a signal handler, say), and with `wall_budget` once
+    /// `budgets.max_seconds` have passed since the call.
+    ///
+    /// # Errors
+    /// As [`Scene::run`].
+    pub fn run_halted(
+        &self,
+        extra: &mut dyn Observer,
+        interrupt: Option<Arc<AtomicBool>>,
+    ) -> Result<Outcome, SceneError> {
+        let start = Instant::now();
+        let mut settings = self.settings.clone();
+        settings.halt = Halt {
+            interrupt,
+            // A budget beyond what an Instant can hold is no deadline.
+            deadline: self
+                .budgets
+                .max_seconds
+                .and_then(|s| Duration::try_from_secs_f64(s).ok())
+                .and_then(|d| start.checked_add(d)),
+        };
         let mut recorder = Recorder::new(self.kinds(), self.observe_spec())?;
         let grains = self.kinds().len();
         let mut sampler = self
@@ -572,14 +605,13 @@ impl Scene {
             .sample_dt
             .map(|dt| TrajectorySampler::new(grains, dt))
             .transpose()?;
-        let start = Instant::now();
         let run = {
             let mut watchers: Vec<&mut dyn Observer> = vec![extra];
             if let Some(s) = sampler.as_mut() {
                 watchers.push(s);
             }
             let mut tee = Tee::new(vec![&mut recorder], watchers);
-            integrate(self.system(), self.initial(), &self.settings, &mut tee)?
+            integrate(self.system(), self.initial(), &settings, &mut tee)?
         };
         let wall_seconds = start.elapsed().as_secs_f64();
         let granules = recorder

@@ -8,7 +8,7 @@ use std::process::Command;
 
 /// Runs `decochain run ARGS --json D/out.json --csv D/out.csv` with D an empty directory and
 /// checks the contract; `field` must appear in the message.
-fn rejects(args: &[&str], field: &str) {
+pub(crate) fn rejects(args: &[&str], field: &str) {
     let out_dir = tempfile::tempdir().unwrap();
     let json = out_dir.path().join("out.json");
     let csv = out_dir.path().join("out.csv");
@@ -41,7 +41,7 @@ fn rejects(args: &[&str], field: &str) {
 }
 
 /// As [`rejects`], for a scene file with this TOML text.
-fn rejects_scene(toml: &str, extra: &[&str], field: &str) {
+pub(crate) fn rejects_scene(toml: &str, extra: &[&str], field: &str) {
     let scene_dir = tempfile::tempdir().unwrap();
     let scene = scene_dir.path().join("scene.toml");
     fs::write(&scene, toml).unwrap();

@@ -268,6 +268,15 @@ pub struct IntegratorSection {
     /// false. Allowed: true, false; true only with dop853.
     #[arg(long, value_name = "BOOL")]
     pub clusters: Option<bool>,
+    /// Memory budget: a run whose allocation, at least grains x bytes per grain (README, 'When
+    /// a run cannot finish'), exceeds it is refused before it starts. Unit: GiB. Default: 8.
+    /// Allowed: finite and > 0.
+    #[arg(long, value_name = "GIB", allow_hyphen_values = true)]
+    pub max_memory: Option<f64>,
+    /// Wall-time budget: a run that reaches it stops with wall_budget (its outputs written,
+    /// completed = false, exit status 1). Unit: s. Default: none. Allowed: finite and > 0.
+    #[arg(long, value_name = "S", allow_hyphen_values = true)]
+    pub max_seconds: Option<f64>,
 }
 
 /// The `[observe]` table (flags `--until`, `--t-end`, ...): what the run observes and when it
@@ -493,6 +502,8 @@ impl IntegratorSection {
             dt: flags.dt.or(base.dt),
             max_steps: flags.max_steps.or(base.max_steps),
             clusters: flags.clusters.or(base.clusters),
+            max_memory: flags.max_memory.or(base.max_memory),
+            max_seconds: flags.max_seconds.or(base.max_seconds),
         }
     }
 }

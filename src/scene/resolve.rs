@@ -5,9 +5,10 @@ use super::file::{
     ObserveSection, Quantity, SceneFile, StartName, UnitsSection, UntilName,
 };
 use super::{Observation, Scene, SceneError, Simulated};
+use crate::budget::{self, Budgets};
 use crate::chain::{Chain, Kind};
 use crate::effective::{EffectiveChain, EffectiveStart};
-use crate::integrate::{IntegrateError, Settings, State, System, Until};
+use crate::integrate::{IntegrateError, Method, Settings, State, System, Until};
 use crate::units::{PhysicalUnits, HERTZ_EXPONENT};
 
 /// Default number of large granules.
@@ -28,6 +29,8 @@ pub const DEFAULT_HORIZON: f64 = 1e7;
 pub(super) fn resolve(name: &str, file: SceneFile) -> Result<Scene, SceneError> {
     let kind = file.chain.kind.unwrap_or(ChainKind::Decorated);
     check_applicable(&file.chain, kind)?;
+    let budgets = Budgets::new(file.integrator.max_memory, file.integrator.max_seconds)?;
+    check_memory_before_building(&file, kind, &budgets)?;
     let chain = build_chain(&file.chain, kind)?;
     let units = file.units.as_ref().map(units).transpose()?;
     if units.is_some() && chain.exponent() != HERTZ_EXPONENT {
@@ -39,7 +42,7 @@ pub(super) fn resolve(name: &str, file: SceneFile) -> Result<Scene, SceneError> 
     let simulated = simulate(&chain, effective)?;
     let observation = observation(&file.observe, &simulated.kinds)?;
     let settings = settings(&file.integrator, &file.observe, observation.until)?;
-    Ok(Scene {
+    let scene = Scene {
         name: name.to_string(),
         description: file.description,
         figure: file.figure,
@@ -47,10 +50,35 @@ pub(super) fn resolve(name: &str, file: SceneFile) -> Result<Scene, SceneError> 
         chain,
         effective,
         settings,
+        budgets,
         observation,
         units,
         simulated,
-    })
+    };
+    budget::check_steps(&scene)?;
+    Ok(scene)
+}
+
+/// The memory bound needs only the grain count and the method: checked before the chain is
+/// built, so that a chain too large for the budget is never allocated.
+fn check_memory_before_building(
+    file: &SceneFile,
+    kind: ChainKind,
+    budgets: &Budgets,
+) -> Result<(), SceneError> {
+    let c = &file.chain;
+    let grains = budget::grains_of(
+        kind,
+        c.large.unwrap_or(DEFAULT_LARGE),
+        c.radii.as_ref().map_or(0, Vec::len),
+        c.effective.unwrap_or(false),
+    );
+    let method = match file.integrator.method {
+        Some(MethodName::Verlet) => Method::Verlet,
+        Some(MethodName::Dop853) | None => Method::Dop853,
+    };
+    let clusters = file.integrator.clusters.unwrap_or(false);
+    Ok(budget::check_memory(grains, method, clusters, budgets)?)
 }
 
 fn check_applicable(chain: &ChainSection, kind: ChainKind) -> Result<(), SceneError> {
@@ -237,5 +265,6 @@ fn settings(
         settings.t_max = horizon;
     }
     settings.validate()?;
+    budget::check_tolerances(&settings)?;
     Ok(settings)
 }

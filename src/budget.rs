@@ -1,0 +1,360 @@
+//! Budgets of a run, and lower bounds of its work decided from the scene alone, so that a run
+//! that cannot finish within its budgets is refused before it starts.
+//!
+//! Three budgets bound a run: step attempts (`max_steps`), memory (`max_memory`) and wall time
+//! (`max_seconds`). The first two are checked before the run against lower bounds of what the
+//! run needs ([`WorkBounds`]); the wall time is checked during the run, through the
+//! integrator's [`Halt`](crate::integrate::Halt), and a run that reaches it stops with
+//! `wall_budget`. Only bounds that hold are used, each documented where it is computed; a
+//! scene is refused only when a lower bound exceeds its budget, so every scene the integrator
+//! can finish within its budgets runs. The test `tests/budgets.rs` runs every embedded scene
+//! and checks that none is refused and each bound is at most the run's actual count.
+//!
+//! The tolerance floor [`TOLERANCE_FLOOR`] is the smallest rtol and atol accepted: below it
+//! the integrator stops improving (measured on the canonical scene against its independent
+//! reference solution, see the constant).
+
+use crate::bca;
+use crate::chain::Kind;
+use crate::effective;
+use crate::integrate::{Method, Settings, Until};
+use crate::scene::{ChainKind, Scene, UntilName};
+use thiserror::Error;
+
+/// The smallest `rtol` and `atol` accepted. Measured on the canonical scene (decorated, N = 50,
+/// r = 0.3, to t = 100) against its reference velocities (`tests/data`, exact to about 1e-14):
+/// the largest velocity error is 1.2e-12 at rtol 1e-12, 5.3e-13 at 1e-13, 5.1e-13 at 1e-14,
+/// 1.3e-12 at 1e-15 and 1.5e-12 at 1e-16, while the steps grow (8366, 11751, 16734, 23916,
+/// 40922). The error stops improving at 1e-13; 1e-14 is kept because the bench's ladder of
+/// tolerances ends there.
+pub const TOLERANCE_FLOOR: f64 = 1e-14;
+
+/// Default memory budget, in GiB: a third of the 24 GiB of the machines this harness runs on,
+/// so that a refused run tells the user before the kernel kills it.
+pub const DEFAULT_MAX_MEMORY_GIB: f64 = 8.0;
+
+const GIB: f64 = (1u64 << 30) as f64;
+
+/// Bytes per grain that every run allocates before it integrates: the chain (radius, kind and
+/// mass: 17), the integrated system (mass and inverse mass: 16), the scene's copy of the
+/// integrated kinds, radii and masses (17) and the initial state (x and v: 16). Arrays with
+/// one entry per contact are left out (there is one contact fewer than grains).
+pub const SCENE_BYTES_PER_GRAIN: u64 = 17 + 16 + 17 + 16;
+
+/// Bytes per grain the DOP853 stepper allocates when it starts (`integrate::stepper`): its
+/// copy of the initial state (16), reference positions and times and velocities (24), the
+/// integrated list (8), slot (4), membership (1) and generation (8) of every grain, and the
+/// stage vectors on two components per grain: three states (48), sixteen stages (256) and
+/// seven dense-output rows (112). Its heap of gap closings and its per-contact states are
+/// left out.
+pub const DOP853_BYTES_PER_GRAIN: u64 = 16 + 24 + 8 + 4 + 1 + 8 + 48 + 256 + 112;
+
+/// Bytes per grain the cluster driver allocates when it starts (`integrate::clusters`): its
+/// copy of the initial state (16), seven arrays of one `f64` per grain (56), slots (4) and
+/// membership (1). The clusters' own steppers allocate per cluster and are left out.
+pub const CLUSTERS_BYTES_PER_GRAIN: u64 = 16 + 56 + 4 + 1;
+
+/// Bytes per grain velocity Verlet allocates when it starts (`integrate::verlet`): positions,
+/// velocities and accelerations at both ends of a step (48), slots (4), the zero free-flight
+/// reference (8) and the grain list (8).
+pub const VERLET_BYTES_PER_GRAIN: u64 = 48 + 4 + 8 + 8;
+
+/// Upper bound of the step size times the angular frequency that an accepted DOP853 step can
+/// take on an oscillation: the stability interval on the imaginary axis of an explicit
+/// Runge-Kutta method with `s` stages is at most `s - 1` (Vichnevetsky 1983; Kinnmark and
+/// Gray, Math. Comput. Simul. 26 (1984) 87), and DOP853 has 12 stages per step. A step beyond
+/// it amplifies a linear oscillation instead of following it, an error far above any tolerance
+/// the floor allows. (For the contact's nonlinear oscillation this is an argument, not a
+/// proof: `tests/budgets.rs` checks the bound against the measured counts.)
+pub const DOP853_MAX_PHASE_PER_STEP: f64 = 11.0;
+
+/// The part of the first large pair's BCA residence time (`compress-time`) during which the
+/// first small granule is counted as oscillating: a half, for the difference between the
+/// three-grain chain of the formula and the longer chain the pair sits in.
+pub const OSCILLATION_TIME_SHARE: f64 = 0.5;
+
+/// A budget exceeded by a bound, or a budget out of range. Each message is one line with the
+/// numbers and what to change.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum BudgetError {
+    #[error("{field}: {value:e}, allowed: {TOLERANCE_FLOOR:e} <= {field} < 1 (below {TOLERANCE_FLOOR:e} the integrator no longer improves: README, 'When a run cannot finish')")]
+    ToleranceFloor { field: &'static str, value: f64 },
+    #[error("max-memory: {value}, allowed: finite and > 0 (GiB)")]
+    MaxMemory { value: f64 },
+    #[error("max-seconds: {value}, allowed: finite and > 0 (s)")]
+    MaxSeconds { value: f64 },
+    #[error("max-memory: the run needs at least {needed_gib:.3} GiB ({grains} grains x {per_grain} bytes) but the budget is {budget_gib} GiB, allowed: a larger --max-memory or fewer grains (--large)")]
+    Memory {
+        grains: u64,
+        per_grain: u64,
+        needed_gib: f64,
+        budget_gib: f64,
+    },
+    #[error("max-steps: the run needs at least {needed} steps ({why}) but the budget is {budget}, allowed: a larger --max-steps, {change}")]
+    Steps {
+        needed: u64,
+        why: String,
+        budget: u64,
+        change: &'static str,
+    },
+}
+
+/// The budgets of a scene besides `max_steps` (which is in [`Settings`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Budgets {
+    /// Memory budget (GiB).
+    pub max_memory_gib: f64,
+    /// Wall-time budget (s), if any.
+    pub max_seconds: Option<f64>,
+}
+
+impl Budgets {
+    /// Checks the ranges.
+    ///
+    /// # Errors
+    /// [`BudgetError::MaxMemory`] or [`BudgetError::MaxSeconds`].
+    pub fn new(
+        max_memory_gib: Option<f64>,
+        max_seconds: Option<f64>,
+    ) -> Result<Budgets, BudgetError> {
+        let memory = max_memory_gib.unwrap_or(DEFAULT_MAX_MEMORY_GIB);
+        if !(memory.is_finite() && memory > 0.0) {
+            return Err(BudgetError::MaxMemory { value: memory });
+        }
+        if let Some(s) = max_seconds {
+            if !(s.is_finite() && s > 0.0) {
+                return Err(BudgetError::MaxSeconds { value: s });
+            }
+        }
+        Ok(Budgets {
+            max_memory_gib: memory,
+            max_seconds,
+        })
+    }
+}
+
+/// Refuses `rtol` and `atol` below [`TOLERANCE_FLOOR`] (only where they are given or used:
+/// DOP853).
+///
+/// # Errors
+/// [`BudgetError::ToleranceFloor`] naming the field.
+pub fn check_tolerances(settings: &Settings) -> Result<(), BudgetError> {
+    if settings.method != Method::Dop853 {
+        return Ok(());
+    }
+    for (field, value) in [("rtol", settings.rtol), ("atol", settings.atol)] {
+        if value > 0.0 && value < TOLERANCE_FLOOR {
+            return Err(BudgetError::ToleranceFloor { field, value });
+        }
+    }
+    Ok(())
+}
+
+/// The grains a chain of `kind` with `large` large granules (or `radii` for custom) has, as
+/// the builders make them, without building it; `effective` counts the effective chain's.
+pub fn grains_of(kind: ChainKind, large: usize, custom_radii: usize, effective: bool) -> u64 {
+    let large = large as u64;
+    match kind {
+        ChainKind::Monodisperse => large,
+        ChainKind::ThreeGrain if effective => 2,
+        ChainKind::ThreeGrain => 3,
+        ChainKind::Decorated | ChainKind::Tapered if effective => large,
+        ChainKind::Decorated | ChainKind::Tapered => large.saturating_mul(2).saturating_sub(1),
+        ChainKind::Custom => custom_radii as u64,
+    }
+}
+
+/// Bytes per grain a run of `method` allocates, at least (the scene's and the integrator's
+/// per-grain arrays above).
+pub fn bytes_per_grain(method: Method, clusters: bool) -> u64 {
+    SCENE_BYTES_PER_GRAIN
+        + match (method, clusters) {
+            (Method::Verlet, _) => VERLET_BYTES_PER_GRAIN,
+            (Method::Dop853, true) => CLUSTERS_BYTES_PER_GRAIN,
+            (Method::Dop853, false) => DOP853_BYTES_PER_GRAIN,
+        }
+}
+
+/// Refuses a run whose memory lower bound, `grains` x [`bytes_per_grain`], exceeds the budget.
+/// Called before the chain is built, so that a refused chain is never allocated.
+///
+/// # Errors
+/// [`BudgetError::Memory`] with the numbers.
+pub fn check_memory(
+    grains: u64,
+    method: Method,
+    clusters: bool,
+    budgets: &Budgets,
+) -> Result<(), BudgetError> {
+    let per_grain = bytes_per_grain(method, clusters);
+    let needed = grains as f64 * per_grain as f64;
+    if needed > budgets.max_memory_gib * GIB {
+        return Err(BudgetError::Memory {
+            grains,
+            per_grain,
+            needed_gib: needed / GIB,
+            budget_gib: budgets.max_memory_gib,
+        });
+    }
+    Ok(())
+}
+
+/// Lower bounds of a scene's work, each with the reason it holds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WorkBounds {
+    /// Accepted steps the run needs at least (so also step attempts).
+    pub steps: u64,
+    /// What the step bound counts, for messages.
+    pub why: String,
+    /// Bytes the run allocates at least.
+    pub bytes: u64,
+}
+
+/// The lower bounds of `scene`'s work.
+///
+/// - Verlet to `t_end`: `floor(t_end / dt)` steps, since every step but the last advances by
+///   exactly `dt` (to other stops: none).
+/// - DOP853: the sum of two counts, each a lower bound of accepted steps.
+///   1. When the run can only end after the pulse has passed the whole chain (until
+///      `last_contact_opened` or `disintegrated`: with the initial momentum positive and the
+///      last grain at rest, velocities non-decreasing along the chain need the last grain to
+///      move), each of the chain's contacts closes and opens, and each opening is a contact
+///      event at which an accepted step ends: at least half the contacts (halved for openings
+///      that coincide).
+///   2. When granule 2 is small between equal large granules 1 and 3 (decorated and
+///      three-grain chains), granule 1's impact at speed 1 makes it oscillate with the
+///      frequency of `freq-1` ([`bca::frequency_three_grain`]) while the pair (1, 3) is in
+///      contact, which lasts the pair's residence time `TK` ([`bca::residence_time_simple`],
+///      the two-body closed form `compress-time` at the impact speed, the largest approach
+///      speed of that pair), counted for [`OSCILLATION_TIME_SHARE`] of it (and at most to
+///      `t_end`). No accepted step advances the phase of an oscillation by more than
+///      [`DOP853_MAX_PHASE_PER_STEP`]: at least `time x 2 pi f / 11` steps.
+/// - Memory: grains x [`bytes_per_grain`].
+pub fn work_bounds(scene: &Scene) -> WorkBounds {
+    let settings = &scene.settings;
+    let grains = scene.kinds().len() as u64;
+    let bytes = grains.saturating_mul(bytes_per_grain(settings.method, settings.clusters));
+    let (steps, why) = match (settings.method, settings.dt, settings.until) {
+        (Method::Verlet, Some(dt), Until::Time(t_end)) => {
+            let steps = (t_end / dt).floor();
+            (
+                to_count(steps),
+                format!("t_end / dt = {t_end} / {dt} fixed steps"),
+            )
+        }
+        (Method::Verlet, _, _) => (0, "no bound before the stop".to_string()),
+        (Method::Dop853, _, _) => dop853_steps(scene),
+    };
+    WorkBounds { steps, why, bytes }
+}
+
+fn to_count(x: f64) -> u64 {
+    if x.is_finite() && x > 0.0 {
+        // Saturates at u64::MAX, which exceeds every budget.
+        x as u64
+    } else {
+        0
+    }
+}
+
+fn dop853_steps(scene: &Scene) -> (u64, String) {
+    let contacts = scene.kinds().len().saturating_sub(1) as u64;
+    let whole_chain = matches!(
+        scene.observation.until,
+        UntilName::LastContactOpened | UntilName::Disintegrated
+    );
+    let releases = if whole_chain { contacts / 2 } else { 0 };
+    let oscillation = first_small_oscillation(scene).unwrap_or(0.0);
+    let steps = releases.saturating_add(to_count(oscillation.floor()));
+    let why = format!(
+        "{releases} contact openings the pulse must pass, {} steps of the first small granule's \
+         oscillation (freq-1 over its residence time)",
+        to_count(oscillation.floor())
+    );
+    (steps, why)
+}
+
+/// Steps of granule 2's oscillation (part 2 of [`work_bounds`]'s DOP853 bound), when the chain
+/// starts large, small, large with equal large granules.
+fn first_small_oscillation(scene: &Scene) -> Option<f64> {
+    let kinds = scene.kinds();
+    let system = scene.system();
+    let (masses, stiffnesses, n) = (system.masses(), system.stiffnesses(), system.exponent());
+    let lsl = kinds.len() >= 3 && kinds[..3] == [Kind::Large, Kind::Small, Kind::Large];
+    if !lsl || masses[0] != masses[2] || stiffnesses[0] != stiffnesses[1] || masses[0] != 1.0 {
+        return None;
+    }
+    let small = masses[1];
+    let mu = effective::three_grain_mass(small).ok()?;
+    let frequency = bca::frequency_three_grain(small, mu, stiffnesses[0], n).ok()?;
+    let contact = bca::residence_time_simple(mu, stiffnesses[0], n, 1.0).ok()?;
+    let mut time = OSCILLATION_TIME_SHARE * contact;
+    if let Until::Time(t_end) = scene.settings.until {
+        time = time.min(t_end);
+    }
+    let steps = time * 2.0 * std::f64::consts::PI * frequency / DOP853_MAX_PHASE_PER_STEP;
+    steps.is_finite().then_some(steps)
+}
+
+/// Refuses a scene whose step lower bound exceeds its step budget.
+///
+/// # Errors
+/// [`BudgetError::Steps`] with the numbers and what to change.
+pub fn check_steps(scene: &Scene) -> Result<(), BudgetError> {
+    let bounds = work_bounds(scene);
+    let budget = scene.settings.max_steps;
+    if bounds.steps > budget {
+        let change = match scene.settings.method {
+            Method::Verlet => "a shorter --t-end or a larger --dt",
+            Method::Dop853 => "a shorter --t-end, a larger --rtol or a larger --small-radius",
+        };
+        return Err(BudgetError::Steps {
+            needed: bounds.steps,
+            why: bounds.why,
+            budget,
+            change,
+        });
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grain_counts_match_the_builders() {
+        assert_eq!(grains_of(ChainKind::Decorated, 50, 0, false), 99);
+        assert_eq!(grains_of(ChainKind::Decorated, 50, 0, true), 50);
+        assert_eq!(grains_of(ChainKind::ThreeGrain, 0, 0, false), 3);
+        assert_eq!(grains_of(ChainKind::Custom, 0, 7, false), 7);
+        assert_eq!(grains_of(ChainKind::Monodisperse, 4, 0, false), 4);
+        let big = grains_of(ChainKind::Tapered, usize::MAX, 0, false);
+        assert_eq!(big, u64::MAX - 1, "saturates instead of wrapping");
+    }
+
+    #[test]
+    fn the_memory_bound_refuses_a_chain_of_10_8_large_granules_by_default() {
+        let budgets = Budgets::new(None, None).unwrap();
+        let grains = grains_of(ChainKind::Decorated, 100_000_000, 0, false);
+        let e = check_memory(grains, Method::Dop853, false, &budgets).unwrap_err();
+        assert!(e.to_string().contains("--max-memory"), "{e}");
+        assert!(check_memory(199, Method::Dop853, false, &budgets).is_ok());
+    }
+
+    #[test]
+    fn tolerances_below_the_floor_are_refused_with_their_field() {
+        let mut s = Settings::dop853(1e-20, Until::Time(1.0));
+        assert_eq!(
+            check_tolerances(&s),
+            Err(BudgetError::ToleranceFloor {
+                field: "rtol",
+                value: 1e-20
+            })
+        );
+        s.rtol = TOLERANCE_FLOOR;
+        assert!(check_tolerances(&s).is_err(), "atol is still 1e-20");
+        s.atol = TOLERANCE_FLOOR;
+        assert_eq!(check_tolerances(&s), Ok(()));
+    }
+}

@@ -123,9 +123,10 @@ fn a_run_that_reaches_its_wall_budget_stops_with_its_json() {
     }
 }
 
-/// Sends `signal` to a child `decochain run` of a long chain after `after`, and returns its
-/// output and the JSON it left.
-fn signalled(signal: &str, extra: &[&str], after: Duration) -> (Output, serde_json::Value) {
+/// Sends `signal` to a child `decochain run` of a long chain after `after`, checks that it
+/// stopped promptly with `interrupted`, exit 130 and `completed: false` in its JSON, and
+/// returns its stderr and the time it reached.
+fn signalled(signal: &str, extra: &[&str], after: Duration) -> (String, f64) {
     let dir = tempfile::tempdir().unwrap();
     let child = Command::new(env!("CARGO_BIN_EXE_decochain"))
         .args(["run", "--chain", "decorated", "--large", "20000"])
@@ -150,28 +151,29 @@ fn signalled(signal: &str, extra: &[&str], after: Duration) -> (Output, serde_js
         "the run took {:?} to stop after {signal}",
         start.elapsed()
     );
-    (out, json_in(dir.path()))
-}
-
-/// Requirement: SIGINT mid-run stops at the next step with `interrupted`, writes the JSON with
-/// `completed: false` and exits 130; `--progress 0.5` without a terminal printed lines on the
-/// way.
-#[test]
-fn sigint_mid_run_exits_130_and_keeps_the_json() {
-    let (out, json) = signalled("INT", &["--progress", "0.5"], Duration::from_millis(1600));
-    assert_eq!(out.status.code(), Some(130), "{out:?}");
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(out.status.code(), Some(130), "{signal}: {stderr}");
+    let json = json_in(dir.path());
     assert_eq!(json["stop_reason"], "interrupted");
     assert_eq!(json["completed"], false);
     let t = json["t_end"].as_f64().unwrap();
     assert!(t > 0.0, "the run had advanced: t = {t}");
-    let stderr = String::from_utf8_lossy(&out.stderr);
+    (stderr, t)
+}
+
+/// Requirement: SIGINT mid-run stops at the next step with `interrupted`, writes the JSON with
+/// `completed: false` and exits 130; `--progress 0.5` without a terminal printed a line every
+/// half second on the way.
+#[test]
+fn sigint_mid_run_exits_130_and_keeps_the_json() {
+    let (stderr, _) = signalled("INT", &["--progress", "0.5"], Duration::from_secs(2));
     let lines = stderr
         .lines()
         .filter(|l| l.contains("running: t = "))
         .count();
     assert!(
-        (2..=4).contains(&lines),
-        "{lines} progress lines in 1.6 s: {stderr}"
+        (2..=5).contains(&lines),
+        "{lines} progress lines in 2 s: {stderr}"
     );
 }
 
@@ -179,12 +181,8 @@ fn sigint_mid_run_exits_130_and_keeps_the_json() {
 /// state of every grain is known: the time reached is a multiple of the interval 0.5.
 #[test]
 fn sigterm_with_clusters_stops_at_a_synchronisation_point() {
-    let (out, json) = signalled("TERM", &["--clusters", "true"], Duration::from_millis(1000));
-    assert_eq!(out.status.code(), Some(130), "{out:?}");
-    assert_eq!(json["stop_reason"], "interrupted");
-    assert_eq!(json["completed"], false);
-    let t = json["t_end"].as_f64().unwrap();
-    assert!(t > 0.0 && (2.0 * t).fract() == 0.0, "t = {t}");
+    let (_, t) = signalled("TERM", &["--clusters", "true"], Duration::from_millis(1000));
+    assert!((2.0 * t).fract() == 0.0, "t = {t}");
 }
 
 /// Sets its flag once it has seen `steps` steps of positive length, so that a run whose bound
@@ -390,4 +388,46 @@ fn random_well_formed_flags_end_within_their_budget_as_documented() {
     assert!(start.elapsed() < Duration::from_secs(60));
     assert!(counts[2] > 0, "some cases are refused: {counts:?}");
     assert!(counts[0] + counts[1] > 0, "some cases run: {counts:?}");
+}
+
+/// Requirement: `report` and `bench`, interrupted as a terminal's Ctrl-C does (SIGINT to the
+/// whole process group, so also to the bench's child runs), exit 130, say on stderr that the
+/// old outputs were kept, and leave them as they were, with no staging folder.
+#[test]
+fn an_interrupted_report_or_bench_keeps_the_old_outputs() {
+    use std::os::unix::process::CommandExt;
+    for (command, old) in [("report", "REPORT.md"), ("bench", "performance.md")] {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join(old), "old").unwrap();
+        let child = Command::new(env!("CARGO_BIN_EXE_decochain"))
+            .args([command, "--quick", "--out"])
+            .arg(dir.path())
+            .process_group(0)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(Duration::from_millis(800));
+        let group = format!("-{}", child.id());
+        let sent = Command::new("kill")
+            .args(["-INT", "--", &group])
+            .status()
+            .unwrap();
+        assert!(sent.success());
+        let out = child.wait_with_output().unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(130), "{command}: {stderr}");
+        assert!(
+            stderr.contains("the old outputs in") && stderr.contains("were kept"),
+            "{command}: {stderr}"
+        );
+        let kept = std::fs::read_to_string(dir.path().join(old)).unwrap();
+        assert_eq!(kept, "old", "{command} replaced {old}");
+        let staged: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .filter(|e| e.file_name().to_string_lossy().contains("staging"))
+            .collect();
+        assert!(staged.is_empty(), "{command} left {staged:?}");
+    }
 }

@@ -26,7 +26,10 @@ use thiserror::Error;
 /// the largest velocity error is 1.2e-12 at rtol 1e-12, 5.3e-13 at 1e-13, 5.1e-13 at 1e-14,
 /// 1.3e-12 at 1e-15 and 1.5e-12 at 1e-16, while the steps grow (8366, 11751, 16734, 23916,
 /// 40922). The error stops improving at 1e-13; 1e-14 is kept because the bench's ladder of
-/// tolerances ends there.
+/// tolerances ends there. On a two-body collision (radii 1 and 0.5, n = 5/2, to the release),
+/// whose final velocities are known exactly, the error is 3.1e-15 at rtol 1e-12, 2.7e-15 at
+/// 1e-13, 6.7e-16 at 1e-14, then 6.7e-15 at 1e-15 and 4.2e-15 at 1e-16: again no gain below
+/// 1e-14.
 pub const TOLERANCE_FLOOR: f64 = 1e-14;
 
 /// Default memory budget, in GiB: a third of the 24 GiB of the machines this harness runs on,
@@ -221,6 +224,10 @@ pub struct WorkBounds {
 ///      move), each of the chain's contacts closes and opens, and each opening is a contact
 ///      event at which an accepted step ends: at least half the contacts (halved for openings
 ///      that coincide).
+///      (The two-body closed form bounds one contact's own steps by its duration times the
+///      linearised frequency at the deepest overlap, over 11: exactly pi / 11 for n = 2, where
+///      a contact is half a harmonic period, and of that order for other n. That is less than
+///      the one step its opening ends, so it adds nothing here.)
 ///   2. When granule 2 is small between equal large granules 1 and 3 (decorated and
 ///      three-grain chains), granule 1's impact at speed 1 makes it oscillate with the
 ///      frequency of `freq-1` ([`bca::frequency_three_grain`]) while the pair (1, 3) is in

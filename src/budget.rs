@@ -272,13 +272,25 @@ fn dop853_steps(scene: &Scene) -> (u64, String) {
     );
     let releases = if whole_chain { contacts / 2 } else { 0 };
     let oscillation = first_small_oscillation(scene).unwrap_or(0.0);
-    let steps = releases.saturating_add(to_count(oscillation.floor()));
-    let why = format!(
-        "{releases} contact openings the pulse must pass, {} steps of the first small granule's \
-         oscillation (freq-1 over its residence time)",
-        to_count(oscillation.floor())
-    );
-    (steps, why)
+    let oscillation = to_count(oscillation.floor());
+    let mut parts = Vec::new();
+    if releases > 0 {
+        parts.push(format!(
+            "{releases} for the contact openings the pulse must pass"
+        ));
+    }
+    if oscillation > 0 {
+        parts.push(format!(
+            "{oscillation} for granule 2's oscillation at the freq-1 frequency over half its \
+             pair's residence time, at most 11 radians per step"
+        ));
+    }
+    let why = if parts.is_empty() {
+        "no bound before the stop".to_string()
+    } else {
+        parts.join(", ")
+    };
+    (releases.saturating_add(oscillation), why)
 }
 
 /// Steps of granule 2's oscillation (part 2 of [`work_bounds`]'s DOP853 bound), when the chain
@@ -311,9 +323,13 @@ pub fn check_steps(scene: &Scene) -> Result<(), BudgetError> {
     let bounds = work_bounds(scene);
     let budget = scene.settings.max_steps;
     if bounds.steps > budget {
+        // Neither DOP853 bound depends on the tolerance: what moves them is the chain's length
+        // and the small granules' size (and t_end, which caps the oscillation's time).
         let change = match scene.settings.method {
             Method::Verlet => "a shorter --t-end or a larger --dt",
-            Method::Dop853 => "a shorter --t-end, a larger --rtol or a larger --small-radius",
+            Method::Dop853 => {
+                "fewer grains (--large), a larger --small-radius or a shorter --t-end"
+            }
         };
         return Err(BudgetError::Steps {
             needed: bounds.steps,

@@ -212,15 +212,22 @@ impl CliError {
 pub const INTERRUPTED_STATUS: u8 = 130;
 
 /// The flag the SIGINT/SIGTERM handler of `run` sets; `None` when no handler could be installed
-/// (another one already is: then the signals keep their default action).
+/// (another one already is: then the signals keep their default action). The run stops at its
+/// next step attempt and writes its outputs; a second signal, for a user who will not wait for
+/// that, ends the process at once with [`INTERRUPTED_STATUS`] (outputs not written).
 fn interrupt_flag() -> Option<Arc<AtomicBool>> {
     static FLAG: OnceLock<Option<Arc<AtomicBool>>> = OnceLock::new();
     FLAG.get_or_init(|| {
         let flag = Arc::new(AtomicBool::new(false));
         let set = flag.clone();
-        ctrlc::set_handler(move || set.store(true, Ordering::Relaxed))
-            .ok()
-            .map(|()| flag)
+        ctrlc::set_handler(move || {
+            if set.swap(true, Ordering::Relaxed) {
+                eprintln!("decochain: interrupted twice: stopped without writing the outputs");
+                std::process::exit(i32::from(INTERRUPTED_STATUS));
+            }
+        })
+        .ok()
+        .map(|()| flag)
     })
     .clone()
 }

@@ -7,7 +7,7 @@ use crate::cli_bad_input::{rejects, rejects_scene};
 use decochain::alloc_count::{live_bytes, peak_bytes, reset_peak};
 use decochain::budget::{work_bounds, TOLERANCE_FLOOR};
 use decochain::integrate::{Flow, Observer, Segment};
-use decochain::scene::{Scene, HARD_SCENES, SCENES};
+use decochain::scene::{Scene, SceneError, SceneFile, HARD_SCENES, SCENES};
 use quickcheck::{Arbitrary, Gen, QuickCheck, TestResult};
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
@@ -209,42 +209,63 @@ impl Observer for StopAfter {
     }
 }
 
-/// Requirement: no embedded scene (the paper's and the hard cases) is refused, and each lower
-/// bound is at most the run's actual count: accepted steps, and the bytes the run's thread
-/// held at its peak (the test binary's counting allocator). A run stops as soon as its step
-/// bound is met (steps only grow), so the long scenes cost only their bound.
+/// Checks that `scene` is not refused and that each of its lower bounds is at most the run's
+/// actual count: accepted steps, and the bytes this thread held at its peak from resolving the
+/// scene to the end of the run (the test binary's counting allocator). The run stops as soon
+/// as its step bound is met (steps only grow), so a long scene costs only its bound.
+fn bounds_hold(name: &str, resolve: impl FnOnce() -> Result<Scene, SceneError>) {
+    let before = live_bytes();
+    reset_peak();
+    let scene = resolve().unwrap_or_else(|e| panic!("{name} refused: {e}"));
+    let bounds = work_bounds(&scene);
+    let flag = Arc::new(AtomicBool::new(false));
+    let mut stop = StopAfter {
+        steps: bounds.steps.max(1),
+        seen: 0,
+        flag: flag.clone(),
+    };
+    let outcome = scene.run_halted(&mut stop, Some(flag)).unwrap();
+    let held = peak_bytes() - before;
+    let steps = outcome.run.counters.steps;
+    println!(
+        "{name}: steps bound {} <= {steps} ({}), memory bound {} <= {held} bytes",
+        bounds.steps,
+        outcome.run.stop.name(),
+        bounds.bytes
+    );
+    assert!(
+        bounds.steps <= steps,
+        "{name}: {} > {steps} steps",
+        bounds.steps
+    );
+    assert!(
+        bounds.bytes as i64 <= held,
+        "{name}: {} > {held} bytes",
+        bounds.bytes
+    );
+}
+
+/// Requirement: no embedded scene (the paper's and the hard cases) is refused, and each bound
+/// is at most the run's actual count; also for the two methods and the cluster driver that no
+/// embedded scene uses (Verlet, whose step bound is t_end / dt; clusters).
 #[test]
 fn no_embedded_scene_is_refused_and_every_bound_is_below_the_actual_count() {
     for (name, _) in SCENES.iter().chain(HARD_SCENES) {
-        let before = live_bytes();
-        reset_peak();
-        let scene = Scene::named(name).unwrap_or_else(|e| panic!("{name} refused: {e}"));
-        let bounds = work_bounds(&scene);
-        let flag = Arc::new(AtomicBool::new(false));
-        let mut stop = StopAfter {
-            steps: bounds.steps.max(1),
-            seen: 0,
-            flag: flag.clone(),
-        };
-        let outcome = scene.run_halted(&mut stop, Some(flag)).unwrap();
-        let held = peak_bytes() - before;
-        let steps = outcome.run.counters.steps;
-        println!(
-            "{name}: steps bound {} <= {steps} ({}), memory bound {} <= {held} bytes",
-            bounds.steps,
-            outcome.run.stop.name(),
-            bounds.bytes
-        );
-        assert!(
-            bounds.steps <= steps,
-            "{name}: {} > {steps} steps",
-            bounds.steps
-        );
-        assert!(
-            bounds.bytes as i64 <= held,
-            "{name}: {} > {held} bytes",
-            bounds.bytes
-        );
+        bounds_hold(name, || Scene::named(name));
+    }
+    let others = [
+        (
+            "verlet",
+            "[integrator]\nmethod = \"verlet\"\ndt = 1e-3\n[observe]\nt_end = 20\n",
+        ),
+        (
+            "clusters",
+            "[chain]\nlarge = 300\n[integrator]\nclusters = true\n[observe]\nt_end = 50\n",
+        ),
+        ("to the end", "[chain]\nlarge = 1000\n"),
+    ];
+    for (name, text) in others {
+        bounds_hold(name, || SceneFile::parse(name, text)?.resolve(name));
     }
 }
 
@@ -255,10 +276,7 @@ fn no_embedded_scene_is_refused_and_every_bound_is_below_the_actual_count() {
 fn the_oscillation_bound_is_below_a_whole_run_of_a_light_small_granule() {
     for r in ["0.05", "0.01"] {
         let text = format!("[chain]\nkind = \"three-grain\"\nsmall_radius = {r}\n");
-        let scene = decochain::scene::SceneFile::parse("t", &text)
-            .unwrap()
-            .resolve("t")
-            .unwrap();
+        let scene = SceneFile::parse("t", &text).unwrap().resolve("t").unwrap();
         let bound = work_bounds(&scene).steps;
         let run = scene.run().unwrap().run;
         println!(

@@ -719,7 +719,7 @@ impl Progress {
 
 impl Observer for Progress {
     /// The progress shown is read at the ends of steps.
-    fn reads_interior(&mut self, _: &Segment<'_>, _: f64) -> bool {
+    fn reads_interior(&mut self, _: &Segment<'_>) -> bool {
         false
     }
 

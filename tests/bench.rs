@@ -805,7 +805,7 @@ fn the_wake_criterion_bounds_what_it_leaves_out() {
 /// Issue 7, "model only what a scene needs": the wake left out at the criterion's best cut on
 /// the decorated chain N = 40 to t = 80 changes no observable of the scene by more than 1e-12
 /// (peak velocities absolute, arrival times relative: `leave_out::UNCHANGED`), with the proof
-/// certified on the left-out run itself. A block the criterion does not pass,
+/// certified on the left-out run itself, and saves work. A block the criterion does not pass,
 /// forced out at the same cut, fails its certificate.
 #[test]
 fn leaving_out_the_wake_changes_no_front_observable() {
@@ -833,13 +833,11 @@ fn leaving_out_the_wake_changes_no_front_observable() {
     // The control compares every granule, and differs by the step sequence only.
     assert_eq!((r.ahead, r.arrival_mismatches), (40, 0));
     assert!(r.peak <= 1e-12 && r.arrival_relative <= 1e-12, "{r:?}");
-    // The work of the two runs is reported (`bench::wake` in performance.md), not asserted:
-    // the certificate reads every step's interior, while the full run's recorder reads only
-    // the steps whose ends do not decide its peaks and arrivals, so the left-out run, with
-    // fewer grains, may still evaluate more.
-    println!(
-        "work: left out {:?}, full {:?}",
-        l.left_out.counters, l.full.counters
+    assert!(
+        l.left_out.counters.grain_stage_updates < l.full.counters.grain_stage_updates,
+        "{:?} vs {:?}",
+        l.left_out.counters,
+        l.full.counters
     );
     // The longest block behind an open gap at the cut, which the criterion refuses.
     use decochain::chain::Chain;

@@ -190,6 +190,9 @@ fn goals(out: &mut String, s: &SceneResult, quick: bool) {
         None => "- error <= 1e-11 in <= 30 ms: 1e-11 not reached: NOT met".into(),
     };
     let _ = writeln!(out, "{line}");
+    for rtol in [1e-8, 1e-12] {
+        let _ = writeln!(out, "- {}", update_cost(&s.rows, ours, rtol));
+    }
     let best = best_error(&s.rows, ours);
     let _ = writeln!(
         out,
@@ -213,6 +216,24 @@ fn goals(out: &mut String, s: &SceneResult, quick: bool) {
         );
     }
     out.push('\n');
+}
+
+/// The goal line of our wall time per grain-stage update (the integrated grains summed over the
+/// right-hand sides) at `rtol`: at most 6 ns.
+fn update_cost(rows: &[Row], ours: &str, rtol: f64) -> String {
+    let row = rows
+        .iter()
+        .find(|r| r.method == ours && r.extra.parameter == Some(rtol));
+    let cost = row.and_then(|r| Some(r.wall_seconds? / r.extra.grain_stage_updates? as f64));
+    match (row, cost) {
+        (Some(r), Some(c)) => format!(
+            "rtol {rtol:.0e}: {:.1} ns per grain-stage update ({} updates), goal <= 6 ns: {} {VOLATILE}",
+            c * 1e9,
+            r.extra.grain_stage_updates.unwrap_or(0),
+            if c * 1e9 <= 6.0 { "met" } else { "NOT met" }
+        ),
+        _ => format!("rtol {rtol:.0e}: not on this ladder (ns per grain-stage update)"),
+    }
 }
 
 /// A comparison with one GSL method at the error level where it is the peer to beat: rkf45,

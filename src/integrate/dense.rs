@@ -143,7 +143,7 @@ const END_MARGIN: f64 = 4.0;
 /// A smooth quantity over a step known from the step's ends alone: its value, slope and
 /// curvature (first and second derivatives in the step's fraction theta) at theta = 0 and 1.
 /// For a contact's overlap those come from the positions, velocities and accelerations of its
-/// grains at the ends; for a velocity, from the velocity, the acceleration and its rate.
+/// grains at the ends.
 ///
 /// The continuous extension of a step matches value and slope at both ends and, to the
 /// method's order, the curvature: it is close to the quintic Hermite interpolant of the six
@@ -154,8 +154,10 @@ const END_MARGIN: f64 = 4.0;
 /// (the ends are exact). In a step that resolves the motion the two interpolants are close and
 /// the bounds tight; near a grazing contact or a turning point, or in a step that barely
 /// resolves the motion, they are wide and leave the decision to the interior. They are an
-/// estimate, not a proof: the integrator and the observers use them only to decide whether
-/// the interior of a step needs to be built at all.
+/// estimate, not a proof: the event search uses them only to decide whether it needs the
+/// interior of a step at all. (Checked over the whole test suite with every step's interior
+/// also searched: the only crossings the ends ruled out were weak ones and, at n = 1.5,
+/// crossings of overlaps of 1e-22 that are the interpolant's round-off.)
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct EndJet {
     pub value: [f64; 2],
@@ -197,67 +199,11 @@ impl EndJet {
         (quintic, END_MARGIN * distance + 1e-12 * size)
     }
 
-    /// The jet of the difference of two quantities.
-    pub fn minus(&self, other: &EndJet) -> EndJet {
-        let sub = |a: [f64; 2], b: [f64; 2]| [a[0] - b[0], a[1] - b[1]];
-        EndJet {
-            value: sub(self.value, other.value),
-            slope: sub(self.slope, other.slope),
-            curvature: sub(self.curvature, other.curvature),
-        }
-    }
-
-    /// An estimated upper bound of the quantity over the step.
-    pub fn upper(&self) -> f64 {
-        let (b, margin) = self.interior();
-        let inner = b.iter().fold(f64::NEG_INFINITY, |m, &x| m.max(x)) + margin;
-        inner.max(self.value[0]).max(self.value[1])
-    }
-
-    /// An estimated lower bound of the quantity over the step.
-    pub fn lower(&self) -> f64 {
-        -self.times(-1.0).upper()
-    }
-
     /// Whether the quantity stays below zero inside the step and at its end, from at most zero
     /// at its start (so that it cannot cross zero upward during the step).
     pub fn stays_negative(&self) -> bool {
         let (b, margin) = self.interior();
         self.value[0] <= 0.0 && self.value[1] < 0.0 && b.iter().all(|&x| x + margin < 0.0)
-    }
-
-    /// Whether the quantity rises or falls throughout the step: its slope, a quartic whose end
-    /// values are exact, keeps its sign with its interior Bernstein coefficients widened as
-    /// the quantity's are (the distance of the quintic's slope from the cubic's).
-    pub fn trend(&self) -> Option<Trend> {
-        let rising = |jet: &EndJet| {
-            let ([d0, d1], [p0, p1], [q0, q1]) = (jet.value, jet.slope, jet.curvature);
-            // The slope's Bernstein coefficients of degree four: 5 (b_{i+1} - b_i).
-            let slope = [
-                p0 + 0.25 * q0,
-                5.0 * (d1 - d0) - 2.0 * (p0 + p1) + 0.25 * (q1 - q0),
-                p1 - 0.25 * q1,
-            ];
-            // The cubic's slope, a quadratic with Bernstein coefficients p0, 3 (d1 - d0) - p0 -
-            // p1, p1, raised to degree four.
-            let mid = 3.0 * (d1 - d0) - p0 - p1;
-            let cubic = [
-                0.5 * (p0 + mid),
-                (p0 + 4.0 * mid + p1) / 6.0,
-                0.5 * (mid + p1),
-            ];
-            let distance = (0..3).fold(0.0f64, |m, i| m.max((slope[i] - cubic[i]).abs()));
-            let size = p0.abs() + p1.abs() + q0.abs() + q1.abs();
-            let margin = END_MARGIN * distance + 1e-12 * size;
-            p0 > 0.0 && p1 > 0.0 && slope.iter().all(|&x| x - margin > 0.0)
-        };
-        if rising(self) {
-            Some(Trend::Rising)
-        } else if rising(&self.times(-1.0)) {
-            Some(Trend::Falling)
-        } else {
-            None
-        }
     }
 }
 
@@ -371,44 +317,6 @@ impl<'a> Segment<'a> {
         self.interior
     }
 
-    /// Grain `i`'s velocity over the step from the step's ends alone ([`EndJet`], in time across
-    /// the step): the velocity, the acceleration and its rate, from the force law at the ends'
-    /// positions and velocities.
-    pub(crate) fn velocity_jet(&self, i: usize) -> EndJet {
-        let h = self.t1 - self.t0;
-        let end = |th: f64| {
-            let sys = self.system;
-            let (x, v) = (self.position(i, th), self.velocity(i, th));
-            let mut a = 0.0;
-            let mut jerk = 0.0;
-            // Each neighbour's contact: its force and the force's rate of change.
-            let mut push = |j: usize, other: usize, sign: f64| {
-                let (xo, vo) = (self.position(other, th), self.velocity(other, th));
-                let (d, rate) = if other < i {
-                    (xo - x, vo - v)
-                } else {
-                    (x - xo, v - vo)
-                };
-                a += sign * sys.contact_force(j, d);
-                jerk += sign * sys.contact_force_rate(j, d) * rate;
-            };
-            if i > 0 {
-                push(i - 1, i - 1, 1.0);
-            }
-            if i + 1 < sys.len() {
-                push(i, i + 1, -1.0);
-            }
-            let inv = sys.inv_masses()[i];
-            (v, a * inv, jerk * inv)
-        };
-        let ((v0, a0, j0), (v1, a1, j1)) = (end(0.0), end(1.0));
-        EndJet {
-            value: [v0, v1],
-            slope: [h * a0, h * a1],
-            curvature: [h * h * j0, h * h * j1],
-        }
-    }
-
     /// Whether grain `i` was integrated in this step (false: free flight or at rest).
     pub fn is_integrated(&self, i: usize) -> bool {
         self.slot[i] != NO_SLOT
@@ -432,6 +340,10 @@ impl<'a> Segment<'a> {
 
     fn rk_component(&self, k: usize, th: f64) -> f64 {
         match self.interp {
+            // At the ends the nested form reduces to its first row (for finite rows, the same
+            // value as the full evaluation): the observers read the ends of every step.
+            Interpolant::Rk { y0, .. } if th == 0.0 => y0[k],
+            Interpolant::Rk { y0, coeffs, .. } if th == 1.0 => y0[k] + coeffs[k],
             Interpolant::Rk { y0, coeffs, ncomp } => y0[k] + horner7(coeffs, ncomp, k, th),
             Interpolant::Hermite { .. } => unreachable!("Hermite segments have no components"),
         }

@@ -320,16 +320,14 @@ pub trait Observer {
     fn observe(&mut self, segment: &Segment<'_>) -> Flow;
 
     /// Whether [`Observer::observe`] will read `segment` anywhere but at its ends (theta = 0
-    /// and 1), asked before each accepted step is observed. `segment` is then exact at its
-    /// ends and the cubic Hermite interpolant of the ends' values and slopes between them.
-    /// Answering false lets the integrator skip the three stages of the interior of its
-    /// continuous extension (when its own event search did not need them either), and
-    /// `observe` gets that same segment. `resolution` is far below the absolute accuracy the
-    /// integrator keeps (a thousandth of its absolute tolerance): a value the interior could
-    /// change by less is known from the ends as well as the integration knows it. The default,
-    /// true, is always right.
-    fn reads_interior(&mut self, segment: &Segment<'_>, resolution: f64) -> bool {
-        let _ = (segment, resolution);
+    /// and 1). Asked for each step attempt that passed its error test, before its event search
+    /// (the attempt may still be cut back at an event, and then is not observed); `segment` is
+    /// then exact at its ends and the cubic Hermite interpolant of the ends' values and slopes
+    /// between them. Answering false lets the integrator skip the three stages of the interior
+    /// of its continuous extension where its own event search does not need them, and
+    /// `observe` gets that same segment. The default, true, is always right.
+    fn reads_interior(&mut self, segment: &Segment<'_>) -> bool {
+        let _ = segment;
         true
     }
 
@@ -349,7 +347,7 @@ impl Observer for () {
         Flow::Continue
     }
 
-    fn reads_interior(&mut self, _: &Segment<'_>, _: f64) -> bool {
+    fn reads_interior(&mut self, _: &Segment<'_>) -> bool {
         false
     }
 }

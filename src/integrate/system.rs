@@ -145,16 +145,6 @@ impl System {
         }
     }
 
-    /// `dF_j/dd = (n - 1) F_j(d) / d` of contact `j` at overlap `d` (0 for `d <= 0`; it grows
-    /// without bound as `d -> 0` for `n < 2`).
-    pub(crate) fn contact_force_rate(&self, j: usize, d: f64) -> f64 {
-        if d > 0.0 {
-            (self.exponent - 1.0) * self.contact_force(j, d) / d
-        } else {
-            0.0
-        }
-    }
-
     /// `sigma^{2(n-1)}`: the force law written in `sigma = sqrt(d)`, smooth in sigma.
     #[inline(always)]
     pub(crate) fn pow_sigma(&self, sigma: f64) -> f64 {

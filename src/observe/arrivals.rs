@@ -66,63 +66,16 @@ impl Arrival {
         hi > 0.0 && !(g0 > 0.0 && lo > 0.0) && segment.velocity_bound(self.grain) > ARRIVAL_GUARD
     }
 
-    /// Whether nothing is left to find in `segment`: the arrival is known, or the segment is of
-    /// a shorter chain.
-    fn done(&self, segment: &Segment<'_>) -> bool {
-        self.time.is_some() || self.grain.max(self.previous) >= segment.len()
-    }
-
-    /// Whether `g`, at `g0` at the step start, crossed between the end of the last step and the
-    /// start of this one (two interpolants that differ by round-off at the shared point).
-    fn arrives_at_start(&self, segment: &Segment<'_>, g0: f64) -> bool {
-        self.last_g <= 0.0 && g0 > 0.0 && self.guard_passed(segment, 0.0)
-    }
-
-    /// The value of `g` at the step start, unless nothing is left to find or the arrival is
-    /// found there: then `None`, and the step needs nothing more.
-    fn start(&mut self, segment: &Segment<'_>) -> Option<f64> {
-        if self.done(segment) {
-            return None;
-        }
-        let g0 = self.g(segment, 0.0);
-        if self.arrives_at_start(segment, g0) {
-            self.time = Some(segment.t0());
-            return None;
-        }
-        Some(g0)
-    }
-
-    /// Whether [`Arrival::update`] needs the step's interior: only where it would sample,
-    /// unless the estimated bounds from the step's ends ([`Segment::velocity_jet`]) rule a
-    /// crossing out as [`Arrival::may_cross`] does with exact ones. Elsewhere `update` reads
-    /// only the step's ends, as [`Arrival::update_ends`] does.
-    pub fn needs_interior(&self, segment: &Segment<'_>) -> bool {
-        if self.done(segment)
-            || !(segment.is_integrated(self.grain) || segment.is_integrated(self.previous))
-        {
-            return false;
-        }
-        let g0 = self.g(segment, 0.0);
-        if self.arrives_at_start(segment, g0) {
-            return false;
-        }
-        let arriving = segment.velocity_jet(self.grain);
-        let g = arriving.minus(&segment.velocity_jet(self.previous));
-        g.upper() > 0.0 && !(g0 > 0.0 && g.lower() > 0.0) && arriving.upper() > ARRIVAL_GUARD
-    }
-
-    /// Takes one step into account from its ends alone (see [`Arrival::needs_interior`]).
-    pub fn update_ends(&mut self, segment: &Segment<'_>) {
-        if self.start(segment).is_some() {
-            self.last_g = self.g(segment, 1.0);
-        }
-    }
-
     /// Takes one step into account (nothing once the arrival is known).
     pub fn update(&mut self, segment: &Segment<'_>) {
-        let Some(g0) = self.start(segment) else {
+        if self.time.is_some() || self.grain.max(self.previous) >= segment.len() {
             return;
-        };
+        }
+        let g0 = self.g(segment, 0.0);
+        if self.last_g <= 0.0 && g0 > 0.0 && self.guard_passed(segment, 0.0) {
+            self.time = Some(segment.t0());
+            return;
+        }
         if self.may_cross(segment, g0) {
             let mut g_prev = g0;
             for j in 1..=SAMPLES_PER_STEP {

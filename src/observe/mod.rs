@@ -152,11 +152,11 @@ impl Observer for Tee<'_> {
         }
     }
 
-    fn reads_interior(&mut self, segment: &Segment<'_>, resolution: f64) -> bool {
+    fn reads_interior(&mut self, segment: &Segment<'_>) -> bool {
         // Every observer is asked (no short cut): each may prepare for the segment.
         let mut reads = false;
         for observer in self.deciders.iter_mut().chain(self.watchers.iter_mut()) {
-            reads |= observer.reads_interior(segment, resolution);
+            reads |= observer.reads_interior(segment);
         }
         reads
     }

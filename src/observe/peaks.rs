@@ -140,32 +140,6 @@ impl Peak {
         self.offer(segment.t1(), segment.velocity(i, 1.0));
     }
 
-    /// Whether [`Peak::update`] needs the step's interior: not when the grain's velocity is
-    /// constant over the step, nor when the estimated bounds of its course from the step's ends
-    /// ([`Segment::velocity_jet`]) say that it rises or falls throughout, or that it exceeds
-    /// neither the running peak nor the step's ends by more than `resolution` (see
-    /// [`crate::integrate::Observer::reads_interior`]; in a pulse's precursor, velocities of
-    /// 1e-20 and far below that grow by orders of magnitude per step). In each of those cases
-    /// `update` offers only the step's ends, as [`Peak::update_ends`] does.
-    pub fn needs_interior(&self, segment: &Segment<'_>, resolution: f64) -> bool {
-        let i = self.grain;
-        if i >= segment.len() || !segment.is_integrated(i) {
-            return false;
-        }
-        let jet = segment.velocity_jet(i);
-        let known = self.velocity.max(jet.value[0]).max(jet.value[1]);
-        jet.upper() > known + resolution && jet.trend().is_none()
-    }
-
-    /// Takes one step into account from its ends alone (see [`Peak::needs_interior`]).
-    pub fn update_ends(&mut self, segment: &Segment<'_>) {
-        let i = self.grain;
-        if i < segment.len() {
-            self.offer(segment.t0(), segment.velocity(i, 0.0));
-            self.offer(segment.t1(), segment.velocity(i, 1.0));
-        }
-    }
-
     fn offer_interior(&mut self, segment: &Segment<'_>, lo: f64, hi: f64, alo: f64, ahi: f64) {
         let i = self.grain;
         let b = roots::sign_boundary(

@@ -259,64 +259,11 @@ fn select(kinds: &[Kind], selection: &Selection) -> Result<Vec<usize>, ObserveEr
     }
 }
 
-impl Recorder {
-    /// The grains a step of `segment` concerns, into `touched`: those integrated in it or in
-    /// the step before (in chain order), of those the segment describes.
-    fn touch(&mut self, segment: &Segment<'_>) {
-        merge_sorted(&self.previous, segment.integrated(), &mut self.touched);
-        // With clusters a segment describes only some grains: the others are skipped here
-        // and seen in their own cluster's segments.
-        self.touched.retain(|&g| segment.covers(g));
-    }
-}
-
-/// The arrival entries (of `entries`) of the large granules among `touched`, in increasing
-/// order: large granule k (from 1, `large_index`) takes part in entries k - 2 and k - 1, and
-/// the grains are in chain order.
-fn touched_arrivals<'r>(
-    touched: &'r [usize],
-    large_index: &'r [Option<usize>],
-    entries: usize,
-) -> impl Iterator<Item = usize> + 'r {
-    let mut next = 0;
-    touched
-        .iter()
-        .filter_map(|&g| large_index[g])
-        .flat_map(move |k| {
-            let range = k.saturating_sub(2).max(next)..k.min(entries);
-            next = next.max(range.end);
-            range
-        })
-}
-
-/// Whether `segment` describes both granules of `arrival` (with clusters it may describe only
-/// one: the arrival is then found in a segment of the cluster that holds both).
-fn covers_both(segment: &Segment<'_>, arrival: &Arrival) -> bool {
-    segment.covers(arrival.previous) && segment.covers(arrival.grain)
-}
-
 impl Observer for Recorder {
-    /// Peaks and arrivals are located inside steps, but only where the step's ends do not
-    /// decide ([`Peak::needs_interior`], [`Arrival::needs_interior`]); the final velocity needs
-    /// no step's interior (it is read from the state the run reaches).
-    fn reads_interior(&mut self, segment: &Segment<'_>, resolution: f64) -> bool {
-        if segment.len() != self.kinds.len() {
-            return true;
-        }
-        self.touch(segment);
-        let peaks = self.peaks.as_ref().is_some_and(|peaks| {
-            self.touched.iter().any(|&g| {
-                peaks
-                    .get(self.peak_of[g] as usize)
-                    .is_some_and(|p| p.needs_interior(segment, resolution))
-            })
-        });
-        peaks
-            || self.arrivals.as_ref().is_some_and(|arrivals| {
-                touched_arrivals(&self.touched, &self.large_index, arrivals.len()).any(|e| {
-                    covers_both(segment, &arrivals[e]) && arrivals[e].needs_interior(segment)
-                })
-            })
+    /// Peaks and arrivals are located inside steps; the final velocity needs no step's
+    /// interior (it is read from the state the run reaches).
+    fn reads_interior(&mut self, _: &Segment<'_>) -> bool {
+        self.peaks.is_some() || self.arrivals.is_some()
     }
 
     /// Updates peaks and arrivals from one step. A segment of a chain of another size than the
@@ -331,37 +278,36 @@ impl Observer for Recorder {
         if segment.len() != self.kinds.len() {
             return Flow::Continue;
         }
-        self.touch(segment);
-        let interior = segment.has_interior();
+        merge_sorted(&self.previous, segment.integrated(), &mut self.touched);
+        // With clusters a segment describes only some grains: the others are skipped here
+        // and seen in their own cluster's segments.
+        self.touched.retain(|&g| segment.covers(g));
         if let Some(peaks) = &mut self.peaks {
             self.positions.next_step();
             for &g in &self.touched {
                 if let Some(peak) = peaks.get_mut(self.peak_of[g] as usize) {
-                    if interior {
-                        peak.update(segment, &mut self.positions);
-                    } else {
-                        peak.update_ends(segment);
-                    }
+                    peak.update(segment, &mut self.positions);
                 }
             }
         }
         if let Some(arrivals) = &mut self.arrivals {
-            let mut found = 0;
-            for e in touched_arrivals(&self.touched, &self.large_index, arrivals.len()) {
-                if !covers_both(segment, &arrivals[e]) {
-                    continue;
-                }
-                let known = arrivals[e].time.is_some();
-                if interior {
+            // Large granule k (from 1) takes part in arrival entries k - 2 and k - 1; the
+            // grains are in chain order, so the entries come in increasing order.
+            let mut next = 0;
+            for k in self.touched.iter().filter_map(|&g| self.large_index[g]) {
+                for e in k.saturating_sub(2).max(next)..k.min(arrivals.len()) {
+                    next = e + 1;
+                    if !(segment.covers(arrivals[e].previous) && segment.covers(arrivals[e].grain))
+                    {
+                        continue;
+                    }
+                    let known = arrivals[e].time.is_some();
                     arrivals[e].update(segment);
-                } else {
-                    arrivals[e].update_ends(segment);
-                }
-                if !known && arrivals[e].time.is_some() && self.wait_for[e] {
-                    found += 1;
+                    if !known && arrivals[e].time.is_some() && self.wait_for[e] {
+                        self.waiting -= 1;
+                    }
                 }
             }
-            self.waiting -= found;
             while arrivals
                 .get(self.first_unknown)
                 .is_some_and(|a| a.time.is_some())

@@ -388,11 +388,7 @@ fn taking_only_the_integrated_grains_changes_no_observable() {
     let Ok(again) = integrate(&system, &init, &settings, &mut every) else {
         panic!("run failed")
     };
-    // The same steps (the recorder reads the interior of fewer steps than the other, which
-    // reads every one: the right-hand sides differ by those of the interiors skipped).
-    let steps = |c: &crate::integrate::Counters| (c.steps, c.rejected_steps, c.retakes, c.events);
-    assert_eq!(steps(&run.counters), steps(&again.counters));
-    assert!(run.counters.rhs_evals < again.counters.rhs_evals);
+    assert_eq!(run.counters, again.counters);
     let peaks = rec.peaks.as_deref().unwrap_or(&[]);
     assert_eq!(peaks, every.peaks.peaks.as_slice());
     let arrivals = rec.arrivals.as_deref().unwrap_or(&[]);

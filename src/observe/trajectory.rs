@@ -107,7 +107,7 @@ impl TrajectorySampler {
 
 impl Observer for TrajectorySampler {
     /// Only a sample strictly inside the step reads its interior.
-    fn reads_interior(&mut self, segment: &Segment<'_>, _: f64) -> bool {
+    fn reads_interior(&mut self, segment: &Segment<'_>) -> bool {
         self.catch_up(segment.t0());
         let t = self.next as f64 * self.dt;
         t > segment.t0() && t < segment.t1()

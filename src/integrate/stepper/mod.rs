@@ -500,6 +500,11 @@ impl<'a> Stepper<'a> {
         }
         self.ends(s0, hs);
         let t1 = self.y1[2 * m];
+        // The observer says first whether it reads the step's interior: if it does, the event
+        // search reads it too, without asking the step's ends.
+        if observer.reads_interior(&self.step_segment(t1)) {
+            self.interior();
+        }
         let pending = self.forced.map(|(_, f)| f);
         let found = self.earliest_event(pending.map(|f| f.contact), t1, limit);
         if self.redo_with_front_awake() {
@@ -824,7 +829,7 @@ impl<'a> Stepper<'a> {
     /// Contact `j`'s overlap over the step just attempted, which spans the time `h`, from the
     /// step's ends: positions, velocities and accelerations, as functions of the time across
     /// the step.
-    fn end_course(&self, j: usize, h: f64) -> EndJet {
+    fn overlap_jet(&self, j: usize, h: f64) -> EndJet {
         let m = self.act.len();
         let grain = |g: usize| match self.slot[g] {
             NO_SLOT => {
@@ -857,6 +862,9 @@ impl<'a> Stepper<'a> {
         let nc = 2 * m + 1;
         let stage = &self.k[end * tab::STAGES * nc..][..nc];
         let s = self.slot[g] as usize;
+        if self.mode == Mode::Time {
+            return stage[m + s];
+        }
         let w = stage[2 * m];
         if w != 0.0 {
             return stage[m + s] / w;
@@ -876,8 +884,9 @@ impl<'a> Stepper<'a> {
     /// back to. A step whose independent variable is not time and whose end passed the next
     /// scheduled closing is cut back to it.
     ///
-    /// Contacts whose crossing the step's ends rule out (`events::ends_rule_out`), or whose
-    /// event would be weak and skipped, are not searched, and the continuous extension's interior is built only when some contact
+    /// Unless the interior is built already (the observer reads it), contacts whose crossing
+    /// the step's ends rule out (`events::ends_rule_out`), or whose event would be weak and
+    /// skipped, are not searched, and the continuous extension's interior is built only when some contact
     /// is left to search on it.
     fn earliest_event(
         &mut self,
@@ -892,13 +901,18 @@ impl<'a> Stepper<'a> {
         let special = self.mode.special_contact();
         let mut suspects = std::mem::take(&mut self.suspects);
         suspects.clear();
+        let screen = !self.interior;
         self.searched_contacts(pending, |j, kind| {
-            let ruled_out = {
-                let course = self.end_course(j, h);
-                let skipped_if_weak = kind == EventKind::Release || self.both_members(j);
-                ends_rule_out(&course, direction(kind))
-                    || (skipped_if_weak && self.is_weak(j, weak_rate_bound(&course, h), h))
-            };
+            if !screen {
+                suspects.push(j);
+                return;
+            }
+            let overlap = self.overlap_jet(j, h);
+            // The event search skips a weak crossing between two grains of the window, and a
+            // weak release.
+            let skipped_if_weak = kind == EventKind::Release || self.both_members(j);
+            let ruled_out = ends_rule_out(&overlap, direction(kind))
+                || (skipped_if_weak && self.is_weak(j, weak_rate_bound(&overlap, h), h));
             if !ruled_out {
                 suspects.push(j);
             }
@@ -1105,10 +1119,6 @@ impl<'a> Stepper<'a> {
                 kind,
                 t: t1,
             });
-        }
-        let resolution = WEAK_FRACTION * self.settings.atol;
-        if observer.reads_interior(&self.step_segment(t1), resolution) {
-            self.interior();
         }
         let flow = observer.observe(&self.step_segment(t1));
         for (s, &g) in self.act.iter().enumerate() {

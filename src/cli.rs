@@ -41,6 +41,9 @@ pub enum Command {
     Report(ReportArgs),
     /// Time the integrator against its peers: DIR/performance.md and DIR/figures/perf-*.
     Bench(BenchArgs),
+    /// Take a scene to LAMMPS: export it, run LAMMPS, compare its dumps with ours.
+    #[command(subcommand)]
+    Lammps(LammpsCommand),
     /// One scaling point of `bench`, in its own process (internal).
     #[command(name = "bench-scale-point", hide = true)]
     BenchScalePoint(BenchScalePointArgs),
@@ -78,6 +81,70 @@ kind are dropped; a flag that does not apply is an error.
 
 Exit status: 0 success, 1 the run failed (step_underflow, step_budget, event_stall; the JSON
 is still written, with completed = false), 2 bad input (one line on stderr).";
+
+/// `decochain lammps ...`.
+#[derive(Debug, Subcommand)]
+pub enum LammpsCommand {
+    /// Write DIR/in.lammps, DIR/data.lammps and DIR/scene.toml: the scene on LAMMPS's
+    /// gran/hertz/history with velocity Verlet at --dt (n = 5/2 only), dumping every granule
+    /// every --sample-dt (default 0.01, larger when the dump would exceed 50 MB).
+    Export(Box<LammpsExportArgs>),
+    /// Run `lmp -in in.lammps` in each DIR (under `mpirun -np RANKS` for RANKS > 1).
+    Run(LammpsRunArgs),
+    /// Compare the dumps of LAMMPS runs of one scene (any dt) with our integrator.
+    Compare(LammpsCompareArgs),
+    /// Export the canonical scene at dt 2e-4, 1e-4 and 5e-5, run LAMMPS, and write
+    /// OUT/lammps.md with its figure.
+    Report(LammpsReportArgs),
+}
+
+/// `decochain lammps export`.
+#[derive(Debug, Args)]
+pub struct LammpsExportArgs {
+    /// Scene file (TOML) or embedded scene name, as for `run`.
+    #[arg(value_name = "SCENE.toml")]
+    pub scene: Option<PathBuf>,
+    /// Scene fields given as flags, as for `run`; --dt is LAMMPS's time step (rescaled time,
+    /// required unless the scene gives one), --sample-dt the time between dumped samples.
+    #[command(flatten)]
+    pub overrides: Overrides,
+    /// The directory to write into (created if missing).
+    #[arg(long, value_name = "DIR", help_heading = "Output")]
+    pub out: PathBuf,
+}
+
+/// `decochain lammps run`.
+#[derive(Debug, Args)]
+pub struct LammpsRunArgs {
+    /// Directories written by `lammps export`.
+    #[arg(value_name = "DIR", required = true)]
+    pub dirs: Vec<PathBuf>,
+    /// MPI ranks (1: plain `lmp`).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..))]
+    pub ranks: u16,
+}
+
+/// `decochain lammps compare`.
+#[derive(Debug, Args)]
+pub struct LammpsCompareArgs {
+    /// Directories of LAMMPS runs of one scene (written by `lammps export`, run by LAMMPS).
+    #[arg(value_name = "DIR", required = true)]
+    pub dirs: Vec<PathBuf>,
+    /// Write the comparison as JSON to FILE ('-': standard output).
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<PathBuf>,
+    /// Write DIR/lammps.md and DIR/figures/lammps.{svg,csv}.
+    #[arg(long, value_name = "DIR")]
+    pub report: Option<PathBuf>,
+}
+
+/// `decochain lammps report`.
+#[derive(Debug, Args)]
+pub struct LammpsReportArgs {
+    /// Output directory of lammps.md and figures/lammps.*.
+    #[arg(long, value_name = "DIR", default_value = "reports")]
+    pub out: PathBuf,
+}
 
 /// `decochain verify`.
 #[derive(Debug, Args)]
@@ -166,6 +233,8 @@ pub enum CliError {
     Json(String),
     #[error("verify: {0} claim(s) differ from their expected verdict (verification/claims.toml)")]
     Unexpected(usize),
+    #[error(transparent)]
+    Lammps(#[from] crate::lammps::LammpsError),
 }
 
 impl CliError {
@@ -179,6 +248,7 @@ impl CliError {
             | CliError::Claims(_)
             | CliError::Json(_)
             | CliError::Bench(_) => 1,
+            CliError::Lammps(e) if !e.is_bad_input() => 1,
             _ => 2,
         }
     }
@@ -267,6 +337,7 @@ pub fn main_with(args: impl IntoIterator<Item = OsString>) -> ExitCode {
         Command::Report(args) => report(&args),
         Command::Bench(args) => bench(&args),
         Command::BenchScalePoint(args) => bench_scale_point(&args),
+        Command::Lammps(command) => lammps(command),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -350,7 +421,13 @@ fn one_line(e: &clap::Error) -> String {
 
 /// Reads the scene `args` name (or the default one) and applies the flags.
 pub fn scene_of(args: &RunArgs) -> Result<Scene, CliError> {
-    let (name, file) = match &args.scene {
+    scene_from(args.scene.as_deref(), &args.overrides)
+}
+
+/// Reads the scene `scene` names (a file or an embedded name; without it the canonical scene,
+/// or a scene of the flags alone when they give a chain kind) and applies the flags.
+pub fn scene_from(scene: Option<&Path>, overrides: &Overrides) -> Result<Scene, CliError> {
+    let (name, file) = match scene {
         Some(path) => {
             // The file name without `.toml` (a scene name may contain dots: figure6-r0.3).
             let file_name = path
@@ -363,12 +440,12 @@ pub fn scene_of(args: &RunArgs) -> Result<Scene, CliError> {
                 .to_string();
             (name, SceneFile::load(path)?)
         }
-        None if args.overrides.chain.kind.is_none() => {
+        None if overrides.chain.kind.is_none() => {
             ("canonical".to_string(), SceneFile::embedded("canonical")?)
         }
         None => ("flags".to_string(), SceneFile::default()),
     };
-    Ok(file.overridden_by(&args.overrides).resolve(&name)?)
+    Ok(file.overridden_by(overrides).resolve(&name)?)
 }
 
 /// Checks an output target before the run: its directory exists and it is not a directory.
@@ -506,6 +583,79 @@ fn print_summary(scene: &Scene, outcome: &Outcome) {
         c.events,
         outcome.wall_seconds
     );
+}
+
+/// `decochain lammps ...`.
+fn lammps(command: LammpsCommand) -> Result<(), CliError> {
+    use crate::lammps;
+    match command {
+        LammpsCommand::Export(args) => {
+            // --dt is LAMMPS's time step here, not our Verlet's: the scene is resolved without it.
+            let mut overrides = args.overrides.clone();
+            let dt = overrides.integrator.dt.take();
+            let scene = scene_from(args.scene.as_deref(), &overrides)?;
+            lammps::export::check_out_dir(&args.out)?;
+            let sample_dt = scene.observation.sample_dt;
+            let export = lammps::export(&scene, dt.or(scene.settings.dt), sample_dt)?;
+            export.write(&args.out)?;
+            println!(
+                "lammps export: scene {}, {} steps of dt = {}, a sample every {} steps (dump \
+                 about {:.1} MB), written to {}",
+                export.scene,
+                export.steps,
+                export.dt,
+                export.every,
+                export.dump_bytes / 1e6,
+                args.out.display()
+            );
+        }
+        LammpsCommand::Run(args) => {
+            for dir in &args.dirs {
+                let seconds = lammps::run_lammps(dir, usize::from(args.ranks))?;
+                println!(
+                    "lammps run: {} on {} rank(s) in {seconds:.2} s",
+                    dir.display(),
+                    args.ranks
+                );
+            }
+        }
+        LammpsCommand::Compare(args) => {
+            if let Some(json) = &args.json {
+                check_target("json", json)?;
+            }
+            if let Some(dir) = &args.report {
+                lammps::export::check_out_dir(dir)?;
+            }
+            let comparison = lammps::compare(&args.dirs)?;
+            let to_stdout = args.json.as_deref() == Some(Path::new("-"));
+            if !to_stdout {
+                for line in comparison.summary() {
+                    println!("{line}");
+                }
+            }
+            if let Some(path) = &args.json {
+                let text = serde_json::to_string_pretty(&comparison.json())
+                    .map_err(|e| CliError::Json(e.to_string()))?
+                    + "\n";
+                if to_stdout {
+                    print!("{text}");
+                } else {
+                    output::write_atomic("json", path, &text)?;
+                }
+            }
+            if let Some(dir) = &args.report {
+                lammps::figure::write_report(&comparison, dir)?;
+            }
+        }
+        LammpsCommand::Report(args) => {
+            lammps::export::check_out_dir(&args.out)?;
+            let comparison = lammps::canonical_study(&args.out)?;
+            for line in comparison.summary() {
+                println!("{line}");
+            }
+        }
+    }
+    Ok(())
 }
 
 /// `decochain verify`: runs the registry in parallel, prints the table, writes the JSON

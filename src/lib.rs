@@ -42,6 +42,7 @@ pub mod cli;
 pub mod effective;
 pub mod identities;
 pub mod integrate;
+pub mod lammps;
 pub mod observe;
 pub mod output;
 pub mod prec;

@@ -1,0 +1,144 @@
+//! `compare --report DIR`: `DIR/lammps.md` with a figure (the differences against the large
+//! index, one curve per dt) and its CSV, `DIR/figures/lammps.svg` and `.csv`.
+
+use super::compare::Comparison;
+use super::LammpsError;
+use crate::output::write_atomic;
+use crate::report::plot::{Figure, Panel, Series, Style};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// The figure's file stem.
+pub const FIGURE: &str = "lammps";
+
+/// The report's text, with `{name}` placeholders.
+const REPORT_TEMPLATE: &str = "\
+# LAMMPS against the exact dynamics
+
+Scene `{scene}` exported by `decochain lammps export`, run by LAMMPS (`pair_style
+gran/hertz/history` without damping, tangential stiffness or friction, `fix nve/sphere`: velocity
+Verlet) to t = {t_end}, and compared by `decochain lammps compare` with our exact integrator
+(DOP853 at rtol 1e-12) and with our own velocity Verlet at the same dt. Observables of the large
+granules the pulse has passed (DESIGN.md section 3), located on the dumped samples by cubic
+Hermite interpolation (positions from positions and velocities, velocities from velocities and
+f/m), the dense output of our Verlet.
+
+Regenerate (LAMMPS from Debian's packages, `{install}`):
+
+```
+decochain lammps report --out reports
+```
+
+which exports the canonical scene at the three dt, runs LAMMPS on each and writes this file
+with `decochain lammps compare DIR... --report reports`.
+
+| dt | K | max rel. diff. peak velocity | mean rel. diff. peak velocity | max abs. diff. peak time | max abs. diff. arrival time | granules | max rel. diff. peak velocity vs our Verlet |
+|---|---|---|---|---|---|---|---|
+{rows}
+Observed order (slope of log max rel. diff. peak velocity against log dt): {order}.
+
+![{caption}](figures/lammps.svg)
+
+Data: [figures/lammps.csv](figures/lammps.csv).
+";
+
+/// The figure: log10 of the relative peak-velocity difference and of the absolute
+/// arrival-time difference against the large index, one curve per run.
+pub fn figure(c: &Comparison) -> Figure {
+    let mut peaks = Panel::new(
+        "peak velocity",
+        "large index k",
+        "log10 |v_peak LAMMPS - v_peak exact| / v_peak exact",
+    );
+    let mut arrivals = Panel::new(
+        "arrival time",
+        "large index k",
+        "log10 |t_arrival LAMMPS - t_arrival exact|",
+    );
+    for (i, run) in c.runs.iter().enumerate() {
+        let name = format!("dt = {}", run.dt);
+        let log = |x: f64| x.max(1e-17).log10();
+        let p: Vec<(f64, f64)> = run
+            .exact
+            .per_granule
+            .iter()
+            .map(|&(k, rel, _)| (k as f64, log(rel)))
+            .collect();
+        let a: Vec<(f64, f64)> = run
+            .exact
+            .per_granule
+            .iter()
+            .filter_map(|&(k, _, d)| d.map(|d| (k as f64, log(d))))
+            .collect();
+        peaks = peaks.with(Series::new(name.clone(), Style::Solid, i, p));
+        arrivals = arrivals.with(Series::new(name, Style::Solid, i, a));
+    }
+    Figure {
+        label: FIGURE.to_string(),
+        printed: None,
+        caption: format!(
+            "LAMMPS against the exact dynamics, scene {}, one curve per dt",
+            c.scene
+        ),
+        panels: vec![peaks, arrivals],
+    }
+}
+
+/// The report's markdown.
+pub fn markdown(c: &Comparison) -> String {
+    let mut rows = String::new();
+    for r in &c.runs {
+        let _ = writeln!(
+            rows,
+            "| {} | {} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {} | {:.2e} |",
+            r.dt,
+            r.every,
+            r.exact.max_rel_diff_peak_velocity,
+            r.exact.mean_rel_diff_peak_velocity,
+            r.exact.max_abs_diff_peak_time,
+            r.exact.max_abs_diff_arrival_time,
+            r.exact.granules_compared,
+            r.verlet.max_rel_diff_peak_velocity,
+        );
+    }
+    let order = c
+        .observed_order
+        .map_or("none (one run)".to_string(), |p| format!("{p:.3}"));
+    let fig = figure(c);
+    super::export::fill(
+        REPORT_TEMPLATE,
+        &[
+            ("scene", c.scene.clone()),
+            ("t_end", c.t_end.to_string()),
+            ("install", super::LMP_INSTALL.to_string()),
+            ("rows", rows),
+            ("order", order),
+            ("caption", fig.title()),
+        ],
+    )
+}
+
+/// Writes `dir/lammps.md`, `dir/figures/lammps.svg` and `dir/figures/lammps.csv`, each
+/// atomically; returns the paths.
+///
+/// # Errors
+/// [`LammpsError::OutDir`], [`LammpsError::Plot`], [`LammpsError::Output`].
+pub fn write_report(c: &Comparison, dir: &Path) -> Result<Vec<PathBuf>, LammpsError> {
+    super::export::check_out_dir(dir)?;
+    let figures = dir.join("figures");
+    std::fs::create_dir_all(&figures).map_err(|e| LammpsError::OutDir {
+        path: figures.clone(),
+        reason: e.to_string(),
+    })?;
+    let fig = figure(c);
+    let svg = fig.svg()?;
+    let files = [
+        (figures.join(format!("{FIGURE}.svg")), svg),
+        (figures.join(format!("{FIGURE}.csv")), fig.csv()),
+        (dir.join("lammps.md"), markdown(c)),
+    ];
+    for (path, text) in &files {
+        write_atomic("report", path, text)?;
+    }
+    Ok(files.into_iter().map(|(p, _)| p).collect())
+}

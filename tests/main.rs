@@ -21,6 +21,7 @@ mod formulas;
 mod gsl;
 mod hard_cases;
 mod integrator;
+mod lammps;
 mod no_alloc;
 mod report;
 mod units;

@@ -1,20 +1,25 @@
 //! `decochain lammps compare`: the observables of LAMMPS runs against the exact dynamics.
 //!
-//! # Interpolation between samples
-//! Between two samples `h = K dt` apart, positions are the cubic Hermite interpolant of the
-//! sampled positions and velocities, velocities that of the sampled velocities and
-//! accelerations `f / m`: the dense output of our own velocity Verlet, so the same observers
-//! ([`Recorder`]) locate peaks (where the force law at the interpolated positions changes sign)
-//! and arrivals (where `v(large k) - v(large k-1)` turns positive) on both.
+//! # Between samples
+//! LAMMPS dumps every `K` steps. Between two samples the steps LAMMPS took are recomputed by
+//! our velocity Verlet at the same dt from the earlier sample's positions and velocities: the
+//! same algorithm and force law (the dumped forces are checked against it in every sample), so
+//! the recomputed steps are LAMMPS's up to round-off, re-anchored at every sample. The
+//! observers of [`crate::observe`] ([`Recorder`]) then locate peaks and arrivals on the
+//! dense output of every step (cubic Hermite interpolation of positions from positions and
+//! velocities, of velocities from velocities and accelerations), exactly as for `decochain run
+//! --method verlet`: the definitions of DESIGN.md section 3, at the resolution of one step
+//! whatever `K` is. (Cubic Hermite interpolation between the samples themselves would not do:
+//! on the canonical scene at `K dt = 0.016` it moves the peak velocities by 1.2e-9 relative,
+//! as much as LAMMPS's own error at dt 1e-4.)
 //!
 //! # What is compared
 //! The large granules the pulse has passed (granule 1, and every large granule whose arrival
-//! our exact run finds before the run's end): relative difference of the peak velocity,
-//! absolute difference of peak and arrival times. Three references:
-//! - the exact dynamics: our DOP853 at rtol [`REFERENCE_RTOL`], located on its own dense
-//!   output;
-//! - our velocity Verlet at the same dt, sampled at the same steps and interpolated the same
-//!   way: the same algorithm, so only round-off should separate it from LAMMPS.
+//! the reference finds before the run's end): relative difference of the peak velocity,
+//! absolute (and relative) difference of peak and arrival times, against two references:
+//! - the exact dynamics: our DOP853 at rtol [`REFERENCE_RTOL`] on its own dense output;
+//! - `decochain run` of the exported scene: our velocity Verlet at the same dt, which only
+//!   round-off should separate from LAMMPS.
 //!
 //! The observed order is the slope of `log(max relative peak-velocity difference)` against
 //! `log(dt)` over the runs (least squares).
@@ -22,7 +27,7 @@
 use super::dump::{Dump, Frame};
 use super::export::{initial_centres, SCENE_NAME_PREFIX};
 use super::{LammpsError, DUMP_FILE, SCENE_FILE};
-use crate::integrate::{integrate, Observer, Segment, Settings, State, Until};
+use crate::integrate::{integrate, Settings, State, Until};
 use crate::observe::{Granule, ObserveSpec, Recorder, Selection};
 use crate::scene::{Scene, SceneFile};
 use crate::units::HERTZ_EXPONENT;
@@ -30,7 +35,8 @@ use serde::Serialize;
 use std::path::{Path, PathBuf};
 
 /// The tolerance of the exact reference run: its observables are then exact to about 1e-13,
-/// far below the 4e-10 that separates LAMMPS at dt 5e-5 from it.
+/// far below the 4e-10 that separates LAMMPS at dt 5e-5 from it (the canonical scene's
+/// results are bit-identical between rtol 1e-8 and 1e-12 runs where they are compared).
 pub const REFERENCE_RTOL: f64 = 1e-12;
 
 /// How far a dumped acceleration may lie from the scene's force law at the dumped positions,
@@ -98,26 +104,28 @@ impl LammpsRun {
     }
 }
 
-/// The observables of the large granules, located on samples fed one at a time (rescaled
-/// units) and joined by the exact flow: from each sample's positions and velocities our
-/// DOP853 at [`REFERENCE_RTOL`] runs to the next sample's time, and the observers read its
-/// dense output (see the module documentation).
+/// The observables of the large granules of a run sampled every `K` steps (samples fed one at
+/// a time, rescaled units): from each sample our velocity Verlet at the run's dt recomputes
+/// the steps to the next one, and the observers read their dense output (see the module
+/// documentation).
 pub struct SampledObservables<'a> {
     scene: &'a Scene,
+    dt: f64,
     recorder: Recorder,
     previous: Option<State>,
 }
 
 impl<'a> SampledObservables<'a> {
-    /// Observables of `scene`'s large granules.
+    /// Observables of `scene`'s large granules, for samples of a run at time step `dt`.
     ///
     /// # Errors
     /// Not expected: the selection is valid for every scene.
-    pub fn new(scene: &'a Scene) -> Result<Self, LammpsError> {
+    pub fn new(scene: &'a Scene, dt: f64) -> Result<Self, LammpsError> {
         let recorder = Recorder::new(scene.kinds(), observe_spec())
             .map_err(|e| LammpsError::Scene(e.into()))?;
         Ok(SampledObservables {
             scene,
+            dt,
             recorder,
             previous: None,
         })
@@ -126,15 +134,15 @@ impl<'a> SampledObservables<'a> {
     /// Takes the sample at time `t` (rescaled displacements `x` and velocities `v`).
     ///
     /// # Errors
-    /// [`LammpsError::Reference`] when the exact flow from the previous sample fails.
+    /// [`LammpsError::Reference`] when the steps from the previous sample fail.
     pub fn push(&mut self, t: f64, x: Vec<f64>, v: Vec<f64>) -> Result<(), LammpsError> {
         if let Some(from) = &self.previous {
-            let settings = Settings::dop853(REFERENCE_RTOL, Until::Time(t));
+            let settings = Settings::verlet(self.dt, Until::Time(t));
             let run = integrate(self.scene.system(), from, &settings, &mut self.recorder)
                 .map_err(|e| LammpsError::Reference(e.to_string()))?;
             if run.stop.is_failure() {
                 return Err(LammpsError::Reference(format!(
-                    "exact flow from the sample at t = {}: {} at t = {}",
+                    "steps from the sample at t = {}: {} at t = {}",
                     from.t,
                     run.stop.name(),
                     run.state.t
@@ -185,56 +193,26 @@ pub fn exact_observables(scene: &Scene, t_end: f64) -> Result<Vec<Granule>, Lamm
     Ok(recorder.granules(&run.state))
 }
 
-/// Samples every `every`-th step of a velocity Verlet run into [`SampledObservables`].
-struct EveryKth<'s, 'a> {
-    sink: &'s mut SampledObservables<'a>,
-    every: u64,
-    steps: u64,
-    failed: Option<LammpsError>,
-}
-
-impl Observer for EveryKth<'_, '_> {
-    fn observe(&mut self, segment: &Segment<'_>) -> crate::integrate::Flow {
-        self.steps += 1;
-        if self.steps % self.every == 0 && self.failed.is_none() {
-            let n = segment.len();
-            let x = (0..n).map(|i| segment.position(i, 1.0)).collect();
-            let v = (0..n).map(|i| segment.velocity(i, 1.0)).collect();
-            if let Err(e) = self.sink.push(segment.t1(), x, v) {
-                self.failed = Some(e);
-            }
-        }
-        crate::integrate::Flow::Continue
-    }
-}
-
-/// The observables of our velocity Verlet at `run`'s dt, sampled every `every` steps and
-/// joined by the exact flow as the dumps are.
+/// The observables of `decochain run` of the exported scene: our velocity Verlet at the run's
+/// dt, on the dense output of every step.
 ///
 /// # Errors
-/// [`LammpsError::Reference`] when a run fails.
-pub fn verlet_observables(run: &LammpsRun, every: u64) -> Result<Vec<Granule>, LammpsError> {
+/// [`LammpsError::Reference`] when the run fails.
+pub fn verlet_observables(run: &LammpsRun) -> Result<Vec<Granule>, LammpsError> {
     let scene = &run.scene;
-    let mut sink = SampledObservables::new(scene)?;
-    let initial = scene.initial();
-    sink.push(0.0, initial.x.clone(), initial.v.clone())?;
-    let mut settings = Settings::verlet(run.dt, Until::Time(run.t_end));
-    settings.max_steps = run.steps + 1;
-    let mut sampler = EveryKth {
-        sink: &mut sink,
-        every,
-        steps: 0,
-        failed: None,
-    };
-    let result = integrate(scene.system(), initial, &settings, &mut sampler)
-        .map_err(|e| LammpsError::Reference(e.to_string()))?;
-    if let Some(e) = sampler.failed {
-        return Err(e);
-    }
+    let mut recorder =
+        Recorder::new(scene.kinds(), observe_spec()).map_err(|e| LammpsError::Scene(e.into()))?;
+    let result = integrate(
+        scene.system(),
+        scene.initial(),
+        &scene.settings,
+        &mut recorder,
+    )
+    .map_err(|e| LammpsError::Reference(e.to_string()))?;
     if result.stop.is_failure() {
         return Err(LammpsError::Reference(result.stop.name().to_string()));
     }
-    Ok(sink.granules())
+    Ok(recorder.granules(&result.state))
 }
 
 /// The dump's observables, and the sampling it had (`K`).
@@ -273,7 +251,7 @@ pub fn dump_observables(run: &LammpsRun) -> Result<DumpObservables, LammpsError>
             expected,
         }
     };
-    let mut sink = SampledObservables::new(scene)?;
+    let mut sink = SampledObservables::new(scene, run.dt)?;
     let mut origin: Vec<f64> = Vec::new();
     let mut every = 0;
     let mut last: Option<u64> = None;
@@ -382,6 +360,8 @@ pub struct Differences {
     pub max_abs_diff_peak_time: f64,
     /// Largest absolute difference of the arrival times.
     pub max_abs_diff_arrival_time: f64,
+    /// Largest relative difference of the arrival times.
+    pub max_rel_diff_arrival_time: f64,
     /// Large granules compared.
     pub granules_compared: usize,
     /// Large granules whose arrival the reference has and the run has not.
@@ -399,6 +379,7 @@ pub fn differences(run: &[Granule], reference: &[Granule]) -> Differences {
         mean_rel_diff_peak_velocity: 0.0,
         max_abs_diff_peak_time: 0.0,
         max_abs_diff_arrival_time: 0.0,
+        max_rel_diff_arrival_time: 0.0,
         granules_compared: 0,
         arrivals_missing: 0,
         per_granule: Vec::new(),
@@ -423,8 +404,9 @@ pub fn differences(run: &[Granule], reference: &[Granule]) -> Differences {
             }
             _ => None,
         };
-        if let Some(diff) = arrival {
+        if let (Some(diff), Some(t)) = (arrival, r.arrival_time) {
             d.max_abs_diff_arrival_time = d.max_abs_diff_arrival_time.max(diff);
+            d.max_rel_diff_arrival_time = d.max_rel_diff_arrival_time.max(diff / t.abs());
         }
         d.granules_compared += 1;
         d.per_granule.push((k, rel, arrival));
@@ -447,7 +429,7 @@ pub struct RunComparison {
     /// Against the exact dynamics.
     #[serde(flatten)]
     pub exact: Differences,
-    /// Against our velocity Verlet at the same dt, sampled and interpolated the same way.
+    /// Against our velocity Verlet at the same dt (`decochain run DIR/scene.toml`).
     pub verlet: Differences,
 }
 
@@ -518,7 +500,7 @@ impl Comparison {
 }
 
 /// Compares the LAMMPS runs in `dirs` (one scene, any dt) with the exact dynamics and with our
-/// velocity Verlet.
+/// velocity Verlet at each dt.
 ///
 /// # Errors
 /// As [`LammpsRun::load`] and [`dump_observables`]; [`LammpsError::MixedScenes`] for runs of
@@ -552,7 +534,7 @@ pub fn compare(dirs: &[PathBuf]) -> Result<Comparison, LammpsError> {
     let exact = exact_observables(&first.scene, first.t_end)?;
     let mut compared = Vec::new();
     for (run, dump) in runs.iter().zip(dumps) {
-        let verlet = verlet_observables(run, dump.every)?;
+        let verlet = verlet_observables(run)?;
         compared.push(RunComparison {
             dt: run.dt,
             dir: run.dir.clone(),

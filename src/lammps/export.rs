@@ -57,9 +57,10 @@ fix integrate all nve/sphere
 # dt = {dt} in rescaled time{dt_note}.
 timestep {timestep}
 # Every granule's position, velocity and force every K = {every} steps (a sample every
-# {sample_interval} in rescaled time: cubic Hermite interpolation between samples keeps the
-# observables' accuracy, and the dump stays near {megabytes} MB), at 17 significant digits:
-# the default 6 would hide the differences `decochain lammps compare` measures.
+# {sample_interval} in rescaled time, the finest from 0.01 on that keeps the dump under 50 MB:
+# at most {megabytes} MB), at 17 significant digits: the default 6 would hide the differences
+# `decochain lammps compare` measures. It recomputes the K steps between two samples with
+# velocity Verlet, so K sets only how often LAMMPS re-anchors that, not the accuracy.
 dump trajectory all custom {every} dump.lammpstrj id x vx fx
 dump_modify trajectory sort id time yes format float %.17g
 thermo {thermo}
@@ -398,7 +399,7 @@ fn touching_centres(radii: &[f64]) -> Vec<f64> {
 }
 
 /// The granules' centres at rest in the data file of `scene`'s export (LAMMPS's units).
-pub(crate) fn initial_centres(scene: &Scene) -> Vec<f64> {
+pub fn initial_centres(scene: &Scene) -> Vec<f64> {
     let system = UnitSystem::of(scene, scene.units.map(|u| (u, u.scales())));
     let scaled: Vec<f64> = system.radii.iter().map(|r| r * RADIUS_SCALE).collect();
     touching_centres(&scaled)

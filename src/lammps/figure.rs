@@ -19,9 +19,10 @@ Scene `{scene}` exported by `decochain lammps export`, run by LAMMPS (`pair_styl
 gran/hertz/history` without damping, tangential stiffness or friction, `fix nve/sphere`: velocity
 Verlet) to t = {t_end}, and compared by `decochain lammps compare` with our exact integrator
 (DOP853 at rtol 1e-12) and with our own velocity Verlet at the same dt. Observables of the large
-granules the pulse has passed (DESIGN.md section 3), located on the dumped samples by cubic
-Hermite interpolation (positions from positions and velocities, velocities from velocities and
-f/m), the dense output of our Verlet.
+granules the pulse has passed (DESIGN.md section 3): between two dumped samples (every K steps)
+our velocity Verlet recomputes LAMMPS's steps from the earlier sample, and peaks and arrivals are
+located on the dense output of every step (cubic Hermite), as for `decochain run --method
+verlet`.
 
 Regenerate (LAMMPS from Debian's packages, `{install}`):
 
@@ -29,8 +30,9 @@ Regenerate (LAMMPS from Debian's packages, `{install}`):
 decochain lammps report --out reports
 ```
 
-which exports the canonical scene at the three dt, runs LAMMPS on each and writes this file
-with `decochain lammps compare DIR... --report reports`.
+which exports the canonical scene at the three dt into a temporary directory, runs LAMMPS on
+each (`decochain lammps run`) and writes this file as `decochain lammps compare DIR...
+--report reports` does.
 
 | dt | K | max rel. diff. peak velocity | mean rel. diff. peak velocity | max abs. diff. peak time | max abs. diff. arrival time | granules | max rel. diff. peak velocity vs our Verlet |
 |---|---|---|---|---|---|---|---|
@@ -80,7 +82,12 @@ pub fn figure(c: &Comparison) -> Figure {
             "LAMMPS against the exact dynamics, scene {}, one curve per dt",
             c.scene
         ),
-        panels: vec![peaks, arrivals],
+        // A run too short for any arrival has no arrival panel.
+        panels: if arrivals.series.iter().any(|s| !s.points.is_empty()) {
+            vec![peaks, arrivals]
+        } else {
+            vec![peaks]
+        },
     }
 }
 

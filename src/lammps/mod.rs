@@ -16,11 +16,11 @@
 //!   frictionless.
 //!
 //! A dump ([`dump`]) holds every granule's position, velocity and force every `K` steps at 17
-//! significant digits. [`compare`] interpolates between two samples by cubic Hermite
-//! interpolation (positions from positions and velocities, velocities from velocities and
-//! accelerations `f / m`), the dense output of our own velocity Verlet, and locates peak
-//! velocity, peak time and arrival time on it with the observers of [`crate::observe`]: the
-//! definitions of DESIGN.md section 3, not a second implementation of them.
+//! significant digits. [`compare`] recomputes LAMMPS's steps between two samples with our
+//! velocity Verlet (the same algorithm, re-anchored at every sample) and locates peak velocity,
+//! peak time and arrival time on the dense output of every step with the observers of
+//! [`crate::observe`]: the definitions of DESIGN.md section 3, not a second implementation of
+//! them.
 
 pub mod compare;
 pub mod dump;
@@ -54,12 +54,10 @@ pub const SCENE_FILE: &str = "scene.toml";
 /// The dump LAMMPS writes.
 pub const DUMP_FILE: &str = "dump.lammpstrj";
 
-/// The default time between two dumped samples (rescaled time). Cubic Hermite interpolation
-/// of the velocity errs by at most `h^4 max|v''''| / 384`; on the canonical scene at
-/// `h = 0.01` the peak velocities of the large granules located on samples of our own
-/// velocity Verlet differ from those located on every step by below 1e-11 relative (measured
-/// in the `lammps` tests), below a tenth of what separates LAMMPS from the exact dynamics at
-/// the smallest dt the tests use.
+/// The shortest default time between two dumped samples (rescaled time); export takes the
+/// shortest multiple of it that keeps the dump within [`MAX_DUMP_BYTES`]. The observables do
+/// not depend on it beyond round-off ([`compare`] recomputes the steps between samples): it
+/// sets how often LAMMPS's state re-anchors ours, and the dump's size.
 pub const SAMPLE_INTERVAL: f64 = 0.01;
 
 /// The largest dump export allows (bytes, estimated as [`BYTES_PER_ATOM_LINE`] per granule

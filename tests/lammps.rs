@@ -272,22 +272,28 @@ fn compare_refuses_bad_dumps_and_writes_nothing() {
 #[cfg(feature = "lammps")]
 mod on_lammps {
     use super::*;
-    use decochain::lammps::compare::{differences, dump_observables};
+    use decochain::lammps::compare::{differences, dump_observables, Differences};
     use decochain::observe::Granule;
 
-    /// Fails (never skips) when LAMMPS is missing, naming the install command.
-    fn require_lammps() {
+    /// One LAMMPS test at a time: the canonical study runs two LAMMPS processes and the MPI
+    /// test two ranks, and on two cores side by side they would time each other.
+    static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+    /// Fails (never skips) when LAMMPS is missing, naming the install command; holds the
+    /// LAMMPS tests' lock.
+    fn require_lammps() -> std::sync::MutexGuard<'static, ()> {
         let found = Command::new("lmp").arg("-h").output().is_ok();
         assert!(
             found,
             "the feature lammps needs LAMMPS: {}",
             lammps::LMP_INSTALL
         );
+        ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner())
     }
 
     #[test]
     fn canonical_on_lammps_is_second_order_and_within_1e7_at_dt_1e4() {
-        require_lammps();
+        let _lammps = require_lammps();
         let tmp = tempfile::tempdir().unwrap();
         let c = lammps::canonical_runs(tmp.path()).unwrap();
         for r in &c.runs {
@@ -314,6 +320,24 @@ mod on_lammps {
         assert!((1.8..=2.2).contains(&order), "observed order {order}");
     }
 
+    /// Asserts that the front observables of `d` (at least 50 large granules) agree to `tol`
+    /// relative, peak velocities and arrival times.
+    fn front_within(what: &str, d: &Differences, tol: f64) {
+        eprintln!(
+            "{what}: {} large granules, peak velocity {:e} (mean {:e}), arrival time {:e} \
+             relative ({:e} absolute)",
+            d.granules_compared,
+            d.max_rel_diff_peak_velocity,
+            d.mean_rel_diff_peak_velocity,
+            d.max_rel_diff_arrival_time,
+            d.max_abs_diff_arrival_time
+        );
+        assert!(d.granules_compared >= 50, "{what}: {d:?}");
+        assert_eq!(d.arrivals_missing, 0, "{what}: {d:?}");
+        assert!(d.max_rel_diff_peak_velocity <= tol, "{what}: {d:?}");
+        assert!(d.max_rel_diff_arrival_time <= tol, "{what}: {d:?}");
+    }
+
     /// The large granules' peak velocities and arrival times of `decochain run`'s JSON.
     fn run_granules(json: &Path) -> Vec<Granule> {
         let v: serde_json::Value =
@@ -338,7 +362,7 @@ mod on_lammps {
 
     #[test]
     fn two_mpi_ranks_equal_one_and_our_verlet_on_1999_granules() {
-        require_lammps();
+        let _lammps = require_lammps();
         let tmp = tempfile::tempdir().unwrap();
         let scene = [
             "--chain",
@@ -365,13 +389,8 @@ mod on_lammps {
         let g2 = dump_observables(&LammpsRun::load(&two).unwrap())
             .unwrap()
             .granules;
-        // The front: granules 1 and every large granule whose arrival the 1-rank run saw.
-        let ranks = differences(&g2, &g1);
-        eprintln!("2 ranks against 1: {ranks:?}");
-        assert!(ranks.granules_compared >= 50, "{ranks:?}");
-        assert!(ranks.max_rel_diff_peak_velocity <= 1e-10, "{ranks:?}");
-        assert!(ranks.max_rel_diff_arrival_time <= 1e-10, "{ranks:?}");
-        assert_eq!(ranks.arrivals_missing, 0);
+        // The front: granule 1 and every large granule whose arrival the 1-rank run saw.
+        front_within("2 ranks against 1", &differences(&g2, &g1), 1e-10);
         // `decochain run` of the exported scene: velocity Verlet at dt 1e-3 to t = 200.
         let json = tmp.path().join("verlet.json");
         let scene_file = one.join(lammps::SCENE_FILE);
@@ -382,11 +401,10 @@ mod on_lammps {
             String::from_utf8_lossy(&out.stderr)
         );
         let ours = run_granules(&json);
-        let verlet = differences(&g1, &ours);
-        eprintln!("1 rank against decochain run --method verlet: {verlet:?}");
-        assert!(verlet.granules_compared >= 50, "{verlet:?}");
-        assert!(verlet.max_rel_diff_peak_velocity <= 1e-8, "{verlet:?}");
-        assert!(verlet.max_rel_diff_arrival_time <= 1e-8, "{verlet:?}");
-        assert_eq!(verlet.arrivals_missing, 0);
+        front_within(
+            "1 rank against decochain run --method verlet",
+            &differences(&g1, &ours),
+            1e-8,
+        );
     }
 }

@@ -40,7 +40,7 @@ use std::path::{Path, PathBuf};
 pub const REFERENCE_RTOL: f64 = 1e-12;
 
 /// How far a dumped acceleration may lie from the scene's force law at the dumped positions,
-/// relative to the largest acceleration of the sample: the round-off of LAMMPS's overlaps
+/// relative to the largest acceleration of the sample (at least 1): the round-off of LAMMPS's overlaps
 /// (from absolute centres up to about 1e5 lambda, ulp 1e-11) is below 1e-9 of it; another
 /// radius, exponent or a contact the model lacks moves it by order one.
 pub const FORCE_LAW_RTOL: f64 = 1e-6;
@@ -323,7 +323,9 @@ pub fn dump_observables(run: &LammpsRun) -> Result<DumpObservables, LammpsError>
             .map(|(fi, m)| fi / (force * m))
             .collect();
         scene.system().accelerations(&xs, &mut model);
-        let scale = model.iter().fold(0.0f64, |m, a| m.max(a.abs()));
+        // Rescaled accelerations are of order one while contacts are closed; the floor of 1
+        // keeps round-off overlaps of touching centres (1e-16 m in SI units) out at rest.
+        let scale = model.iter().fold(1.0f64, |m, a| m.max(a.abs()));
         if let Some(i) = (0..n).find(|&i| (a[i] - model[i]).abs() > FORCE_LAW_RTOL * scale) {
             return Err(other(step, i + 1, "acceleration f/m", a[i], model[i]));
         }

@@ -499,8 +499,10 @@ mod tests {
     fn canonical_export_maps_the_force_law_and_the_run() {
         let scene = Scene::named("canonical").unwrap();
         let e = export(&scene, Some(1e-4), None).unwrap();
-        // t_end = 100 at dt = 1e-4: 10^6 steps; a sample every 0.01 is every 100 steps.
-        assert_eq!((e.steps, e.every), (1_000_000, 100));
+        // t_end = 100 at dt = 1e-4: 10^6 steps. A sample every 0.01 (100 steps) would make
+        // 10001 samples of 99 granules, 79 MB at 80 bytes a line; the first divisor of 10^6
+        // from 100 on within 50 MB is 160: 6251 samples, 49.5 MB.
+        assert_eq!((e.steps, e.every), (1_000_000, 160));
         // kn = sqrt(2 / 100) = 0.1414213562373095.
         assert!(e
             .input
@@ -515,22 +517,19 @@ mod tests {
 
     #[test]
     fn other_exponents_and_effective_chains_are_refused() {
-        let text = "[chain]\nexponent = 2.0\n[observe]\nt_end = 1.0\n";
-        let scene = crate::scene::SceneFile::parse("t", text)
-            .unwrap()
-            .resolve("t")
-            .unwrap();
+        let scene = |chain: &str| {
+            let text = format!("[chain]\n{chain}\n[observe]\nt_end = 1.0\n");
+            crate::scene::SceneFile::parse("t", &text)
+                .unwrap()
+                .resolve("t")
+                .unwrap()
+        };
         assert!(matches!(
-            export(&scene, Some(1e-3), None),
+            export(&scene("exponent = 2.0"), Some(1e-3), None),
             Err(LammpsError::Exponent { value }) if value == 2.0
         ));
-        let text = "[chain]\neffective = true\n[observe]\nt_end = 1.0\n";
-        let scene = crate::scene::SceneFile::parse("t", text)
-            .unwrap()
-            .resolve("t")
-            .unwrap();
         assert!(matches!(
-            export(&scene, Some(1e-3), None),
+            export(&scene("effective = true"), Some(1e-3), None),
             Err(LammpsError::Effective)
         ));
     }

@@ -29,6 +29,8 @@
 //! - [`alloc_count`]: a counting global allocator for the tests that pin "allocates nothing".
 //! - [`bench`](mod@bench): `decochain bench`, speed against error, peers and scaling (performance.md).
 //! - [`work_precision`]: the canonical scene's ladder and its reference.
+//! - [`lammps`]: `decochain lammps`: a Hertz scene exported to LAMMPS, its dumps read and
+//!   compared with the exact dynamics (reports/lammps.md).
 //!
 //! Physics (`chain`, `effective`, `bca`) knows nothing of integration; the integrator knows
 //! nothing of the paper.

@@ -59,18 +59,19 @@ pub fn figure(c: &Comparison) -> Figure {
     );
     for (i, run) in c.runs.iter().enumerate() {
         let name = format!("dt = {}", run.dt);
-        let log = |x: f64| x.max(1e-17).log10();
+        // Exact agreement (granule 1's peak is its initial velocity) has no logarithm.
+        let log = |k: usize, x: f64| (x > 0.0).then(|| (k as f64, x.log10()));
         let p: Vec<(f64, f64)> = run
             .exact
             .per_granule
             .iter()
-            .map(|&(k, rel, _)| (k as f64, log(rel)))
+            .filter_map(|&(k, rel, _)| log(k, rel))
             .collect();
         let a: Vec<(f64, f64)> = run
             .exact
             .per_granule
             .iter()
-            .filter_map(|&(k, _, d)| d.map(|d| (k as f64, log(d))))
+            .filter_map(|&(k, _, d)| log(k, d?))
             .collect();
         peaks = peaks.with(Series::new(name.clone(), Style::Solid, i, p));
         arrivals = arrivals.with(Series::new(name, Style::Solid, i, a));

@@ -4,7 +4,7 @@
 //! and the Hertz force of `pair_style gran/hertz/history`,
 //! $$ F = k_n\, d \sqrt{d\, \frac{R_i R_j}{R_i + R_j}} , $$
 //! which is the paper's `r_k d^{3/2}` (`eq:motion_rescaled`, `r-prime`) for `k_n = sqrt 2`
-//! (times Hertz's `a` of `hertz-1` in SI units). Three facts shape the export ([`export`]):
+//! (times Hertz's `a` of `hertz-1` in SI units). Three facts shape the export ([`mod@export`]):
 //! - in rescaled units the overlaps are of the order of the radii, so with the scene's radii
 //!   the two large neighbours of a small granule would overlap each other and LAMMPS, which
 //!   finds contacts geometrically, would add a contact the model does not have. The radii are
@@ -16,7 +16,7 @@
 //!   frictionless.
 //!
 //! A dump ([`dump`]) holds every granule's position, velocity and force every `K` steps at 17
-//! significant digits. [`compare`] recomputes LAMMPS's steps between two samples with our
+//! significant digits. [`mod@compare`] recomputes LAMMPS's steps between two samples with our
 //! velocity Verlet (the same algorithm, re-anchored at every sample) and locates peak velocity,
 //! peak time and arrival time on the dense output of every step with the observers of
 //! [`crate::observe`]: the definitions of DESIGN.md section 3, not a second implementation of
@@ -56,7 +56,7 @@ pub const DUMP_FILE: &str = "dump.lammpstrj";
 
 /// The shortest default time between two dumped samples (rescaled time); export takes the
 /// shortest multiple of it that keeps the dump within [`MAX_DUMP_BYTES`]. The observables do
-/// not depend on it beyond round-off ([`compare`] recomputes the steps between samples): it
+/// not depend on it beyond round-off ([`compare()`] recomputes the steps between samples): it
 /// sets how often LAMMPS's state re-anchors ours, and the dump's size.
 pub const SAMPLE_INTERVAL: f64 = 0.01;
 

@@ -509,7 +509,17 @@ mod tests {
             .contains("pair_style gran/hertz/history 1.414213562373095e-1 "));
         assert!(e.input.contains("set type 2 mass 2.7e-2"), "{}", e.input);
         assert!(e.input.contains("run 1000000\n"));
-        assert!(!e.input.contains('{'), "unfilled placeholder: {}", e.input);
+        // Every placeholder is filled (the comments' own braces, d^{3/2}, stay).
+        for key in INPUT_TEMPLATE
+            .split('{')
+            .skip(1)
+            .filter_map(|p| p.split_once('}'))
+        {
+            let key = key.0;
+            if key.chars().all(|c| c.is_ascii_lowercase() || c == '_') {
+                assert!(!e.input.contains(&format!("{{{key}}}")), "{key} unfilled");
+            }
+        }
         // Granule 2 (small, r = 0.3) touches granule 1: centre at 100 + 30.
         assert!(e.data.contains("\n2 2 6e1 1 1.3e2 0 0\n"), "{}", e.data);
         assert!(e.scene_toml.starts_with("# scene: canonical\n"));

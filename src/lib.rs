@@ -38,6 +38,7 @@
 pub mod alloc_count;
 pub mod bca;
 pub mod bench;
+pub mod budget;
 pub mod chain;
 pub mod claims;
 pub mod cli;

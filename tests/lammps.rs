@@ -190,8 +190,12 @@ fn compare_reads_back_an_exported_scene_and_its_dump() {
     assert_eq!(v["scene"], "flags");
     assert!(v["observed_order"].is_null());
     assert_eq!(r["granules_compared"], 5);
+    // The dump is our own Verlet's, at 17 digits: recomputing its steps gives it back to
+    // round-off, below 1e-12.
     let verlet = r["verlet"]["max_rel_diff_peak_velocity"].as_f64().unwrap();
     assert!(verlet < 1e-12, "{verlet}");
+    // Verlet at dt 1e-3 errs by 1.8e-7 on this short chain (LAMMPS too); 1e-5 leaves a margin
+    // of 50 and still fails any wrong scaling of the dump's units.
     let exact = r["max_rel_diff_peak_velocity"].as_f64().unwrap();
     assert!(exact > 0.0 && exact < 1e-5, "{exact}");
     assert!(report.join("lammps.md").is_file());
@@ -275,6 +279,16 @@ mod on_lammps {
     use decochain::lammps::compare::{differences, dump_observables, Differences};
     use decochain::observe::Granule;
 
+    /// The largest relative peak-velocity difference allowed at dt 1e-4: LAMMPS's velocity
+    /// Verlet errs by 1.8e-9 there; 1e-7 rejects any wrong mass, radius or force constant.
+    const PEAK_RTOL_AT_1E4: f64 = 1e-7;
+    /// The observed order velocity Verlet must show (second order; measured 2.02).
+    const ORDER: std::ops::RangeInclusive<f64> = 1.8..=2.2;
+    /// Two ranks against one: the decomposition must not change the physics (measured: 0).
+    const RANKS_RTOL: f64 = 1e-10;
+    /// LAMMPS against our velocity Verlet at the same dt: round-off only (measured 2.2e-10).
+    const VERLET_RTOL: f64 = 1e-8;
+
     /// One LAMMPS test at a time: the canonical study runs two LAMMPS processes and the MPI
     /// test two ranks, and on two cores side by side they would time each other.
     static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
@@ -312,12 +326,12 @@ mod on_lammps {
         }
         let at_1e4 = c.runs.iter().find(|r| r.dt == 1e-4).unwrap();
         assert!(
-            at_1e4.exact.max_rel_diff_peak_velocity <= 1e-7,
+            at_1e4.exact.max_rel_diff_peak_velocity <= PEAK_RTOL_AT_1E4,
             "{:e}",
             at_1e4.exact.max_rel_diff_peak_velocity
         );
         let order = c.observed_order.unwrap();
-        assert!((1.8..=2.2).contains(&order), "observed order {order}");
+        assert!(ORDER.contains(&order), "observed order {order}");
     }
 
     /// Asserts that the front observables of `d` (at least 50 large granules) agree to `tol`
@@ -390,7 +404,7 @@ mod on_lammps {
             .unwrap()
             .granules;
         // The front: granule 1 and every large granule whose arrival the 1-rank run saw.
-        front_within("2 ranks against 1", &differences(&g2, &g1), 1e-10);
+        front_within("2 ranks against 1", &differences(&g2, &g1), RANKS_RTOL);
         // `decochain run` of the exported scene: velocity Verlet at dt 1e-3 to t = 200.
         let json = tmp.path().join("verlet.json");
         let scene_file = one.join(lammps::SCENE_FILE);
@@ -404,7 +418,7 @@ mod on_lammps {
         front_within(
             "1 rank against decochain run --method verlet",
             &differences(&g1, &ours),
-            1e-8,
+            VERLET_RTOL,
         );
     }
 }

@@ -43,9 +43,9 @@ read_data data.lammps
 # from a density and the scaled radius, which would give other masses.
 {masses}
 # LAMMPS's Hertz force is kn d sqrt(d R_i R_j / (R_i + R_j)). The radii of data.lammps are
-# the scene's times lambda = {lambda} (positions are not scaled: overlaps stay the scene's), so
-# that the two large neighbours of a small granule, 2 lambda r apart at contact, never touch
-# each other. kn = a sqrt(2 / lambda) = {kn} with a = {a} then gives a r_k d^{3/2}.
+# the scene's times lambda = {lambda}
+# (100 rescaled length units; positions are not scaled: overlaps stay the scene's), so that
+# the two large neighbours of a small granule, 2 lambda r apart at contact, never touch. kn = a sqrt(2 / lambda) = {kn} with a = {a} then gives a r_k d^{3/2}.
 # Tangential stiffness, damping and friction are zero: elastic, frictionless contacts.
 pair_style gran/hertz/history {kn} 0.0 0.0 0.0 0.0 0
 pair_coeff * *
@@ -101,6 +101,12 @@ struct UnitSystem {
     time: f64,
     /// Velocity of one rescaled unit.
     velocity: f64,
+    /// The factor `lambda` of the radii: [`RADIUS_SCALE`] rescaled length units of the
+    /// scene, whatever the units (in SI units `RADIUS_SCALE` times the length scale over
+    /// `R'_1`), so that the gap between two large neighbours of a small granule measured in
+    /// overlaps is the same in both, and the centres are no larger than that needs (their
+    /// round-off is the round-off of LAMMPS's overlaps).
+    lambda: f64,
     /// The radii (rescaled, or m) and masses (rescaled, or kg).
     radii: Vec<f64>,
     masses: Vec<f64>,
@@ -115,6 +121,7 @@ impl UnitSystem {
                 a: 1.0,
                 time: 1.0,
                 velocity: 1.0,
+                lambda: RADIUS_SCALE,
                 radii: chain.radii().to_vec(),
                 masses: chain.masses().to_vec(),
             },
@@ -123,6 +130,7 @@ impl UnitSystem {
                 a: s.hertz_a,
                 time: s.time,
                 velocity: s.velocity,
+                lambda: RADIUS_SCALE * s.length / units.radius,
                 radii: units.radii(chain),
                 masses: units
                     .radii(chain)
@@ -327,13 +335,13 @@ fn input_file(scene: &Scene, system: &UnitSystem, export: &Export, sample: f64) 
             ("units", system.name.to_string()),
             ("mass_note", mass_note),
             ("masses", masses.trim_end().to_string()),
-            ("lambda", format!("{RADIUS_SCALE}")),
+            ("lambda", format!("{:e}", system.lambda)),
             (
                 "kn",
-                format!("{:e}", system.a * (2.0 / RADIUS_SCALE).sqrt()),
+                format!("{:e}", system.a * (2.0 / system.lambda).sqrt()),
             ),
             ("a", format!("{:e}", system.a)),
-            ("skin", format!("{:e}", 0.5 * RADIUS_SCALE * min_radius)),
+            ("skin", format!("{:e}", 0.5 * system.lambda * min_radius)),
             ("dt", format!("{}", export.dt)),
             ("dt_note", dt_note),
             ("timestep", format!("{:e}", export.dt * system.time)),
@@ -352,15 +360,16 @@ fn input_file(scene: &Scene, system: &UnitSystem, export: &Export, sample: f64) 
 fn data_file(scene: &Scene, system: &UnitSystem) -> String {
     let radii = &system.radii;
     let (distinct, types) = atom_types(radii);
-    let scaled: Vec<f64> = radii.iter().map(|r| r * RADIUS_SCALE).collect();
+    let scaled: Vec<f64> = radii.iter().map(|r| r * system.lambda).collect();
     let centres = touching_centres(&scaled);
     let max_radius = scaled.iter().copied().fold(0.0, f64::max);
     let last = centres.len() - 1;
     let mut text = format!(
-        "LAMMPS data file written by decochain: scene \"{}\", radii times lambda = {RADIUS_SCALE}, \
+        "LAMMPS data file written by decochain: scene \"{}\", radii times lambda = {:e}, \
          units {}\n\n{} atoms\n{} atom types\n\n{:e} {:e} xlo xhi\n{:e} {:e} ylo yhi\n{:e} {:e} zlo zhi\n\n\
          Atoms # sphere\n\n",
         scene.name,
+        system.lambda,
         system.name,
         radii.len(),
         distinct.len(),
@@ -401,7 +410,7 @@ fn touching_centres(radii: &[f64]) -> Vec<f64> {
 /// The granules' centres at rest in the data file of `scene`'s export (LAMMPS's units).
 pub fn initial_centres(scene: &Scene) -> Vec<f64> {
     let system = UnitSystem::of(scene, scene.units.map(|u| (u, u.scales())));
-    let scaled: Vec<f64> = system.radii.iter().map(|r| r * RADIUS_SCALE).collect();
+    let scaled: Vec<f64> = system.radii.iter().map(|r| r * system.lambda).collect();
     touching_centres(&scaled)
 }
 

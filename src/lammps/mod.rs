@@ -38,10 +38,11 @@ pub use study::{canonical_runs, canonical_study, CANONICAL_DTS};
 use std::path::PathBuf;
 use thiserror::Error;
 
-/// The factor `lambda` by which radii (not positions) are scaled in LAMMPS: two large
+/// The factor `lambda` by which radii (not positions) are scaled in LAMMPS, for a rescaled
+/// scene (in SI units: this many rescaled length units, `R'_1 alpha^{1/n}` each): two large
 /// neighbours of a small granule of radius `r` stay `2 lambda r` apart at rest, far more than
-/// the overlaps of order one the pulse makes (100 was measured to leave nearest-neighbour
-/// contacts only, on the decorated chains of the paper down to r = 0.1).
+/// the overlaps of order one the pulse makes (100 left nearest-neighbour contacts only in an
+/// independent cross-check; the force check of `compare` would see any other contact).
 pub const RADIUS_SCALE: f64 = 100.0;
 
 /// The LAMMPS input script export writes.

@@ -162,6 +162,17 @@ fn export_refuses_other_exponents_effective_chains_and_a_missing_dt() {
 }
 
 #[test]
+fn run_refuses_a_directory_without_an_input() {
+    let tmp = tempfile::tempdir().unwrap();
+    let log = tmp.path().join("log.lammps");
+    rejects(
+        &["lammps", "run", path_str(tmp.path())],
+        "in.lammps",
+        &[log],
+    );
+}
+
+#[test]
 fn compare_reads_back_an_exported_scene_and_its_dump() {
     // Requirement: a dump of the exported scene's velocity Verlet compares equal to our
     // Verlet (same algorithm, same samples) and within Verlet's error of the exact dynamics.

@@ -25,9 +25,17 @@ fn on_path(program: &str) -> bool {
 /// ranks than cores it needs `--oversubscribe`. Both are passed: they change nothing else.
 ///
 /// # Errors
-/// [`LammpsError::Lammps`] when `lmp` (or `mpirun`) is missing, naming the install command, or
+/// [`LammpsError::Read`] when `dir` has no `in.lammps`; [`LammpsError::Lammps`] when `lmp`
+/// (or `mpirun`) is missing, naming the install command, or
 /// when LAMMPS fails, with the last line of its output.
 pub fn run_lammps(dir: &Path, ranks: usize) -> Result<f64, LammpsError> {
+    let input = dir.join(INPUT_FILE);
+    if !input.is_file() {
+        return Err(LammpsError::Read {
+            path: input,
+            reason: "no such file".to_string(),
+        });
+    }
     for program in std::iter::once(LMP).chain((ranks > 1).then_some("mpirun")) {
         if !on_path(program) {
             return Err(LammpsError::Lammps(format!(

@@ -29,6 +29,8 @@
 //! - [`alloc_count`]: a counting global allocator for the tests that pin "allocates nothing".
 //! - [`bench`](mod@bench): `decochain bench`, speed against error, peers and scaling (performance.md).
 //! - [`work_precision`]: the canonical scene's ladder and its reference.
+//! - [`lammps`]: `decochain lammps`: a Hertz scene exported to LAMMPS, its dumps read and
+//!   compared with the exact dynamics (reports/lammps.md).
 //!
 //! Physics (`chain`, `effective`, `bca`) knows nothing of integration; the integrator knows
 //! nothing of the paper.
@@ -43,6 +45,7 @@ pub mod cli;
 pub mod effective;
 pub mod identities;
 pub mod integrate;
+pub mod lammps;
 pub mod observe;
 pub mod output;
 pub mod prec;

@@ -151,7 +151,7 @@ pub struct LammpsCompareArgs {
     /// Write the comparison as JSON to FILE ('-': standard output).
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
-    /// Write DIR/lammps.md and DIR/figures/lammps.{svg,csv}.
+    /// Write DIR/lammps.md and DIR/lammps/lammps.{svg,csv}.
     #[arg(long, value_name = "DIR")]
     pub report: Option<PathBuf>,
 }
@@ -159,7 +159,7 @@ pub struct LammpsCompareArgs {
 /// `decochain lammps report`.
 #[derive(Debug, Args)]
 pub struct LammpsReportArgs {
-    /// Output directory of lammps.md and figures/lammps.*.
+    /// Output directory of lammps.md and lammps/lammps.*.
     #[arg(long, value_name = "DIR", default_value = "reports")]
     pub out: PathBuf,
 }

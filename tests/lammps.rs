@@ -210,8 +210,8 @@ fn compare_reads_back_an_exported_scene_and_its_dump() {
     let exact = r["max_rel_diff_peak_velocity"].as_f64().unwrap();
     assert!(exact > 0.0 && exact < 1e-5, "{exact}");
     assert!(report.join("lammps.md").is_file());
-    assert!(report.join("figures/lammps.svg").is_file());
-    assert!(report.join("figures/lammps.csv").is_file());
+    assert!(report.join("lammps/lammps.svg").is_file());
+    assert!(report.join("lammps/lammps.csv").is_file());
 }
 
 #[test]

@@ -1,5 +1,6 @@
 //! `compare --report DIR`: `DIR/lammps.md` with a figure (the differences against the large
-//! index, one curve per dt) and its CSV, `DIR/figures/lammps.svg` and `.csv`.
+//! index, one curve per dt) and its CSV, `DIR/lammps/lammps.svg` and `.csv` (in a folder of
+//! their own: `decochain report` replaces `DIR/figures` as a whole).
 
 use super::compare::Comparison;
 use super::LammpsError;
@@ -39,9 +40,9 @@ each (`decochain lammps run`) and writes this file as `decochain lammps compare 
 {rows}
 Observed order (slope of log max rel. diff. peak velocity against log dt): {order}.
 
-![{caption}](figures/lammps.svg)
+![{caption}](lammps/lammps.svg)
 
-Data: [figures/lammps.csv](figures/lammps.csv).
+Data: [lammps/lammps.csv](lammps/lammps.csv).
 ";
 
 /// The figure: log10 of the relative peak-velocity difference and of the absolute
@@ -126,14 +127,14 @@ pub fn markdown(c: &Comparison) -> String {
     )
 }
 
-/// Writes `dir/lammps.md`, `dir/figures/lammps.svg` and `dir/figures/lammps.csv`, each
+/// Writes `dir/lammps.md`, `dir/lammps/lammps.svg` and `dir/lammps/lammps.csv`, each
 /// atomically; returns the paths.
 ///
 /// # Errors
 /// [`LammpsError::OutDir`], [`LammpsError::Plot`], [`LammpsError::Output`].
 pub fn write_report(c: &Comparison, dir: &Path) -> Result<Vec<PathBuf>, LammpsError> {
     super::export::check_out_dir(dir)?;
-    let figures = dir.join("figures");
+    let figures = dir.join("lammps");
     std::fs::create_dir_all(&figures).map_err(|e| LammpsError::OutDir {
         path: figures.clone(),
         reason: e.to_string(),

@@ -221,9 +221,12 @@ fn goals(out: &mut String, s: &SceneResult, quick: bool) {
 /// The goal line of our wall time per grain-stage update (the integrated grains summed over the
 /// right-hand sides) at `rtol`: at most 6 ns.
 fn update_cost(rows: &[Row], ours: &str, rtol: f64) -> String {
-    let row = rows
-        .iter()
-        .find(|r| r.method == ours && r.extra.parameter == Some(rtol));
+    let row = rows.iter().find(|r| {
+        r.method == ours
+            && r.extra
+                .parameter
+                .is_some_and(|p| (p / rtol - 1.0).abs() < 1e-9)
+    });
     let cost = row.and_then(|r| Some(r.wall_seconds? / r.extra.grain_stage_updates? as f64));
     match (row, cost) {
         (Some(r), Some(c)) => format!(

@@ -5,7 +5,11 @@
 //! step the overlap of each contact next to an integrated grain is searched for a sign change
 //! on the dense output (an exact bound on the interpolant first, then samples, then the extrema
 //! of the overlap between samples, so that grazing contacts are not missed), and the step is
-//! cut back to end at the earliest one (`events`). A closed contact found already open and
+//! cut back to end at the earliest one (`events`). The three stages of the interior of the
+//! dense output are evaluated only when something reads it: an observer
+//! ([`Observer::reads_interior`]), or the event search for a contact whose crossing the step's
+//! ends (the quintic Hermite interpolant of its overlap, `dense::EndJet`) do not rule out, or
+//! the prediction of the next event. A closed contact found already open and
 //! opening at the start of a step (its release tied with the event the last step ended at) is
 //! released at once. An event applied at the current time, without a step, reaches the
 //! observer as a step of length zero. After an accepted time step the next event is predicted

@@ -73,7 +73,7 @@ fn round_off_spread(t_end: f64, off: &Run) -> f64 {
     .fold(0.0, f64::max)
 }
 
-/// Requirement (issue 2): with the window and free flight switched off, the canonical scene to
+/// Requirement: with the window and free flight switched off, the canonical scene to
 /// t = 100 gives the same velocities to 1e-12 absolute and the same number of contact events.
 ///
 /// Measured at rtol 1e-12 (window on / off): velocities differ by 4.97e-13; contact events
@@ -101,7 +101,7 @@ fn switching_the_window_off_changes_no_velocity_and_no_event_to_t_100() {
     assert!(diff <= 1e-12, "velocity difference {diff:e}");
 }
 
-/// Requirement (issue 2): the same to t = 600 (the pulse left long ago, the wake still
+/// Requirement: the same to t = 600 (the pulse left long ago, the wake still
 /// collides).
 ///
 /// NOT MET, measured at rtol 1e-12 (window on / off): velocities differ by 1.50e-10; contact
@@ -220,7 +220,7 @@ fn pulse_to_90(large: usize) -> (Vec<f64>, Run) {
     (peaks, run)
 }
 
-/// Requirement (issue 2): the same pulse in chains of N = 50 and N = 20000 large granules to
+/// Requirement: the same pulse in chains of N = 50 and N = 20000 large granules to
 /// t = 90 gives bit-identical peak velocities of granules 1..80 and the same work within 1%:
 /// the grains ahead of the pulse cost nothing.
 #[test]

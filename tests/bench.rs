@@ -474,7 +474,7 @@ fn the_markdown_renders_fake_rows_honestly() {
     assert!(md.contains("agrees with ours at rtol 1e-12 to 3.00e-13"));
     assert!(md.contains("stopped (wall-time budget)"));
     // The hard-case table, its goals and the unmet one with its number.
-    assert!(md.contains("## Hard cases (issue 7 item 3)"), "{md}");
+    assert!(md.contains("## Hard cases\n"), "{md}");
     assert!(md.contains("| hard/r0.02 | last_contact_opened | 123.4 | 40/50 | 1000 | 10 | 321 |"));
     assert!(
         md.contains("hard/r0.02: energy error 2.00e-10 > 1e-10"),
@@ -802,7 +802,7 @@ fn the_wake_criterion_bounds_what_it_leaves_out() {
     assert!(m.saving_fraction() < 0.5);
 }
 
-/// Issue 7, "model only what a scene needs": the wake left out at the criterion's best cut on
+/// "Model only what a scene needs": the wake left out at the criterion's best cut on
 /// the decorated chain N = 40 to t = 80 changes no observable of the scene by more than 1e-12
 /// (peak velocities absolute, arrival times relative: `leave_out::UNCHANGED`), with the proof
 /// certified on the left-out run itself, and saves work. A block the criterion does not pass,

@@ -1,4 +1,4 @@
-//! Clusters that advance with their own step sizes (`Settings::clusters`, issue 7) against the
+//! Clusters that advance with their own step sizes (`Settings::clusters`) against the
 //! reference solution and against one step for the whole chain.
 
 use crate::common::{

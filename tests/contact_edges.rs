@@ -1,4 +1,4 @@
-//! Contact edge cases, named by geometry (issue 2): a contact opening exactly at a step end,
+//! Contact edge cases, named by geometry: a contact opening exactly at a step end,
 //! two contacts opening in the same step, a grazing contact, and a chain continued long after
 //! it disintegrates. Exact answers come from the two-body closed form (tests/common).
 

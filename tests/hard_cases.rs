@@ -1,4 +1,4 @@
-//! The hard cases of the exact integrator (issue 7, item 3), each a scene in
+//! The hard cases of the exact integrator, each a scene in
 //! `verification/scenes/hard/`: completion, no missed contact event, conservation.
 //!
 //! The run and the no-missed-event check (a capped run with maximum step at most 1/20 of the
@@ -106,7 +106,7 @@ fn three_grain_chain_long_after_it_disintegrates() {
     hard_case("hard/three-grain-long", None, StopReason::TimeReached);
 }
 
-/// N = 10^5 large granules to t = 2000, as issue 7 asks (the last granules exactly at rest,
+/// N = 10^5 large granules to t = 2000 (a very long chain: the last granules exactly at rest,
 /// never integrated), with clusters that advance with their own step sizes (the scene says
 /// so). With one step for the whole chain the run took 779 s in an earlier session (work ~
 /// t^2.8: every event of the wake ended every grain's step); with clusters 56 s on a machine

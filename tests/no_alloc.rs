@@ -1,4 +1,4 @@
-//! The stepper allocates nothing per step (issue 2): a counting global allocator (installed
+//! The stepper allocates nothing per step: a counting global allocator (installed
 //! here for the whole test binary; it counts per thread), read by an observer between two
 //! accepted steps after warm-up.
 

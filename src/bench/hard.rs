@@ -1,4 +1,4 @@
-//! The hard cases of the exact integrator (issue 7, item 3), each a scene in
+//! The hard cases of the exact integrator, each a scene in
 //! `verification/scenes/hard/`, run at rtol = atol = [`HARD_RTOL`]: completion, no missed contact
 //! event, conservation. `tests/hard_cases.rs` asserts on what [`measure_case`] returns; the bench
 //! tables it ([`section`]).
@@ -22,7 +22,7 @@
 //! event of the same contact and kind whose times differ by more than [`AGREE`]; before it
 //! every event of either run has its partner in the other, and a missed event (an event of one
 //! run whose contact sequence is the other's shifted by one or two events, or any other
-//! mismatch) fails. Where the runs never separate this is the count equality of issue 7.
+//! mismatch) fails. Where the runs never separate this is the equality of the two runs' event counts.
 //!
 //! A run under a wall-time budget (N = 10^5 in the bench) is compared to a capped run to the
 //! time it reached, under the same budget, up to the earlier of the two end times (the *cut*).
@@ -70,9 +70,9 @@ pub const LONG_CHAIN: &str = "hard/N1e5";
 pub const LONG_BUDGET_SECONDS: f64 = 120.0;
 /// The same with `--quick`.
 pub const QUICK_LONG_BUDGET_SECONDS: f64 = 10.0;
-/// Goal of issue 7: relative energy error at rtol 1e-12 on every hard case but N = 10^5.
+/// Goal: relative energy error at rtol 1e-12 on every hard case but N = 10^5.
 pub const ENERGY_GOAL: f64 = 1e-10;
-/// Goal of issue 7: momentum error on every hard case.
+/// Goal: momentum error on every hard case.
 pub const MOMENTUM_GOAL: f64 = 1e-12;
 
 /// What the comparison needs from a run: physical events per contact, the round-off crossings,
@@ -652,7 +652,7 @@ fn within(x: f64, goal: f64) -> bool {
     x <= goal
 }
 
-/// The goals of issue 7 for the hard cases that this run did not meet, each with its number.
+/// The goals for the hard cases that this run did not meet, each with its number.
 pub fn unmet_goals(cases: &[HardCase]) -> Vec<String> {
     let mut out = Vec::new();
     for c in cases {
@@ -782,7 +782,7 @@ pub fn section(out: &mut String, cases: &[HardCase], quick: bool) {
         );
     }
     out.push_str(
-        "\nGoals of issue 7 for the hard cases: relative energy error at rtol 1e-12 <= 1e-10 on \
+        "\nGoals for the hard cases: relative energy error at rtol 1e-12 <= 1e-10 on \
          every hard case but N = 10^5 (where it is reported, and should grow no faster than the \
          number of steps); momentum error <= 1e-12; completion and no missed event on every \
          hard case.\n\n",

@@ -10,7 +10,7 @@
 //!   steps and RHS evaluations; "at error <= E" the cheapest point per method.
 //! - The same for the hard case r = 0.05, against our own run at rtol 1e-13, whose agreement
 //!   with rtol 1e-12 and with Richardson-extrapolated Verlet is measured and stated.
-//! - The hard cases of issue 7 item 3 ([`hard`]): each scene of `verification/scenes/hard/` at
+//! - The hard cases ([`hard`]): each scene of `verification/scenes/hard/` at
 //!   rtol 1e-12, with the no-missed-event check; N = 10^5 under a wall-time budget.
 //! - The effective order of our DOP853 configurations ([`order`]), fitted on the canonical
 //!   ladder's rows.
@@ -306,7 +306,7 @@ pub struct Measured {
     pub hard: precision::SceneResult,
     /// Scaling rows.
     pub scaling: scaling::ScalingResult,
-    /// The hard cases of issue 7 item 3.
+    /// The hard cases.
     pub hard_cases: Vec<hard::HardCase>,
     /// The effective orders on the canonical ladder.
     pub orders: Vec<order::EffectiveOrder>,
@@ -359,7 +359,7 @@ pub fn run(options: &BenchOptions) -> Result<BenchSummary, BenchError> {
     let canonical = precision::canonical(options.quick, reps)?;
     eprintln!("bench: hard case r = 0.05");
     let hard = precision::hard_case(options.quick, reps)?;
-    eprintln!("bench: hard cases (issue 7 item 3) at rtol 1e-12");
+    eprintln!("bench: hard cases at rtol 1e-12");
     let hard_cases = hard::measure(options.quick, reps)?;
     let orders = order::effective_orders(&canonical.rows);
     eprintln!("bench: scaling (one process per point)");

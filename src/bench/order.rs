@@ -2,7 +2,7 @@
 //! ladder this bench measured ([`super::precision::canonical`]): minus the slope of ln(error)
 //! against ln(RHS evaluations) over the rungs with rtol in
 //! [`crate::work_precision::ORDER_RTOLS`] ([`crate::work_precision::fit_order`], the same fit
-//! as the report's), with the goal of issue 7: >= [`ORDER_GOAL`] for the default.
+//! as the report's), with the goal >= [`ORDER_GOAL`] for the default.
 
 use super::precision::variant_key;
 use super::Row;
@@ -10,7 +10,7 @@ use crate::work_precision::{fit_order, OrderSample, Variant, ORDER_RTOLS};
 use serde::Serialize;
 use std::fmt::Write as _;
 
-/// The goal of issue 7 for the default on the canonical scene.
+/// The goal of the effective order for the default on the canonical scene.
 pub const ORDER_GOAL: f64 = 6.0;
 
 /// Our configurations whose order is fitted, the default first.
@@ -97,17 +97,17 @@ pub fn goal_line(orders: &[EffectiveOrder]) -> String {
     let ours = variant_key(Variant::Dop853);
     match orders.iter().find(|o| o.method == ours) {
         Some(EffectiveOrder { order: Some(p), .. }) => format!(
-            "Goal of issue 7, effective order >= {ORDER_GOAL} for the default on the canonical \
+            "Goal, effective order >= {ORDER_GOAL} for the default on the canonical \
              scene: {p:.2}: {}",
             if *p >= ORDER_GOAL { "met" } else { "NOT met" }
         ),
         Some(EffectiveOrder { reason, .. }) => format!(
-            "Goal of issue 7, effective order >= {ORDER_GOAL} for the default on the canonical \
+            "Goal, effective order >= {ORDER_GOAL} for the default on the canonical \
              scene: not fitted ({}): NOT met",
             reason.as_deref().unwrap_or("no fit")
         ),
         None => format!(
-            "Goal of issue 7, effective order >= {ORDER_GOAL} for the default on the canonical \
+            "Goal, effective order >= {ORDER_GOAL} for the default on the canonical \
              scene: the default is not in the ladder: NOT met"
         ),
     }

@@ -1,5 +1,5 @@
 //! The right-hand side against the cost of the contact forces, and the stage arithmetic against
-//! the right-hand side (issue 7's goal "the right-hand side within 2x of the cost of computing
+//! the right-hand side (the goal "the right-hand side within 2x of the cost of computing
 //! each active contact force once; the stage arithmetic no more costly than the right-hand
 //! side").
 //!
@@ -423,7 +423,7 @@ pub fn section(out: &mut String, c: &RhsCost) {
         c.step_combinations.0,
         ns(c.step_combine.median)
     );
-    out.push_str("Goals of issue 7, as measured in this run:\n\n");
+    out.push_str("Goals, as measured in this run:\n\n");
     let r = c.rhs_over_floor();
     let _ = writeln!(
         out,

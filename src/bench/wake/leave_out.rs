@@ -40,7 +40,7 @@ use serde::Serialize;
 
 /// Pieces per step of the certificate's check.
 pub const PIECES: usize = 8;
-/// Tolerance of both runs in the bench (issue 7: every observable unchanged to 1e-12).
+/// Tolerance of both runs in the bench (the goal: every observable unchanged to 1e-12).
 pub const LEAVE_OUT_RTOL: f64 = 1e-12;
 /// The goal: every compared peak velocity unchanged to this (absolute), every arrival time to
 /// this relative to itself. Arrival times are compared relatively because they are located

@@ -1,4 +1,4 @@
-//! "Model only what a scene needs" (issue 7): how much of the wake a proof can leave out.
+//! "Model only what a scene needs": how much of the wake a proof can leave out.
 //!
 //! A scene that observes only front quantities (peak velocities, arrival times) could leave
 //! out the wake from the time it provably cannot reach the front any more. The criterion used

@@ -504,8 +504,8 @@ impl<'a> Stepper<'a> {
         }
         self.ends(s0, hs);
         let t1 = self.y1[2 * m];
-        // The observer says first whether it reads the step's interior: if it does, the event
-        // search reads it too, without asking the step's ends.
+        // The observer says first whether it reads the step's interior (the event search then
+        // finds it built).
         if observer.reads_interior(&self.step_segment(t1)) {
             self.interior();
         }
@@ -835,6 +835,26 @@ impl<'a> Stepper<'a> {
     /// the step.
     fn overlap_jet(&self, j: usize, h: f64) -> EndJet {
         let m = self.act.len();
+        let (sa, sb) = (self.slot[j], self.slot[j + 1]);
+        if self.mode == Mode::Time && sa != NO_SLOT && sb != NO_SLOT {
+            // Both grains integrated, in a time step: the differences straight from the step's
+            // arrays (the common case, taken for every searched contact of every step).
+            let nc = 2 * m + 1;
+            let last = &self.k[tab::STAGES * nc..(tab::STAGES + 1) * nc];
+            let (xa, xb) = (sa as usize, sb as usize);
+            let (va, vb) = (m + xa, m + xb);
+            return EndJet {
+                value: [self.y0[xa] - self.y0[xb], self.y1[xa] - self.y1[xb]],
+                slope: [
+                    h * (self.y0[va] - self.y0[vb]),
+                    h * (self.y1[va] - self.y1[vb]),
+                ],
+                curvature: [
+                    h * h * (self.k[va] - self.k[vb]),
+                    h * h * (last[va] - last[vb]),
+                ],
+            };
+        }
         let grain = |g: usize| match self.slot[g] {
             NO_SLOT => {
                 let x0 = self.position_now(g);
@@ -888,10 +908,10 @@ impl<'a> Stepper<'a> {
     /// back to. A step whose independent variable is not time and whose end passed the next
     /// scheduled closing is cut back to it.
     ///
-    /// Unless the interior is built already (the observer reads it), contacts whose crossing
-    /// the step's ends rule out (`events::ends_rule_out`), or whose event would be weak and
-    /// skipped, are not searched, and the continuous extension's interior is built only when some contact
-    /// is left to search on it.
+    /// Contacts whose crossing the step's ends rule out (`events::ends_rule_out`), or whose
+    /// event would be weak and skipped, are not searched (that test is cheaper than the search
+    /// on the interior, even where the interior is built), and the continuous extension's
+    /// interior is built only when some contact is left to search on it.
     fn earliest_event(
         &mut self,
         pending: Option<usize>,
@@ -905,12 +925,7 @@ impl<'a> Stepper<'a> {
         let special = self.mode.special_contact();
         let mut suspects = std::mem::take(&mut self.suspects);
         suspects.clear();
-        let screen = !self.interior;
         self.searched_contacts(pending, |j, kind| {
-            if !screen {
-                suspects.push(j);
-                return;
-            }
             let overlap = self.overlap_jet(j, h);
             // The event search skips a weak crossing between two grains of the window, and a
             // weak release.

@@ -254,12 +254,12 @@ fn chain_length_ahead_of_the_pulse_costs_nothing() {
     // Pinned to detect changes in work: any change of the stepper that alters how many steps,
     // right-hand sides or grain-stage updates this run needs shows here (update the numbers
     // deliberately, with the reason in the commit message).
-    assert_eq!(s.steps, 3820, "steps (pinned)");
-    assert_eq!(s.rejected_steps, 186, "rejected steps (pinned)");
-    assert_eq!(s.retakes, 62, "retakes (pinned)");
-    assert_eq!(s.rhs_evals, 62310, "RHS evaluations (pinned)");
+    assert_eq!(s.steps, 3862, "steps (pinned)");
+    assert_eq!(s.rejected_steps, 158, "rejected steps (pinned)");
+    assert_eq!(s.retakes, 13, "retakes (pinned)");
+    assert_eq!(s.rhs_evals, 61746, "RHS evaluations (pinned)");
     assert_eq!(
-        s.grain_stage_updates, 2_564_235,
+        s.grain_stage_updates, 2_531_873,
         "grain-stage updates (pinned)"
     );
 }

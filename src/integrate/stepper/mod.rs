@@ -148,6 +148,10 @@ const WEAK_FRACTION: f64 = 1e-3;
 const MIN_SPECIAL_FRACTION: f64 = 1e-3;
 /// After an onset, sigma steps continue while their error norm stays below this.
 const ROOT_LEAVE_ERROR: f64 = 0.1;
+/// The step resumed after a release ends at most this fraction of the way to the next
+/// contact event as the present relative velocities predict it, so that the prediction after
+/// that step, rather than a retake, finds the event.
+const RESUME_REACH: f64 = 0.9;
 /// Zero-length event applications in a row before `event_stall`.
 const STALL_LIMIT: u32 = 64;
 
@@ -1042,6 +1046,21 @@ impl<'a> Stepper<'a> {
         true
     }
 
+    /// The time until the first contact event of a searched contact, each moving on at its
+    /// present relative velocity (infinite when none is moving toward its event).
+    fn next_crossing_linear(&self) -> f64 {
+        let mut first = f64::INFINITY;
+        self.searched_contacts(None, |j, kind| {
+            let sign = direction(kind);
+            let d = sign * (self.position_now(j) - self.position_now(j + 1));
+            let dv = sign * (self.v[j] - self.v[j + 1]);
+            if d < 0.0 && dv > 0.0 {
+                first = first.min(-d / dv);
+            }
+        });
+        first
+    }
+
     /// Whether both grains of contact `j` are in the window.
     pub(super) fn both_members(&self, j: usize) -> bool {
         self.member[j] && self.member[j + 1]
@@ -1206,7 +1225,9 @@ impl<'a> Stepper<'a> {
             // before the release, so the steps resume at the size they had then. (Back in
             // time for another reason, the size saved is dropped.)
             if let (Some(h), true) = (self.h_resume.take(), released) {
-                self.h = self.h.max(h);
+                self.h = self
+                    .h
+                    .max(h.min(RESUME_REACH * self.next_crossing_linear()));
             }
         }
         if stepped_in_time && no_flips && self.treat && flow == Flow::Continue {

@@ -167,6 +167,7 @@ pub(crate) struct EndJet {
 
 impl EndJet {
     /// The jet scaled by `sign` (`-1` turns bounds from above into bounds from below).
+    #[inline(always)]
     pub fn times(&self, sign: f64) -> EndJet {
         EndJet {
             value: self.value.map(|x| sign * x),
@@ -179,6 +180,7 @@ impl EndJet {
     /// widening of [`EndJet`]: [`END_MARGIN`] times their largest distance from those of the
     /// cubic Hermite interpolant raised to degree five, plus 1e-12 of the terms' size
     /// (round-off).
+    #[inline(always)]
     fn interior(&self) -> ([f64; 4], f64) {
         let ([d0, d1], [p0, p1], [q0, q1]) = (self.value, self.slope, self.curvature);
         let quintic = [
@@ -200,10 +202,47 @@ impl EndJet {
     }
 
     /// Whether the quantity stays below zero inside the step and at its end, from at most zero
-    /// at its start (so that it cannot cross zero upward during the step).
+    /// at its start (so that it cannot cross zero upward during the step). Every comparison is
+    /// made (`&`, not `&&`), so that a pass over many contacts ([`rule_out_run`]) vectorizes.
+    #[inline(always)]
     pub fn stays_negative(&self) -> bool {
         let (b, margin) = self.interior();
-        self.value[0] <= 0.0 && self.value[1] < 0.0 && b.iter().all(|&x| x + margin < 0.0)
+        (self.value[0] <= 0.0)
+            & (self.value[1] < 0.0)
+            & b.iter().fold(true, |all, &x| all & (x + margin < 0.0))
+    }
+
+    /// The overlap `x_a - x_b` of grains `a` and `b` of a run over a time step of size `h`.
+    #[inline(always)]
+    pub fn overlap(ends: &RunEnds<'_>, a: usize, b: usize, h: f64) -> EndJet {
+        let diff = |q: &[&[f64]; 2], end: usize| q[end][a] - q[end][b];
+        EndJet {
+            value: [diff(&ends.x, 0), diff(&ends.x, 1)],
+            slope: [h * diff(&ends.v, 0), h * diff(&ends.v, 1)],
+            curvature: [h * h * diff(&ends.a, 0), h * h * diff(&ends.a, 1)],
+        }
+    }
+}
+
+/// The ends of a time step for the integrated grains, by slot: positions, velocities and
+/// accelerations at the start (`[0]`) and the end (`[1]`).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct RunEnds<'a> {
+    pub x: [&'a [f64]; 2],
+    pub v: [&'a [f64]; 2],
+    pub a: [&'a [f64]; 2],
+}
+
+/// For each contact `s` between slots `s` and `s + 1` of `ends`: whether `sign[s]` times its
+/// overlap stays below zero over the step ([`EndJet::stays_negative`]), into `out[s]`. A sign
+/// of zero rules nothing out. One pass over contiguous memory: the event search's screen of
+/// every contact of the window, each step.
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+pub(crate) fn rule_out_run<'a>(ends: &RunEnds<'a>, h: f64, sign: &[f64], out: &mut [bool]) {
+    for (s, (o, &sg)) in out.iter_mut().zip(sign).enumerate() {
+        *o = EndJet::overlap(ends, s, s + 1, h)
+            .times(sg)
+            .stays_negative();
     }
 }
 

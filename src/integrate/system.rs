@@ -165,10 +165,7 @@ impl System {
     /// The accelerations `a` of the contiguous run of grains `first..first + x.len()` at
     /// positions `x`, from the contacts inside the run only (the run's end contacts carry no
     /// force on it), with the force of contact `special.0` (inside the run) replaced by
-    /// `special.1`. The one force kernel of the integrators: the forces of the run's contacts in
-    /// one branch-free pass (`c_j max(d, 0)^{n-1}`, the law chosen once for the pass), written
-    /// into `a`, then the accelerations from neighbouring forces in place. The values are those
-    /// of [`System::contact_force`] and [`System::acceleration`], bit for bit.
+    /// `special.1`: [`System::row_accelerations`] over the run's contacts.
     pub(crate) fn run_accelerations(
         &self,
         first: usize,
@@ -181,28 +178,39 @@ impl System {
         if len == 0 {
             return;
         }
-        let c = &self.stiffnesses[first..first + len - 1];
-        let (forces, last) = a[..len].split_at_mut(len - 1);
+        let contacts = first..first + len - 1;
+        let special = special
+            .filter(|(j, _)| contacts.contains(j))
+            .map(|(j, f)| (j - first, f));
+        self.row_accelerations(
+            &self.stiffnesses[contacts],
+            &self.inv_masses[first..first + len],
+            &x[..len],
+            &mut a[..len],
+            special,
+        );
+    }
+
+    /// The one force kernel of the integrators. Grains in a row at positions `x`, with inverse
+    /// masses `inv`, each joined to the next by a contact of stiffness `c[i]` (zero: no contact
+    /// there, whatever the positions); their accelerations into `a`, with the force of contact
+    /// `special.0` replaced by `special.1`. The contacts' forces in one branch-free pass
+    /// (`c_i max(d, 0)^{n-1}`, the law chosen once for the pass), written into `a`, then the
+    /// accelerations from neighbouring forces in place. The values are those of
+    /// [`System::contact_force`] and [`System::acceleration`], bit for bit.
+    pub(crate) fn row_accelerations(
+        &self,
+        c: &[f64],
+        inv: &[f64],
+        x: &[f64],
+        a: &mut [f64],
+        special: Option<(usize, f64)>,
+    ) {
         match self.power {
-            Power::ThreeHalves => contact_forces(c, x, forces, |d| d * d.sqrt()),
-            Power::One => contact_forces(c, x, forces, |d| d),
-            Power::Two => contact_forces(c, x, forces, |d| d * d),
-            Power::General(p) => contact_forces(c, x, forces, |d| d.powf(p)),
-        }
-        last[0] = 0.0;
-        if let Some((j, f)) = special {
-            if (first..first + len - 1).contains(&j) {
-                a[j - first] = f;
-            }
-        }
-        let mut left = 0.0;
-        for (ai, &inv) in a[..len]
-            .iter_mut()
-            .zip(&self.inv_masses[first..first + len])
-        {
-            let right = *ai;
-            *ai = (left - right) * inv;
-            left = right;
+            Power::ThreeHalves => hertz_row(c, inv, x, a, special),
+            Power::One => row(c, inv, x, a, special, |d| d),
+            Power::Two => row(c, inv, x, a, special, |d| d * d),
+            Power::General(p) => row(c, inv, x, a, special, |d| d.powf(p)),
         }
     }
 
@@ -262,13 +270,47 @@ impl System {
     }
 }
 
-/// `forces[j] = c[j] law(max(x[j] - x[j + 1], 0))` for the contacts of a run; `law(0)` is 0, so
-/// an open contact carries none, as in [`System::contact_force`].
+/// [`row`] for the Hertz law `d^{3/2}`, the paper's, compiled also for wider vectors where the
+/// processor has them (the same operations, so the same values).
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+fn hertz_row(c: &[f64], inv: &[f64], x: &[f64], a: &mut [f64], special: Option<(usize, f64)>) {
+    row(c, inv, x, a, special, |d| d * d.sqrt())
+}
+
+/// [`System::row_accelerations`] for the force law `c law(d)`, `law(0) = 0`, so that an open
+/// contact carries none, as in [`System::contact_force`].
 #[inline(always)]
-fn contact_forces(c: &[f64], x: &[f64], forces: &mut [f64], law: impl Fn(f64) -> f64) {
-    for ((f, &cj), w) in forces.iter_mut().zip(c).zip(x.windows(2)) {
-        *f = cj * law((w[0] - w[1]).max(0.0));
+fn row(
+    c: &[f64],
+    inv: &[f64],
+    x: &[f64],
+    a: &mut [f64],
+    special: Option<(usize, f64)>,
+    law: impl Fn(f64) -> f64,
+) {
+    let len = a.len().min(x.len()).min(inv.len()).min(c.len() + 1);
+    if len == 0 {
+        return;
     }
+    let (forces, last) = a[..len].split_at_mut(len - 1);
+    for ((f, &cj), w) in forces.iter_mut().zip(c).zip(x.windows(2)) {
+        let force = cj * law((w[0] - w[1]).max(0.0));
+        // Where there is no contact, no force: also where the law of an arbitrary distance
+        // would overflow.
+        *f = if cj == 0.0 { 0.0 } else { force };
+    }
+    last[0] = 0.0;
+    if let Some((j, f)) = special {
+        if j + 1 < len {
+            a[j] = f;
+        }
+    }
+    // `a[i] = (a[i - 1] - a[i]) inv[i]` (with `a[-1] = 0`): backwards, so that each force is
+    // read before it is overwritten, which lets the loop vectorize.
+    for i in (1..len).rev() {
+        a[i] = (a[i - 1] - a[i]) * inv[i];
+    }
+    a[0] = (0.0 - a[0]) * inv[0];
 }
 
 #[cfg(test)]

@@ -47,7 +47,8 @@ mod window;
 pub use probe::RhsProbe;
 
 use super::dense::{
-    ContactEvent, Cover, EndJet, EventKind, FreeFlight, Interpolant, Segment, NO_SLOT,
+    rule_out_run, ContactEvent, Cover, EndJet, EventKind, FreeFlight, Interpolant, RunEnds,
+    Segment, NO_SLOT,
 };
 use super::dop853 as tab;
 use super::{Counters, Flow, Observer, Run, Settings, State, StopReason};
@@ -57,7 +58,7 @@ use events::{
     direction, ends_rule_out, find_crossing, reapproach, time_resolution, ulp, weak_rate_bound,
     EVENT_SAMPLES,
 };
-use rk::{add_terms, rhs, stages, Ctx};
+use rk::{add_terms, rhs, stages, Ctx, SlotPairs};
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 use window::Closing;
@@ -181,6 +182,8 @@ pub struct Stepper<'a> {
     /// Membership of the window (see `window::wants_active`); every decision of the stepper
     /// (events searched, weak events, scheduled closings) depends on it, never on `act`.
     member: Vec<bool>,
+    /// The integrated grains' contacts and masses by slot, for the force kernel.
+    pairs: SlotPairs,
     pinned: Option<usize>,
     treat_blocked: Option<usize>,
     gen: Vec<u64>,
@@ -200,6 +203,12 @@ pub struct Stepper<'a> {
     interior: bool,
     /// Contacts whose crossing the step's ends do not rule out (see `events::ends_rule_out`).
     suspects: Vec<usize>,
+    /// Scratch of `rule_out_by_ends`: each contact's sign ([`direction`]) and verdict, by slot.
+    end_signs: Vec<f64>,
+    ruled_out: Vec<bool>,
+    /// Scratch of `rule_out_by_ends`: the accelerations at the step's start and end, by slot,
+    /// in a step whose variable is not time.
+    end_acc: Vec<f64>,
     events: Vec<ContactEvent>,
     counters: Counters,
     h: f64,
@@ -253,6 +262,7 @@ impl<'a> Stepper<'a> {
             act: Vec::with_capacity(n),
             slot: vec![NO_SLOT; n],
             member: vec![false; n],
+            pairs: SlotPairs::with_capacity(n),
             pinned: None,
             treat_blocked: None,
             gen: vec![0; n],
@@ -265,6 +275,9 @@ impl<'a> Stepper<'a> {
             described: (0.0, 0.0, Mode::Time),
             interior: false,
             suspects: Vec::with_capacity(n),
+            end_signs: Vec::with_capacity(n),
+            ruled_out: Vec::with_capacity(n),
+            end_acc: Vec::with_capacity(2 * n),
             events: Vec::with_capacity(4),
             counters: Counters::default(),
             h: (1e-2 * settings.rtol.powf(CONTROL_EXPONENT)).min(settings.max_step),
@@ -660,6 +673,7 @@ impl<'a> Stepper<'a> {
             sys: self.sys,
             act: &self.act,
             slot: &self.slot,
+            pairs: &self.pairs,
             x_ref: &self.x_ref,
             mode: self.mode,
             front: self.front,
@@ -764,6 +778,7 @@ impl<'a> Stepper<'a> {
             sys: self.sys,
             act: &self.act,
             slot: &self.slot,
+            pairs: &self.pairs,
             x_ref: &self.x_ref,
             mode,
             front: self.front,
@@ -836,28 +851,12 @@ impl<'a> Stepper<'a> {
 
     /// Contact `j`'s overlap over the step just attempted, which spans the time `h`, from the
     /// step's ends: positions, velocities and accelerations, as functions of the time across
-    /// the step.
+    /// the step. Valid after [`Stepper::rule_out_by_ends`] for the attempt.
     fn overlap_jet(&self, j: usize, h: f64) -> EndJet {
-        let m = self.act.len();
+        let ends = self.run_ends();
         let (sa, sb) = (self.slot[j], self.slot[j + 1]);
-        if self.mode == Mode::Time && sa != NO_SLOT && sb != NO_SLOT {
-            // Both grains integrated, in a time step: the differences straight from the step's
-            // arrays (the common case, taken for every searched contact of every step).
-            let nc = 2 * m + 1;
-            let last = &self.k[tab::STAGES * nc..(tab::STAGES + 1) * nc];
-            let (xa, xb) = (sa as usize, sb as usize);
-            let (va, vb) = (m + xa, m + xb);
-            return EndJet {
-                value: [self.y0[xa] - self.y0[xb], self.y1[xa] - self.y1[xb]],
-                slope: [
-                    h * (self.y0[va] - self.y0[vb]),
-                    h * (self.y1[va] - self.y1[vb]),
-                ],
-                curvature: [
-                    h * h * (self.k[va] - self.k[vb]),
-                    h * h * (last[va] - last[vb]),
-                ],
-            };
+        if sa != NO_SLOT && sb != NO_SLOT {
+            return EndJet::overlap(&ends, sa as usize, sb as usize, h);
         }
         let grain = |g: usize| match self.slot[g] {
             NO_SLOT => {
@@ -865,12 +864,9 @@ impl<'a> Stepper<'a> {
                 ([x0, x0 + self.v[g] * h], [self.v[g]; 2], [0.0; 2])
             }
             s => {
-                let (x, v) = (s as usize, m + s as usize);
-                (
-                    [self.y0[x], self.y1[x]],
-                    [self.y0[v], self.y1[v]],
-                    [self.end_acceleration(g, 0), self.end_acceleration(g, 1)],
-                )
+                let s = s as usize;
+                let at = |q: &[&[f64]; 2]| [q[0][s], q[1][s]];
+                (at(&ends.x), at(&ends.v), at(&ends.a))
             }
         };
         let (a, b) = (grain(j), grain(j + 1));
@@ -879,6 +875,68 @@ impl<'a> Stepper<'a> {
             slope: [h * (a.1[0] - b.1[0]), h * (a.1[1] - b.1[1])],
             curvature: [h * h * (a.2[0] - b.2[0]), h * h * (a.2[1] - b.2[1])],
         }
+    }
+
+    /// The ends of the step just attempted, by slot: in a time step the accelerations are the
+    /// first and last stages' `dv/dt`; otherwise those [`Stepper::rule_out_by_ends`] gathered.
+    fn run_ends(&self) -> RunEnds<'_> {
+        let m = self.act.len();
+        let nc = 2 * m + 1;
+        let last = &self.k[tab::STAGES * nc..(tab::STAGES + 1) * nc];
+        let a = match self.mode {
+            Mode::Time => [&self.k[m..2 * m], &last[m..2 * m]],
+            _ => [&self.end_acc[..m], &self.end_acc[m..2 * m]],
+        };
+        RunEnds {
+            x: [&self.y0[..m], &self.y1[..m]],
+            v: [&self.y0[m..2 * m], &self.y1[m..2 * m]],
+            a,
+        }
+    }
+
+    /// The ends test of every contact between two grains of the window next to each other in
+    /// the integration (nearly all the contacts searched), in one pass: `ruled_out[s]` for the
+    /// contact between slots `s` and `s + 1`, false where that is not such a contact or it is
+    /// not searched. In a step whose variable is not time, it first gathers the accelerations
+    /// at the ends ([`Stepper::end_acceleration`]).
+    fn rule_out_by_ends(&mut self, pending: Option<usize>, h: f64) {
+        let m = self.act.len();
+        if self.mode != Mode::Time {
+            let mut acc = std::mem::take(&mut self.end_acc);
+            acc.clear();
+            for end in 0..2 {
+                acc.extend(self.act.iter().map(|&g| self.end_acceleration(g, end)));
+            }
+            self.end_acc = acc;
+        }
+        let special = self.mode.special_contact();
+        let mut signs = std::mem::take(&mut self.end_signs);
+        signs.clear();
+        signs.extend(self.act.windows(2).map(|w| {
+            let j = w[0];
+            let screened =
+                w[1] == j + 1 && self.both_members(j) && Some(j) != pending && Some(j) != special;
+            match self.contacts[j] {
+                Contact::Closed if screened => direction(EventKind::Release),
+                Contact::Open if screened => direction(EventKind::Onset),
+                _ => 0.0,
+            }
+        }));
+        let mut out = std::mem::take(&mut self.ruled_out);
+        out.clear();
+        out.resize(m.saturating_sub(1), false);
+        let ends = self.run_ends();
+        rule_out_run(&ends, h, &signs, &mut out);
+        // The event search skips a weak crossing between two grains of the window: the rest of
+        // its test, for the few the ends leave.
+        for (s, o) in out.iter_mut().enumerate() {
+            if !*o && signs[s] != 0.0 {
+                let overlap = EndJet::overlap(&ends, s, s + 1, h);
+                *o = self.is_weak(self.act[s], weak_rate_bound(&overlap, h), h);
+            }
+        }
+        self.end_signs = signs;
+        self.ruled_out = out;
     }
 
     /// The acceleration of the integrated grain `g` at the start (`end` 0) or the end (1) of
@@ -927,9 +985,14 @@ impl<'a> Stepper<'a> {
         }
         let h = t1 - self.t;
         let special = self.mode.special_contact();
+        self.rule_out_by_ends(pending, h);
         let mut suspects = std::mem::take(&mut self.suspects);
         suspects.clear();
         self.searched_contacts(pending, |j, kind| {
+            let s = self.slot[j] as usize;
+            if self.ruled_out.get(s).copied().unwrap_or(false) {
+                return;
+            }
             let overlap = self.overlap_jet(j, h);
             // The event search skips a weak crossing between two grains of the window, and a
             // weak release.

@@ -8,7 +8,7 @@
 //! size `h`, so that the combinations work on real data. Nothing here is used by the
 //! integrator.
 
-use super::rk::{combine, rhs, stages, Ctx};
+use super::rk::{combine, rhs, stages, Ctx, SlotPairs};
 use super::{tab, Mode, Stepper};
 use crate::integrate::{Settings, State, System, Until};
 
@@ -31,6 +31,7 @@ pub struct RhsProbe<'a> {
 struct Grains {
     act: Vec<usize>,
     slot: Vec<u32>,
+    pairs: SlotPairs,
     x_ref: Vec<f64>,
     front: usize,
 }
@@ -42,6 +43,7 @@ impl Grains {
             sys,
             act: &self.act,
             slot: &self.slot,
+            pairs: &self.pairs,
             x_ref: &self.x_ref,
             mode: Mode::Time,
             front: self.front,
@@ -68,6 +70,7 @@ impl<'a> RhsProbe<'a> {
             grains: Grains {
                 act: st.act.clone(),
                 slot: st.slot.clone(),
+                pairs: st.pairs.clone(),
                 x_ref: st.x_ref.clone(),
                 front: st.front,
             },

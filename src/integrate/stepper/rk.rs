@@ -2,6 +2,7 @@
 
 use super::tab;
 use super::Mode;
+use crate::integrate::dense::NO_SLOT;
 use crate::integrate::System;
 
 /// Borrowed view of what the right-hand side needs.
@@ -10,11 +11,48 @@ pub(super) struct Ctx<'a> {
     pub sys: &'a System,
     pub act: &'a [usize],
     pub slot: &'a [u32],
+    pub pairs: &'a SlotPairs,
     pub x_ref: &'a [f64],
     pub mode: Mode,
     /// The first dormant contact (contacts from here on are touching at rest, ahead of the
     /// pulse).
     pub front: usize,
+}
+
+/// The integrated grains by slot, as the force kernel ([`System::row_accelerations`]) takes
+/// them: `c[s]` the stiffness of the contact between slots `s` and `s + 1` where those are
+/// neighbours in the chain, zero elsewhere (a contact with a grain outside the integration
+/// carries no force, see [`rhs`]), and `inv_m[s]` the inverse mass of slot `s`.
+#[derive(Debug, Clone, Default)]
+pub(super) struct SlotPairs {
+    c: Vec<f64>,
+    inv_m: Vec<f64>,
+}
+
+impl SlotPairs {
+    pub fn with_capacity(n: usize) -> Self {
+        SlotPairs {
+            c: Vec::with_capacity(n),
+            inv_m: Vec::with_capacity(n),
+        }
+    }
+
+    /// Follows a change of the integrated set `act` at slot `at` (the slot before it changes
+    /// too: its neighbour does).
+    pub fn update(&mut self, sys: &System, act: &[usize], at: usize) {
+        let from = at.saturating_sub(1).min(self.c.len());
+        self.c.truncate(from);
+        self.inv_m.truncate(from);
+        for (s, &g) in act.iter().enumerate().skip(from) {
+            let neighbours = act.get(s + 1) == Some(&(g + 1));
+            self.c.push(if neighbours {
+                sys.stiffnesses()[g]
+            } else {
+                0.0
+            });
+            self.inv_m.push(sys.inv_masses()[g]);
+        }
+    }
 }
 
 /// `ys = y0 + hs sum_j a_j k_j` over the sparse row `row` ([`add_terms`]).
@@ -35,7 +73,7 @@ pub(super) fn combine(
 /// each component summed in the row's order; the terms are added four per pass over the
 /// contiguous components, which the compiler vectorizes. The stage combinations, the dense
 /// output's rows and the error estimate are all such passes.
-#[inline]
+#[multiversion::multiversion(targets("x86_64+avx2"))]
 pub(super) fn add_terms(hs: f64, row: &[(usize, f64)], k: &[f64], nc: usize, ys: &mut [f64]) {
     let stage = |j: usize| &k[j * nc..(j + 1) * nc];
     let mut terms = row.chunks_exact(4);
@@ -111,29 +149,32 @@ pub(super) fn rhs(c: Ctx<'_>, s: f64, y: &[f64], dy: &mut [f64]) -> bool {
     let (x, v) = y[..2 * m].split_at(m);
     let (dx, a) = dy[..2 * m].split_at_mut(m);
     dx.copy_from_slice(v);
-    let patch = special.map(|j| (j, force(j, 0.0)));
+    // The force kernel over every integrated grain at once: a contact with a grain outside the
+    // integration carries no force on either side (its stiffness in `pairs` is zero). That
+    // grain is in free flight (the contact is open: a closing gap is an event that ends the
+    // step) or dormant ahead of the pulse (a non-zero force there wakes it and the attempt is
+    // redone). Applied to one side only, round-off overlaps would break the conservation of
+    // momentum, visibly so for n < 2, where the force d^{n-1} has an infinite slope at d = 0.
+    let patch = special.and_then(|j| {
+        let slot = c.slot[j];
+        (slot != NO_SLOT && c.slot[j + 1] == slot + 1).then(|| (slot as usize, force(j, 0.0)))
+    });
+    let pairs = c.pairs;
+    c.sys.row_accelerations(
+        &pairs.c[..m.saturating_sub(1)],
+        &pairs.inv_m[..m],
+        x,
+        a,
+        patch,
+    );
+    // The ends of runs of integrated grains at or past the front, before a dormant contact.
     let mut dormant_force = false;
-    // The integrated grains are in chain order; each run of consecutive grains is one pass of
-    // the force kernel. A contact with a grain outside the integration carries no force on
-    // either side: that grain is in free flight (the contact is open: a closing gap is an event
-    // that ends the step) or dormant ahead of the pulse (a non-zero force there wakes it and
-    // the attempt is redone). Applied to one side only, round-off overlaps would break the
-    // conservation of momentum, visibly so for n < 2, where the force d^{n-1} has an infinite
-    // slope at d = 0.
-    let mut start = 0;
-    while start < m {
-        let first = c.act[start];
-        let end = start
-            + c.act[start..]
-                .iter()
-                .zip(first..)
-                .take_while(|(&g, k)| g == *k)
-                .count();
-        c.sys
-            .run_accelerations(first, &x[start..end], &mut a[start..end], patch);
-        let g = c.act[end - 1];
-        dormant_force |= g + 1 < n && g >= c.front && force(g, x[end - 1] - c.x_ref[g + 1]) != 0.0;
-        start = end;
+    let from = c.act.partition_point(|&g| g < c.front);
+    for (s, (&g, &xs)) in c.act.iter().zip(x).enumerate().skip(from) {
+        let run_end = c.act.get(s + 1) != Some(&(g + 1));
+        if run_end && g + 1 < n {
+            dormant_force |= force(g, xs - c.x_ref[g + 1]) != 0.0;
+        }
     }
     let rel = |j: usize| y[m + c.slot[j] as usize] - y[m + c.slot[j + 1] as usize];
     let w = match c.mode {

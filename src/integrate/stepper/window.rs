@@ -164,6 +164,7 @@ impl Stepper<'_> {
         for s in at..self.act.len() {
             self.slot[self.act[s]] = s as u32;
         }
+        self.pairs.update(self.sys, &self.act, at);
     }
 
     /// Schedules the exact closing time of the gap of contact `j` if both grains are outside the

@@ -237,7 +237,7 @@ pub(crate) struct RunEnds<'a> {
 /// overlap stays below zero over the step ([`EndJet::stays_negative`]), into `out[s]`. A sign
 /// of zero rules nothing out. One pass over contiguous memory: the event search's screen of
 /// every contact of the window, each step.
-#[multiversion::multiversion(targets("x86_64+avx2"))]
+#[multiversion::multiversion(targets("x86_64+avx512f+avx512vl+avx512dq+avx2", "x86_64+avx2"))]
 pub(crate) fn rule_out_run<'a>(ends: &RunEnds<'a>, h: f64, sign: &[f64], out: &mut [bool]) {
     for (s, (o, &sg)) in out.iter_mut().zip(sign).enumerate() {
         *o = EndJet::overlap(ends, s, s + 1, h)

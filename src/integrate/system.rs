@@ -272,7 +272,7 @@ impl System {
 
 /// [`row`] for the Hertz law `d^{3/2}`, the paper's, compiled also for wider vectors where the
 /// processor has them (the same operations, so the same values).
-#[multiversion::multiversion(targets("x86_64+avx2"))]
+#[multiversion::multiversion(targets("x86_64+avx512f+avx512vl+avx512dq+avx2", "x86_64+avx2"))]
 fn hertz_row(c: &[f64], inv: &[f64], x: &[f64], a: &mut [f64], special: Option<(usize, f64)>) {
     row(c, inv, x, a, special, |d| d * d.sqrt())
 }
@@ -292,25 +292,28 @@ fn row(
     if len == 0 {
         return;
     }
-    let (forces, last) = a[..len].split_at_mut(len - 1);
-    for ((f, &cj), w) in forces.iter_mut().zip(c).zip(x.windows(2)) {
+    // The force of contact `i` goes into `a[i + 1]`, so that the pass from forces to
+    // accelerations reads ahead of what it writes (`a[i]` from `a[i]` and `a[i + 1]`), which
+    // lets it vectorize in place.
+    let a = &mut a[..len];
+    let inv = &inv[..len];
+    a[0] = 0.0;
+    for ((f, &cj), w) in a[1..].iter_mut().zip(c).zip(x.windows(2)) {
         let force = cj * law((w[0] - w[1]).max(0.0));
         // Where there is no contact, no force: also where the law of an arbitrary distance
         // would overflow.
         *f = if cj == 0.0 { 0.0 } else { force };
     }
-    last[0] = 0.0;
     if let Some((j, f)) = special {
         if j + 1 < len {
-            a[j] = f;
+            a[j + 1] = f;
         }
     }
-    // `a[i] = (a[i - 1] - a[i]) inv[i]` (with `a[-1] = 0`): backwards, so that each force is
-    // read before it is overwritten, which lets the loop vectorize.
-    for i in (1..len).rev() {
-        a[i] = (a[i - 1] - a[i]) * inv[i];
+    // `a[i] = (F_{i-1} - F_i) / m_i`, with no force beyond either end.
+    for i in 0..len - 1 {
+        a[i] = (a[i] - a[i + 1]) * inv[i];
     }
-    a[0] = (0.0 - a[0]) * inv[0];
+    a[len - 1] = (a[len - 1] - 0.0) * inv[len - 1];
 }
 
 #[cfg(test)]

@@ -73,7 +73,7 @@ pub(super) fn combine(
 /// each component summed in the row's order; the terms are added four per pass over the
 /// contiguous components, which the compiler vectorizes. The stage combinations, the dense
 /// output's rows and the error estimate are all such passes.
-#[multiversion::multiversion(targets("x86_64+avx2"))]
+#[multiversion::multiversion(targets("x86_64+avx512f+avx512vl+avx512dq+avx2", "x86_64+avx2"))]
 pub(super) fn add_terms(hs: f64, row: &[(usize, f64)], k: &[f64], nc: usize, ys: &mut [f64]) {
     let stage = |j: usize| &k[j * nc..(j + 1) * nc];
     let mut terms = row.chunks_exact(4);

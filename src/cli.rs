@@ -18,6 +18,8 @@ use std::sync::{Arc, OnceLock};
 use std::time::{Duration, Instant};
 use thiserror::Error;
 
+mod verify;
+
 /// The command line.
 #[derive(Debug, Parser)]
 #[command(
@@ -37,7 +39,8 @@ pub struct Cli {
 pub enum Command {
     /// Integrate one scene and report what it observes.
     Run(Box<RunArgs>),
-    /// Check every claim of the paper against its expected verdict (verification/claims.toml).
+    /// Check every claim of the paper: exit 0 when each measures the verdict recorded in
+    /// verification/verdicts.toml; the expectations of verification/claims.toml are shown beside.
     Verify(VerifyArgs),
     /// Regenerate REPORT.md and its figures (SVG + CSV) in --out (default reports/).
     Report(ReportArgs),
@@ -173,6 +176,25 @@ pub struct VerifyArgs {
     /// Write the claims JSON to FILE.
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
+    /// Only these claims (ids, comma-separated; default: every claim).
+    #[arg(long, value_name = "ID,...", value_delimiter = ',')]
+    pub claim: Vec<String>,
+    /// The recorded verdicts to compare with (default: verification/verdicts.toml as built
+    /// in); with --record, the file rewritten (default: verification/verdicts.toml).
+    #[arg(long, value_name = "FILE")]
+    pub recorded: Option<PathBuf>,
+    /// Measure these claims (ids, comma-separated, or `all`) and record the verdicts they
+    /// measure, with --reason, in the recorded verdicts: the only way a recorded verdict changes.
+    #[arg(
+        long,
+        value_name = "ID,...|all",
+        value_delimiter = ',',
+        requires = "reason"
+    )]
+    pub record: Vec<String>,
+    /// Why the verdicts of --record are recorded (stored beside them).
+    #[arg(long, value_name = "TEXT", requires = "record")]
+    pub reason: Option<String>,
 }
 
 /// `decochain report`.
@@ -253,8 +275,15 @@ pub enum CliError {
     Claims(#[from] crate::claims::ClaimError),
     #[error("json: {0}")]
     Json(String),
-    #[error("verify: {0} claim(s) differ from their expected verdict (verification/claims.toml)")]
-    Unexpected(usize),
+    #[error("verify: {0}")]
+    Unrecorded(String),
+    #[error("{field}: {value}: {reason}, allowed: {allowed}")]
+    VerifyInput {
+        field: &'static str,
+        value: String,
+        reason: String,
+        allowed: String,
+    },
     #[error(transparent)]
     Lammps(#[from] crate::lammps::LammpsError),
 }
@@ -268,7 +297,7 @@ impl CliError {
             CliError::RunFailed(_)
             | CliError::Output(_)
             | CliError::Report(_)
-            | CliError::Unexpected(_)
+            | CliError::Unrecorded(_)
             | CliError::Claims(_)
             | CliError::Json(_)
             | CliError::Bench(_) => 1,
@@ -401,7 +430,7 @@ pub fn main_with(args: impl IntoIterator<Item = OsString>) -> ExitCode {
     };
     let result = match cli.command {
         Command::Run(args) => run(&args),
-        Command::Verify(args) => verify(&args),
+        Command::Verify(args) => verify::verify(&args),
         Command::Report(args) => report(&args),
         Command::Bench(args) => bench(&args),
         Command::BenchScalePoint(args) => bench_scale_point(&args),
@@ -469,6 +498,13 @@ fn one_line(e: &clap::Error) -> String {
                 .or_else(|| allowed_of(&flag))
                 .unwrap_or_else(|| "see decochain run --help".to_string());
             format!("{flag}: invalid value '{value}', allowed: {allowed}")
+        }
+        (ErrorKind::MissingRequiredArgument, Some(args), _) => {
+            let flags: Vec<String> = args.split(", ").map(flag_name).collect();
+            format!(
+                "{}: required with the flags given, allowed: see --help",
+                flags.join(", ")
+            )
         }
         (ErrorKind::UnknownArgument, Some(arg), _) => {
             let hint = context(e, ContextKind::SuggestedArg)
@@ -732,57 +768,6 @@ fn lammps(command: LammpsCommand) -> Result<(), CliError> {
         }
     }
     Ok(())
-}
-
-/// `decochain verify`: runs the registry in parallel, prints the table, writes the JSON
-/// atomically, and fails (status 1) when a verdict differs from its expectation.
-fn verify(args: &VerifyArgs) -> Result<(), CliError> {
-    use crate::claims;
-    if let Some(path) = &args.json {
-        check_target("json", path)?;
-    }
-    let registry = claims::registry();
-    let bar = std::io::stderr().is_terminal().then(|| {
-        let bar = ProgressBar::new(registry.len() as u64);
-        if let Ok(style) = ProgressStyle::with_template("{bar:40} {pos}/{len} claims {msg}") {
-            bar.set_style(style);
-        }
-        bar
-    });
-    let mode = if args.quick {
-        claims::Mode::Quick
-    } else {
-        claims::Mode::Full
-    };
-    let reports = claims::run_claims(&registry, mode, &|id| {
-        if let Some(bar) = &bar {
-            bar.inc(1);
-            bar.set_message(id.to_string());
-        }
-    })?;
-    if let Some(bar) = &bar {
-        bar.finish_and_clear();
-    }
-    print!("{}", claims::table(&reports));
-    if let Some(path) = &args.json {
-        let text = claims::json(&reports).map_err(|e| CliError::Json(e.to_string()))?;
-        if path == Path::new("-") {
-            std::io::stdout()
-                .lock()
-                .write_all(text.as_bytes())
-                .map_err(|source| OutputError::Write {
-                    what: "json",
-                    path: path.clone(),
-                    source,
-                })?;
-        } else {
-            output::write_atomic("json", path, &text)?;
-        }
-    }
-    match reports.iter().filter(|r| !r.as_expected()).count() {
-        0 => Ok(()),
-        n => Err(CliError::Unexpected(n)),
-    }
 }
 
 /// A progress bar on stderr, shown only on a terminal and only once a run has lasted a second:

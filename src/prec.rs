@@ -45,6 +45,18 @@ impl Verdict {
             Verdict::Fails => "fails",
         }
     }
+
+    /// The verdict of a [`Verdict::name`], or `None` for any other text.
+    pub fn from_name(name: &str) -> Option<Verdict> {
+        [
+            Verdict::Holds,
+            Verdict::Approximate,
+            Verdict::Erratum,
+            Verdict::Fails,
+        ]
+        .into_iter()
+        .find(|v| v.name() == name)
+    }
 }
 
 /// The relative tolerance of two exact computations of the same quantity (an SI-units run

@@ -307,6 +307,12 @@ fn names_every_paper_figure_and_writes_each_drawn_one_with_its_data(dir: &Path, 
     );
 }
 
+/// The report a reviewer reads has no debug text, no printed non-numbers, no tracker numbers.
+fn reads_as_prose(md: &str) {
+    let faults = crate::common::reviewer_text_faults(md);
+    assert!(faults.is_empty(), "REPORT.md:\n{}", faults.join("\n"));
+}
+
 fn lists_every_claim_with_a_verdict(md: &str) {
     for claim in decochain::claims::registry() {
         let row = md
@@ -352,6 +358,7 @@ fn report_is_complete_reproducible_and_leaves_other_files_alone() {
     figures_show_the_numbers_their_claims_judged(a.path(), &contents);
     svg_and_csv_agree_and_curves_are_dense(a.path());
     lists_every_claim_with_a_verdict(&ma);
+    reads_as_prose(&ma);
     byte_identical_but_for_volatile_lines(a.path(), &ma, b.path(), &mb);
     keeps_files_it_does_not_own(b.path(), &mb);
     a_failed_report_leaves_the_old_one(b.path(), &contents);

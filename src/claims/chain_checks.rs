@@ -175,24 +175,39 @@ fn tapered_residence(_: &Mode) -> Result<Outcome, ClaimError> {
     let ratio = t.departure_size_ratio.unwrap_or(f64::NAN);
     let error = (ratio - PAPER_SIZE_RATIO).abs();
     let rerun = (tighter(&t.stability, "departure_size_ratio") - PAPER_SIZE_RATIO).abs();
+    let found = |k: Option<usize>, ratio: Option<f64>| match (k, ratio) {
+        (Some(k), Some(x)) => format!("k = {k}, r/R_k = {x:.3}"),
+        _ => "no departure".to_string(),
+    };
     let others: Vec<String> = t
         .alternatives
         .iter()
-        .map(|d| {
-            format!(
-                "{}: k = {:?}, r/R_k = {:?}",
-                d.reading,
-                d.k,
-                d.size_ratio.map(|x| (x * 1000.0).round() / 1000.0)
-            )
-        })
+        .map(|d| format!("{}: {}", d.reading, found(d.k, d.size_ratio)))
         .collect();
-    let text = format!(
-        "r = 0.4 departs at large index {:?}, where r/R_k = {ratio:.3} (paper: roughly 0.4); level: the r = 0.3 run's largest deviation {:.2}% + 1 pp. Other readings: {}.",
-        t.departure_k,
-        t.reference_max_deviation_percent,
-        others.join("; ")
+    let tested_max = t
+        .curves
+        .iter()
+        .find(|c| c.r == t.tested_r)
+        .map_or(f64::NAN, |c| c.max_abs_deviation_percent);
+    let level = format!(
+        "the r = {} run's largest deviation of T_k, {:.2}%, + {} pp",
+        t.reference_r, t.reference_max_deviation_percent, t.margin_pp
     );
+    let departure = match (t.departure_k, t.departure_size_ratio) {
+        (Some(k), Some(x)) => format!(
+            "The r = {} run departs from the BCA at large granule k = {k}, where r/R_k = {x:.3} \
+             (paper: roughly 0.4), by more than {level}.",
+            t.tested_r
+        ),
+        _ => format!(
+            "The r = {} run does not depart from the BCA anywhere along the chain: its largest \
+             deviation of T_k, {tested_max:.2}%, stays within {level}; with no departure there \
+             is no size ratio to set against the paper's roughly 0.4, and the rule fails the \
+             claim.",
+            t.tested_r
+        ),
+    };
+    let text = format!("{departure} Other readings: {}.", others.join("; "));
     Ok(outcome(
         rule,
         SIZE_RATIO_MARGIN,

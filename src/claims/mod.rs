@@ -9,7 +9,8 @@
 //! domain, a run did not complete, an observable was not determined).
 //!
 //! The expected verdicts live in `verification/claims.toml` ([`expectations`]), written before
-//! each claim was first measured. [`run_claims`] runs the registry in parallel (rayon; the
+//! each claim was first measured; the verdicts this version of the harness measures, each with
+//! the reason it was recorded, in `verification/verdicts.toml` ([`recorded`]). [`run_claims`] runs the registry in parallel (rayon; the
 //! numbers do not depend on the number of threads) and [`ClaimReport`] is one row of the JSON
 //! of `decochain verify --json` (DESIGN.md section 6).
 //!
@@ -23,6 +24,7 @@ pub mod errata;
 pub mod exact;
 pub mod identity;
 mod measure;
+pub mod recorded;
 pub mod three_grain;
 
 pub mod chain;
@@ -151,6 +153,9 @@ pub enum ClaimError {
     /// `verification/claims.toml` is malformed or incomplete.
     #[error("claims.toml: {0}")]
     Expectations(String),
+    /// A file of recorded verdicts is malformed, or a verdict could not be recorded.
+    #[error("verdicts.toml: {0}")]
+    Recorded(String),
 }
 
 macro_rules! from_via_measurement {
@@ -307,6 +312,8 @@ pub struct ClaimReport {
     pub verdict: String,
     /// The verdict of claims.toml.
     pub expected_verdict: String,
+    /// The verdict recorded for this version of the harness (verdicts.toml); null when none is.
+    pub recorded_verdict: Option<String>,
     /// The measured value (null on error).
     pub measured: Option<f64>,
     /// The reference (null on error).
@@ -324,6 +331,18 @@ impl ClaimReport {
     pub fn as_expected(&self) -> bool {
         self.verdict == self.expected_verdict
     }
+
+    /// True when the verdict is the recorded one (never for a harness error).
+    pub fn as_recorded(&self) -> bool {
+        self.recorded_verdict.as_deref() == Some(self.verdict.as_str())
+    }
+}
+
+/// Sets the recorded verdict of each of `reports` from `recorded` (none where it has none).
+pub fn apply_recorded(reports: &mut [ClaimReport], recorded: &[recorded::Recorded]) {
+    for r in reports {
+        r.recorded_verdict = recorded::verdict_of(recorded, r.id).map(str::to_string);
+    }
 }
 
 fn report(claim: &Claim, expected: &str, result: Result<Outcome, ClaimError>) -> ClaimReport {
@@ -335,6 +354,7 @@ fn report(claim: &Claim, expected: &str, result: Result<Outcome, ClaimError>) ->
         rule: claim.rule.name(),
         verdict: "error".into(),
         expected_verdict: expected.into(),
+        recorded_verdict: None,
         measured: None,
         reference: None,
         error: None,
@@ -360,16 +380,19 @@ fn report(claim: &Claim, expected: &str, result: Result<Outcome, ClaimError>) ->
 }
 
 /// Runs `claims` in parallel (on the current rayon pool) and reports each against its
-/// expectation, in the order given. `progress` is called once per finished claim.
+/// expectation and its verdict recorded in the embedded verdicts.toml, in the order given.
+/// `progress` is called once per finished claim.
 ///
 /// # Errors
-/// [`ClaimError::Expectations`] if claims.toml is malformed or lacks one of `claims`.
+/// [`ClaimError::Expectations`] if claims.toml is malformed or lacks one of `claims`;
+/// [`ClaimError::Recorded`] if the embedded verdicts.toml is malformed.
 pub fn run_claims(
     claims: &[Claim],
     mode: Mode,
     progress: &(dyn Fn(&str) + Sync),
 ) -> Result<Vec<ClaimReport>, ClaimError> {
     let expected = expectations()?;
+    let recorded = recorded::embedded()?;
     let expected_of = |id: &str| {
         expected
             .iter()
@@ -397,7 +420,7 @@ pub fn run_claims(
             _ => {}
         }
     }
-    claims
+    let mut reports = claims
         .par_iter()
         .map(|c| {
             let expected = expected_of(c.id)?;
@@ -405,7 +428,9 @@ pub fn run_claims(
             progress(c.id);
             Ok(report(c, expected, result))
         })
-        .collect()
+        .collect::<Result<Vec<_>, ClaimError>>()?;
+    apply_recorded(&mut reports, &recorded);
+    Ok(reports)
 }
 
 /// A short text of the measured value against the reference, for the table.
@@ -416,38 +441,48 @@ pub fn summary(r: &ClaimReport) -> String {
     }
 }
 
+/// `x` in four significant digits; a quantity the measurement did not find (NaN) in words.
 fn short(x: f64) -> String {
-    if x == 0.0 || (1e-3..1e4).contains(&x.abs()) {
+    if x.is_nan() {
+        "not found".into()
+    } else if x == 0.0 || (1e-3..1e4).contains(&x.abs()) {
         format!("{x:.4}")
     } else {
         format!("{x:.3e}")
     }
 }
 
-/// The table printed by `decochain verify`: id, labels (and figure), verdict (with the
-/// expectation when it differs), measured vs reference; columns as wide as their widest cell.
+/// The table printed by `decochain verify`: id, labels (and figure), the measured verdict, the
+/// verdict recorded for this version of the harness, the expectation written before measuring,
+/// and measured vs reference; columns as wide as their widest cell.
 pub fn table(reports: &[ClaimReport]) -> String {
-    let rows: Vec<[String; 4]> = reports
+    let header = [
+        "id",
+        "labels",
+        "verdict",
+        "recorded",
+        "expected",
+        "measured vs reference",
+    ]
+    .map(String::from);
+    let rows: Vec<[String; 6]> = reports
         .iter()
         .map(|r| {
-            let verdict = if r.as_expected() {
-                r.verdict.clone()
-            } else {
-                format!("{} (expected {})", r.verdict, r.expected_verdict)
-            };
             let mut labels = r.labels.join(", ");
             if let Some(f) = r.figure {
                 labels = format!("{labels}; {} ({})", f.printed, f.label);
             }
-            [r.id.to_string(), labels, verdict, summary(r)]
+            let recorded = r.recorded_verdict.as_deref().unwrap_or("none");
+            [
+                r.id.to_string(),
+                labels,
+                r.verdict.clone(),
+                recorded.to_string(),
+                r.expected_verdict.clone(),
+                summary(r),
+            ]
         })
         .collect();
-    let header = [
-        "id".to_string(),
-        "labels".to_string(),
-        "verdict".to_string(),
-        "measured vs reference".to_string(),
-    ];
     let width = |c: usize| {
         rows.iter()
             .chain(std::iter::once(&header))
@@ -455,22 +490,59 @@ pub fn table(reports: &[ClaimReport]) -> String {
             .max()
             .unwrap_or(0)
     };
-    let widths = [width(0), width(1), width(2)];
+    let widths: Vec<usize> = (0..header.len() - 1).map(width).collect();
     std::iter::once(&header)
         .chain(&rows)
         .map(|r| {
-            format!(
-                "{:<w0$}  {:<w1$}  {:<w2$}  {}\n",
-                r[0],
-                r[1],
-                r[2],
-                r[3],
-                w0 = widths[0],
-                w1 = widths[1],
-                w2 = widths[2]
-            )
+            let mut line: String = r[..widths.len()]
+                .iter()
+                .zip(&widths)
+                .map(|(cell, &w)| format!("{cell:<w$}  "))
+                .collect();
+            line.push_str(&r[widths.len()]);
+            line + "\n"
         })
         .collect()
+}
+
+/// One line: how many claims ran, how many measured the verdict recorded in `recorded_in` (the
+/// others named), and how many differ from the expectation written before measuring.
+pub fn summary_line(reports: &[ClaimReport], recorded_in: &str) -> String {
+    let differ = |n: usize| if n == 1 { "differs" } else { "differ" };
+    let off: Vec<String> = reports
+        .iter()
+        .filter(|r| !r.as_recorded())
+        .map(|r| {
+            format!(
+                "{} (measured {}, recorded {})",
+                r.id,
+                r.verdict,
+                r.recorded_verdict.as_deref().unwrap_or("none")
+            )
+        })
+        .collect();
+    let recorded = if off.is_empty() {
+        format!("all {} as recorded in {recorded_in}", reports.len())
+    } else {
+        format!(
+            "{} {} from the verdict recorded in {recorded_in}: {}",
+            off.len(),
+            differ(off.len()),
+            off.join(", ")
+        )
+    };
+    let unexpected = reports.iter().filter(|r| !r.as_expected()).count();
+    let claims = if reports.len() == 1 {
+        "claim"
+    } else {
+        "claims"
+    };
+    format!(
+        "{} {claims}: {recorded}; {unexpected} {} from the expectation written before measuring \
+         (verification/claims.toml).",
+        reports.len(),
+        differ(unexpected)
+    )
 }
 
 /// The JSON of `decochain verify --json`: `{ "claims": [ ... ] }`.

@@ -79,11 +79,15 @@ fn figure_table(md: &mut String, contents: &Contents) {
 }
 
 fn verdict_cell(r: &ClaimReport) -> String {
-    if r.as_expected() {
-        format!("**{}**", r.verdict)
-    } else {
-        format!("**{}** (expected {})", r.verdict, r.expected_verdict)
+    let mut cell = format!("**{}**", r.verdict);
+    if !r.as_expected() {
+        cell += &format!(" (expected {})", r.expected_verdict);
     }
+    if !r.as_recorded() {
+        let recorded = r.recorded_verdict.as_deref().unwrap_or("none");
+        cell += &format!(" (recorded {recorded}: a regression)");
+    }
+    cell
 }
 
 fn words(id: &str) -> String {
@@ -103,19 +107,22 @@ fn claims_section(md: &mut String, contents: &Contents) {
     let _ = writeln!(md, "## Claims\n");
     let count = |v: &str| claims.iter().filter(|r| r.verdict == v).count();
     let unexpected = claims.iter().filter(|r| !r.as_expected()).count();
+    let unrecorded = claims.iter().filter(|r| !r.as_recorded()).count();
     let _ = writeln!(
         md,
         "{} claims: {} hold, {} approximate, {} errata, {} fail, {} not measured (harness error). \
          {} verdicts differ from the expectation written in `verification/claims.toml` before \
-         the claim was first measured. Rules and tolerances: `src/prec.rs`; the rule of each \
-         claim is named in `claims.toml`.\n",
+         the claim was first measured (findings about the paper); {} from the verdict recorded \
+         for this version of the harness in `verification/verdicts.toml` (regressions). Rules \
+         and tolerances: `src/prec.rs`; the rule of each claim is named in `claims.toml`.\n",
         claims.len(),
         count("holds"),
         count("approximate"),
         count("erratum"),
         count("fails"),
         count("error"),
-        unexpected
+        unexpected,
+        unrecorded
     );
     let _ = writeln!(
         md,

@@ -1,7 +1,8 @@
-//! The claims through the library and the command line: every verdict is its expectation in
-//! `verification/claims.toml` (or, for a measured discrepancy, the verdict pinned in
-//! `tests/data/claims-measured.toml`), quick and full agree, the numbers do not depend on the
-//! number of rayon threads, and `verification/errata.md` is generated from the outcomes.
+//! The claims through the library and the command line: every verdict is the one recorded in
+//! `verification/verdicts.toml`, and differs from its expectation in `verification/claims.toml`
+//! exactly for the discrepancies pinned in `tests/data/claims-measured.toml`; quick and full
+//! agree, the numbers do not depend on the number of rayon threads, `verify` exits 0, 1 or 2 as
+//! its contract says, and `verification/errata.md` is generated from the outcomes.
 //!
 //! Two runs of every claim serve every test of this module (the chain measurements of
 //! [`chain`] included): the full run through the library on two threads, and
@@ -115,41 +116,80 @@ fn pinned() -> Vec<Pinned> {
         .claim
 }
 
+/// Every claim measures the verdict recorded for this version of the harness
+/// (verification/verdicts.toml), and the claims whose verdict differs from the expectation
+/// written before measuring are exactly the discrepancies pinned in claims-measured.toml.
 #[test]
-fn every_verdict_is_its_expectation_or_a_pinned_discrepancy() {
+fn every_verdict_is_its_recorded_verdict_and_the_discrepancies_are_pinned() {
     let pins = pinned();
-    let mut unexpected = Vec::new();
     for r in full() {
         assert_ne!(
             r.verdict, "error",
             "{}: harness error: {}",
             r.id, r.details["text"]
         );
-        let pin = pins.iter().find(|p| p.id == r.id);
-        match pin {
-            Some(p) if p.discrepancy => {
-                assert_eq!(
-                    r.verdict, p.verdict,
-                    "{}: measured verdict changed from the pinned discrepancy",
-                    r.id
-                );
-                assert_ne!(
-                    r.verdict, r.expected_verdict,
-                    "{}: now as expected; remove its discrepancy pin",
-                    r.id
-                );
-                unexpected.push(r.id);
-            }
-            _ => assert_eq!(
-                r.verdict, r.expected_verdict,
-                "{}: verdict differs from verification/claims.toml: {}",
-                r.id, r.details["text"]
-            ),
-        }
+        assert!(
+            r.as_recorded(),
+            "{}: measured {}, recorded {:?}: {}",
+            r.id,
+            r.verdict,
+            r.recorded_verdict,
+            r.details["text"]
+        );
+        let pinned_discrepancy = pins.iter().any(|p| p.id == r.id && p.discrepancy);
+        assert_eq!(
+            !r.as_expected(),
+            pinned_discrepancy,
+            "{}: measured {}, expected {} (verification/claims.toml), pinned as a discrepancy: \
+             {pinned_discrepancy}",
+            r.id,
+            r.verdict,
+            r.expected_verdict
+        );
     }
-    // Every pinned discrepancy is a claim that ran.
     for p in pins.iter().filter(|p| p.discrepancy) {
-        assert!(unexpected.contains(&p.id.as_str()), "{} did not run", p.id);
+        assert!(full().iter().any(|r| r.id == p.id), "{} did not run", p.id);
+    }
+}
+
+/// The expectations of verification/claims.toml were written before measuring and are never
+/// edited: their verdicts are kept here, so that changing one fails a test.
+#[test]
+fn the_expectations_written_before_measuring_are_unchanged() {
+    const EXPECTED: &[(&str, &str)] = &[
+        ("rescaling", "holds"),
+        ("xbar-equal", "holds"),
+        ("xbar-weights", "holds"),
+        ("linearized-frequency", "holds"),
+        ("mass-3grain", "approximate"),
+        ("mass-5grain", "holds"),
+        ("bca-velocity", "holds"),
+        ("reduced-mass", "holds"),
+        ("energy-z", "holds"),
+        ("gamma-closed-form", "holds"),
+        ("max-force", "holds"),
+        ("frequency-formula", "holds"),
+        ("frequency-vs-exact", "holds"),
+        ("small-amplitude", "holds"),
+        ("effective-3grain", "holds"),
+        ("small-energy", "holds"),
+        ("effective-chain", "approximate"),
+        ("arrival-linear", "holds"),
+        ("validity-limit", "holds"),
+        ("tapered-amplitude", "approximate"),
+        ("tapered-residence", "holds"),
+        ("tk-printed", "erratum"),
+        ("interior-eom-printed", "erratum"),
+        ("interiorrenmass", "holds"),
+    ];
+    let expectations = claims::expectations().unwrap();
+    assert_eq!(expectations.len(), EXPECTED.len());
+    for (id, verdict) in EXPECTED {
+        let e = expectations
+            .iter()
+            .find(|e| e.id == *id)
+            .unwrap_or_else(|| panic!("{id} missing from claims.toml"));
+        assert_eq!(e.expected.name(), *verdict, "{id}: claims.toml edited");
     }
 }
 
@@ -248,6 +288,7 @@ fn verify_json_has_every_field_of_the_contract() {
             "rule",
             "verdict",
             "expected_verdict",
+            "recorded_verdict",
             "measured",
             "reference",
             "error",
@@ -279,21 +320,16 @@ fn errata_md_is_generated_from_the_outcomes() {
     );
 }
 
-/// `decochain verify --json FILE` on a pipe: the table on stdout, no progress bar, the JSON
-/// written atomically with every claim, and exit status 1 exactly when some verdict differs
-/// from its expectation (the pinned discrepancies, or the long-chain claims without their
-/// measurements).
+/// `decochain verify --json FILE` on a pipe: the table on stdout with its summary line, no
+/// progress bar, the JSON written atomically with every claim, and exit status 0: every claim
+/// measures its recorded verdict, whether or not the paper's claim holds.
 #[test]
-fn verify_command_writes_the_json_and_exits_1_on_unexpected_verdicts() {
+fn verify_command_writes_the_json_and_exits_0_when_every_verdict_is_recorded() {
     let run = quick_cli();
     let rows = run.rows();
     assert_eq!(rows.len(), claims::registry().len());
-    let unexpected = rows
-        .iter()
-        .filter(|r| r["verdict"] != r["expected_verdict"])
-        .count();
-    let expected_status = if unexpected == 0 { 0 } else { 1 };
-    assert_eq!(run.status, Some(expected_status), "{}", run.stderr);
+    assert!(rows.iter().all(|r| r["verdict"] == r["recorded_verdict"]));
+    assert_eq!(run.status, Some(0), "{}", run.stderr);
     for r in rows {
         assert!(
             run.stdout.contains(r["id"].as_str().unwrap()),
@@ -301,12 +337,168 @@ fn verify_command_writes_the_json_and_exits_1_on_unexpected_verdicts() {
             r["id"]
         );
     }
+    let unexpected = rows
+        .iter()
+        .filter(|r| r["verdict"] != r["expected_verdict"])
+        .count();
+    let summary = format!(
+        "{n} claims: all {n} as recorded in verification/verdicts.toml; {unexpected} differ",
+        n = rows.len()
+    );
+    assert!(run.stdout.contains(&summary), "{}", run.stdout);
     assert!(
         run.stderr.lines().count() <= 1,
         "not quiet off a terminal: {}",
         run.stderr
     );
     assert_eq!(run.entries, 1, "temporary files left beside the JSON");
+}
+
+/// What a reviewer reads (the table of `verify`, the committed REPORT.md, errata.md and
+/// performance.md, each regenerated by its command) has no debug text, no printed
+/// non-numbers and no tracker numbers.
+#[test]
+fn what_a_reviewer_reads_has_no_debug_text_and_no_tracker_numbers() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let mut faults = Vec::new();
+    let files = [
+        "reports/REPORT.md",
+        "reports/performance.md",
+        "verification/errata.md",
+    ];
+    for file in files {
+        let text = std::fs::read_to_string(format!("{root}/{file}"))
+            .unwrap_or_else(|e| panic!("{file}: {e}"));
+        faults.extend(
+            crate::common::reviewer_text_faults(&text)
+                .into_iter()
+                .map(|f| format!("{file}: {f}")),
+        );
+    }
+    faults.extend(
+        crate::common::reviewer_text_faults(&quick_cli().stdout)
+            .into_iter()
+            .map(|f| format!("verify: {f}")),
+    );
+    assert!(faults.is_empty(), "{}", faults.join("\n"));
+}
+
+/// `decochain` with `args`, off a terminal: status, stdout, stderr.
+fn decochain(args: &[&str]) -> (Option<i32>, String, String) {
+    let output = std::process::Command::new(env!("CARGO_BIN_EXE_decochain"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        output.status.code(),
+        String::from_utf8_lossy(&output.stdout).into_owned(),
+        String::from_utf8_lossy(&output.stderr).into_owned(),
+    )
+}
+
+/// A recorded verdict edited by hand makes `verify` exit 1 and name the claim, with what it
+/// measured and what was recorded.
+#[test]
+fn verify_exits_1_and_names_the_claim_whose_recorded_verdict_was_edited() {
+    let dir = tempfile::tempdir().unwrap();
+    let edited = dir.path().join("verdicts.toml");
+    let text = claims::recorded::VERDICTS_TOML.replacen(
+        "id = \"mass-5grain\"\nverdict = \"holds\"",
+        "id = \"mass-5grain\"\nverdict = \"fails\"",
+        1,
+    );
+    assert_ne!(
+        text,
+        claims::recorded::VERDICTS_TOML,
+        "mass-5grain is recorded as holds"
+    );
+    std::fs::write(&edited, text).unwrap();
+    let path = edited.to_str().unwrap();
+    let (status, stdout, stderr) = decochain(&[
+        "verify",
+        "--quick",
+        "--claim",
+        "mass-5grain,bca-velocity",
+        "--recorded",
+        path,
+    ]);
+    assert_eq!(status, Some(1), "{stderr}");
+    assert!(
+        stderr.contains("mass-5grain (measured holds, recorded fails)"),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("bca-velocity"), "{stderr}");
+    assert!(
+        stdout.contains("1 differs from the verdict recorded in"),
+        "{stdout}"
+    );
+}
+
+/// `--record` measures the claims and writes their verdicts with the reason into the file;
+/// without a reason, or with an unknown claim, it is bad input and the file is unchanged.
+#[test]
+fn record_writes_the_measured_verdict_with_its_reason() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("verdicts.toml");
+    let stale = claims::recorded::VERDICTS_TOML.replacen(
+        "id = \"bca-velocity\"\nverdict = \"holds\"",
+        "id = \"bca-velocity\"\nverdict = \"fails\"",
+        1,
+    );
+    std::fs::write(&file, &stale).unwrap();
+    let path = file.to_str().unwrap();
+    for bad in [
+        vec!["verify", "--record", "bca-velocity", "--recorded", path],
+        vec![
+            "verify",
+            "--record",
+            "bca-velocity",
+            "--reason",
+            " ",
+            "--recorded",
+            path,
+        ],
+        vec![
+            "verify",
+            "--record",
+            "no-such",
+            "--reason",
+            "r",
+            "--recorded",
+            path,
+        ],
+    ] {
+        let (status, stdout, stderr) = decochain(&bad);
+        assert_eq!(status, Some(2), "{bad:?}: {stderr}");
+        assert_eq!(stderr.lines().count(), 1, "{stderr}");
+        assert!(stderr.contains("allowed"), "{stderr}");
+        assert!(stdout.is_empty());
+        assert_eq!(std::fs::read_to_string(&file).unwrap(), stale);
+    }
+    let reason = "binary-1 measured against the exact two-body collision";
+    let (status, _, stderr) = decochain(&[
+        "verify",
+        "--record",
+        "bca-velocity",
+        "--reason",
+        reason,
+        "--recorded",
+        path,
+    ]);
+    assert_eq!(status, Some(0), "{stderr}");
+    let recorded = claims::recorded::parse(&std::fs::read_to_string(&file).unwrap()).unwrap();
+    let entry = recorded.iter().find(|r| r.id == "bca-velocity").unwrap();
+    assert_eq!(entry.verdict.name(), "holds");
+    assert_eq!(entry.reason, reason);
+    let others = claims::recorded::embedded().unwrap();
+    assert_eq!(recorded.len(), others.len());
+    for (a, b) in recorded.iter().zip(&others) {
+        assert_eq!(a.id, b.id, "order kept");
+        if a.id != "bca-velocity" {
+            assert_eq!(a, b, "{} changed", a.id);
+        }
+    }
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
 }
 
 /// Bad input to `verify`: status 2, one line naming the flag, nothing run or written.

@@ -120,3 +120,38 @@ pub fn assert_conserved(label: &str, run: &decochain::integrate::Run, energy: f6
         run.momentum_error
     );
 }
+
+/// What a reviewer should never read in the harness's outputs: Rust's debug text of an
+/// optional value (`Some(`, `None`), a non-number printed as such (`NaN`, `inf` as words), or a
+/// reference to a tracker that is not in the repository (`issue 7`). Returns one line per
+/// finding, with the line of `text` it is on.
+pub fn reviewer_text_faults(text: &str) -> Vec<String> {
+    let is_word = |line: &str, word: &str| {
+        line.split(|c: char| !c.is_alphanumeric() && c != '_')
+            .any(|w| w == word)
+    };
+    let tracker = |line: &str| {
+        let lower = line.to_lowercase();
+        lower.match_indices("issue ").any(|(i, m)| {
+            lower[i + m.len()..]
+                .trim_start_matches('#')
+                .starts_with(|c: char| c.is_ascii_digit())
+        })
+    };
+    text.lines()
+        .enumerate()
+        .filter_map(|(n, line)| {
+            let found: Vec<&str> = [
+                ("Some(", line.contains("Some(")),
+                ("None", is_word(line, "None")),
+                ("NaN", is_word(line, "NaN")),
+                ("inf", is_word(line, "inf")),
+                ("a tracker number", tracker(line)),
+            ]
+            .into_iter()
+            .filter_map(|(what, hit)| hit.then_some(what))
+            .collect();
+            (!found.is_empty()).then(|| format!("line {}: {}: {line}", n + 1, found.join(", ")))
+        })
+        .collect()
+}

@@ -193,7 +193,7 @@ pub enum OrderError {
 /// # Errors
 /// [`OrderError`] for too few rungs in the range, a non-positive or non-finite error or RHS
 /// count, or rungs that all cost the same.
-pub fn fit_order(samples: &[OrderSample]) -> Result<crate::stats::LineFit, OrderError> {
+pub fn fit_order(samples: &[OrderSample]) -> Result<crate::numerics::LineFit, OrderError> {
     let inside: Vec<&OrderSample> = samples
         .iter()
         .filter(|s| s.rtol >= ORDER_RTOLS.0 * 0.999 && s.rtol <= ORDER_RTOLS.1 * 1.001)
@@ -217,7 +217,7 @@ pub fn fit_order(samples: &[OrderSample]) -> Result<crate::stats::LineFit, Order
         x.push((s.rhs_evals as f64).ln());
         y.push(s.error.ln());
     }
-    crate::stats::line_fit(&x, &y).ok_or(OrderError::Degenerate)
+    crate::numerics::line_fit(&x, &y).ok_or(OrderError::Degenerate)
 }
 
 /// The metric of every ratio: `max_i |a_i - b_i|` (NaN if any difference is NaN).

@@ -114,7 +114,7 @@ fn figures_show_the_numbers_their_claims_judged(dir: &Path, contents: &Contents)
         let r = fit["r"].as_f64().unwrap();
         let pts = series(&rows, &format!("exact, r = {r}"));
         let (k, t): (Vec<f64>, Vec<f64>) = pts.into_iter().unzip();
-        let slope = decochain::stats::line_fit(&k, &t).unwrap().slope;
+        let slope = decochain::numerics::line_fit(&k, &t).unwrap().slope;
         let judged = fit["fit"]["slope"].as_f64().unwrap();
         assert!(
             (slope - judged).abs() <= 1e-12 * judged,

@@ -113,19 +113,11 @@ impl Timing {
         if samples.is_empty() || samples.iter().any(|s| !s.is_finite()) {
             return None;
         }
-        let mut s = samples.to_vec();
-        s.sort_by(f64::total_cmp);
-        let n = s.len();
-        let median = if n % 2 == 1 {
-            s[n / 2]
-        } else {
-            0.5 * (s[n / 2 - 1] + s[n / 2])
-        };
         Some(Timing {
-            median,
-            min: s[0],
-            max: s[n - 1],
-            repetitions: n,
+            median: crate::numerics::median(samples),
+            min: samples.iter().copied().fold(f64::INFINITY, f64::min),
+            max: samples.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            repetitions: samples.len(),
         })
     }
 }

@@ -40,6 +40,7 @@ pub use halt::{Halt, CLOCK_EVERY};
 /// For `decochain bench` and the criterion benches only: the stepper's right-hand side and stage
 /// combination at a state, timed against the cost of the contact forces.
 #[doc(hidden)]
+#[doc(hidden)]
 pub use stepper::RhsProbe;
 pub use system::{System, SystemError};
 

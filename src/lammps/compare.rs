@@ -550,7 +550,7 @@ pub fn compare(dirs: &[PathBuf]) -> Result<Comparison, LammpsError> {
         .iter()
         .map(|r| (r.dt.ln(), r.exact.max_rel_diff_peak_velocity.ln()))
         .unzip();
-    let observed_order = crate::stats::line_fit(&log_dt, &log_diff).map(|f| f.slope);
+    let observed_order = crate::numerics::line_fit(&log_dt, &log_diff).map(|f| f.slope);
     Ok(Comparison {
         scene: first.scene.name.clone(),
         t_end: first.t_end,

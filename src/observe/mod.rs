@@ -31,11 +31,11 @@ mod trajectory;
 #[cfg(test)]
 mod testkit;
 
+pub use crate::numerics::{time_tolerance, ulp, TIME_RESOLUTION};
 pub use frequency::{
     Crossing, Frequencies, FrequencyObserver, WINDOW_INITIAL_DT, WINDOW_MIN_SAMPLES,
 };
 pub use recorder::{Granule, ObserveSpec, Recorder, Selection};
-pub use roots::{time_tolerance, ulp, TIME_RESOLUTION};
 pub use trajectory::{TrajectoryRow, TrajectorySampler};
 
 use crate::integrate::{Flow, Observer, Segment};

@@ -14,7 +14,7 @@
 //! every interior maximum, and the velocity at the step end. An interior maximum is where the
 //! acceleration (the force law at the interpolated positions, [`Segment::acceleration`])
 //! changes from `a > 0` to `a <= 0` between two of the samples theta = j/8; it is located by
-//! [`roots::sign_boundary`] to [`roots::time_tolerance`], and the larger velocity of the final
+//! [`roots::sign_boundary`] to [`time_tolerance`](crate::numerics::time_tolerance), and the larger velocity of the final
 //! bracket's two ends is the candidate. A candidate replaces the running peak only if strictly
 //! larger, so the first time is kept. The sampled positions are computed once per grain and
 //! step, for the grains whose acceleration is sampled ([`StepPositions`]). A grain not

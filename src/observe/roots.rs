@@ -14,8 +14,7 @@
 //!   `a < b < c`, `f(b) <= f(a), f(c)` for [`minimize`] (Numerical Recipes Sec. 10.1, without
 //!   the parabolic extrapolation).
 
-/// The absolute floor of the time resolution of located events and peaks (DESIGN.md sec. 3).
-pub const TIME_RESOLUTION: f64 = 1e-12;
+use crate::numerics::time_tolerance;
 
 /// Iteration cap of [`sign_boundary`]; with forced bisection every other iteration at worst,
 /// 200 iterations shrink any bracket of theta in [0, 1] below the resolution of `f64`.
@@ -26,23 +25,6 @@ const GOLDEN: f64 = 1.618_033_988_749_895;
 
 /// `(3 - sqrt 5) / 2`, the golden-section fraction of [`minimize`].
 const GOLDEN_SECTION: f64 = 0.381_966_011_250_105_1;
-
-/// The spacing between `|t|` and the next larger `f64` (NaN for non-finite `t`).
-pub fn ulp(t: f64) -> f64 {
-    let a = t.abs();
-    if !a.is_finite() {
-        return f64::NAN;
-    }
-    f64::from_bits(a.to_bits() + 1) - a
-}
-
-/// The resolution in time to which events and peaks are located near time `t`.
-///
-/// # Formula
-/// $$ \delta t = \max(10^{-12}, 4\,\mathrm{ulp}(t)) $$
-pub fn time_tolerance(t: f64) -> f64 {
-    TIME_RESOLUTION.max(4.0 * ulp(t))
-}
 
 /// The final bracket of a sign change: `before` is on the side of the starting `lo`, `after`
 /// on the side of the starting `hi` (both in theta).
@@ -258,15 +240,6 @@ pub(crate) fn minimize(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn time_tolerance_is_the_floor_or_four_ulp() {
-        // ulp(1) = 2^-52 = 2.2e-16, so 4 ulp is far below the 1e-12 floor.
-        assert_eq!(time_tolerance(1.0), 1e-12);
-        // ulp(2^17 = 131072) = 2^(17-52) = 2^-35 = 2.91e-11; 4 ulp = 2^-33 = 1.164e-10.
-        assert_eq!(time_tolerance(131072.0), 2f64.powi(-33));
-        assert_eq!(ulp(1.0), f64::EPSILON);
-    }
 
     #[test]
     fn sign_boundary_of_a_cubic_meets_the_tolerance() {

@@ -40,7 +40,7 @@ pub fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
 
 /// Least-squares slope of y against x.
 pub fn slope(x: &[f64], y: &[f64]) -> f64 {
-    decochain::stats::line_fit(x, y)
+    decochain::numerics::line_fit(x, y)
         .expect("a line through at least two distinct x")
         .slope
 }

@@ -372,7 +372,7 @@ pub fn mean_amplitude_difference(at: MapPoint, rtol: f64) -> Result<f64, ChainCl
 /// Refines the crossing between grid points `lo` and `hi` at tolerance `rtol`.
 fn refine(lo: &ValidityPoint, hi: &ValidityPoint, rtol: f64) -> Result<Crossing, ChainClaimError> {
     let mut evaluated: Vec<ValidityPoint> = vec![lo.clone(), hi.clone()];
-    let root = brent_root(
+    let root = brent_root::<ChainClaimError>(
         |r| {
             let p = point(r, false, false, rtol)?;
             let value = p.mean_percent - THRESHOLD_PERCENT;

@@ -4,6 +4,7 @@
 use crate::integrate::dense::ContactCourse;
 use crate::integrate::dense::{hull, EndJet, EventKind, Segment};
 use crate::integrate::dop853 as tab;
+use crate::numerics::time_tolerance;
 
 /// Samples per step for the event search (interior points plus the ends).
 pub(super) const EVENT_SAMPLES: usize = 8;
@@ -134,11 +135,11 @@ pub(super) fn direction(kind: EventKind) -> f64 {
 }
 
 /// Root of `g` in [a, b] with g(a) <= 0 < g(b), by the Illinois variant of regula falsi
-/// (Dowell and Jarratt, BIT 11 (1971) 168), to the time resolution ([`time_resolution`]).
+/// (Dowell and Jarratt, BIT 11 (1971) 168), to the time resolution ([`time_tolerance`]).
 /// Returns the right end of the final bracket (a point past the event).
 pub(super) fn root(g: &dyn Fn(f64) -> f64, a: f64, b: f64, seg: &Segment<'_>) -> f64 {
     let span = (seg.t1() - seg.t0()).abs().max(f64::MIN_POSITIVE);
-    let tol = (time_resolution(seg.t1()) / span).max(4.0 * f64::EPSILON);
+    let tol = (time_tolerance(seg.t1()) / span).max(4.0 * f64::EPSILON);
     let (mut a, mut b) = (a, b);
     let (mut ga, mut gb) = (g(a), g(b));
     let mut side = 0i8;
@@ -166,16 +167,4 @@ pub(super) fn root(g: &dyn Fn(f64) -> f64, a: f64, b: f64, seg: &Segment<'_>) ->
         }
     }
     b
-}
-
-/// The time resolution to which contact events are located near time `t`:
-/// `max(1e-12, 4 ulp(t))`.
-pub(super) fn time_resolution(t: f64) -> f64 {
-    1e-12f64.max(4.0 * ulp(t))
-}
-
-/// The spacing of doubles at `t`.
-pub(crate) fn ulp(t: f64) -> f64 {
-    let t = t.abs().max(f64::MIN_POSITIVE);
-    f64::from_bits(t.to_bits() + 1) - t
 }

@@ -53,11 +53,9 @@ use super::dense::{
 use super::dop853 as tab;
 use super::{Counters, Flow, Observer, Run, Settings, State, StopReason};
 use super::{System, Until};
+use crate::numerics::{time_tolerance, ulp};
 use controller::{SigmaModel, CONTROL_EXPONENT, SAFETY};
-use events::{
-    direction, ends_rule_out, find_crossing, reapproach, time_resolution, ulp, weak_rate_bound,
-    EVENT_SAMPLES,
-};
+use events::{direction, ends_rule_out, find_crossing, reapproach, weak_rate_bound, EVENT_SAMPLES};
 use rk::{add_terms, rhs, stages, Ctx, SlotPairs};
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
@@ -382,11 +380,11 @@ impl<'a> Stepper<'a> {
 
     /// At the stop `last_contact_opened`: releases every closed contact that is opening and
     /// whose overlap it crosses within the time resolution of event location
-    /// (`events::time_resolution`), that is, whose release is tied with the last contact's. Without
+    /// (`numerics::time_tolerance`), that is, whose release is tied with the last contact's. Without
     /// this, which of two tied releases the run sees would depend on which one the round-off
     /// put first.
     fn release_tied(&mut self, observer: &mut dyn Observer) {
-        let resolution = time_resolution(self.t);
+        let resolution = time_tolerance(self.t);
         for j in 0..self.contacts.len() {
             let d = self.position_now(j) - self.position_now(j + 1);
             let opening = self.v[j + 1] - self.v[j];

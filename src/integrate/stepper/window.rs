@@ -1,10 +1,10 @@
 //! The exact active window: contact states, the integrated set, free flight and the schedule of
 //! gap closings between grains in free flight.
 
-use super::events::ulp;
 use super::{Contact, Stepper};
 use crate::integrate::dense::{ContactEvent, EventKind, NO_SLOT};
 use crate::integrate::Until;
+use crate::numerics::ulp;
 use std::cmp::Reverse;
 
 /// A scheduled closing of a gap between two grains in free flight.

@@ -1,0 +1,261 @@
+//! The numerical tools shared by the integrator, the observers, the claims, the report and the
+//! bench, each written once: the spacing of doubles and the time resolution of located events,
+//! the median, the least-squares line, and Brent's bracketed root finder.
+
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+/// A least-squares line `y = slope x + intercept` and how well it fits.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct LineFit {
+    /// The slope.
+    pub slope: f64,
+    /// The intercept.
+    pub intercept: f64,
+    /// The largest absolute residual `|y_i - (slope x_i + intercept)|`.
+    pub max_residual: f64,
+    /// Number of points fitted.
+    pub points: usize,
+}
+
+/// The least-squares line through `(x_i, y_i)`; `None` for fewer than two points, different
+/// lengths, non-finite values or all `x_i` equal.
+pub fn line_fit(x: &[f64], y: &[f64]) -> Option<LineFit> {
+    if x.len() != y.len() || x.len() < 2 || x.iter().chain(y).any(|v| !v.is_finite()) {
+        return None;
+    }
+    let n = x.len() as f64;
+    let mx = x.iter().sum::<f64>() / n;
+    let my = y.iter().sum::<f64>() / n;
+    let sxy: f64 = x.iter().zip(y).map(|(a, b)| (a - mx) * (b - my)).sum();
+    let sxx: f64 = x.iter().map(|a| (a - mx) * (a - mx)).sum();
+    if sxx == 0.0 {
+        return None;
+    }
+    let slope = sxy / sxx;
+    let intercept = my - slope * mx;
+    let max_residual = x
+        .iter()
+        .zip(y)
+        .map(|(a, b)| (b - (slope * a + intercept)).abs())
+        .fold(0.0, f64::max);
+    Some(LineFit {
+        slope,
+        intercept,
+        max_residual,
+        points: x.len(),
+    })
+}
+
+/// The absolute floor of the time resolution of located events and peaks (DESIGN.md sec. 3).
+pub const TIME_RESOLUTION: f64 = 1e-12;
+
+/// The spacing between `|t|` and the next larger `f64` (NaN for non-finite `t`).
+pub fn ulp(t: f64) -> f64 {
+    let a = t.abs();
+    if !a.is_finite() {
+        return f64::NAN;
+    }
+    f64::from_bits(a.to_bits() + 1) - a
+}
+
+/// The resolution in time to which contact events, peaks and arrivals are located near time
+/// `t`.
+///
+/// # Formula
+/// $$ \delta t = \max(10^{-12}, 4\,\mathrm{ulp}(t)) $$
+pub fn time_tolerance(t: f64) -> f64 {
+    TIME_RESOLUTION.max(4.0 * ulp(t))
+}
+
+/// The median (mean of the two middle values for an even count; NaN for no values).
+pub fn median(values: &[f64]) -> f64 {
+    let mut sorted = values.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let n = sorted.len();
+    match n {
+        0 => f64::NAN,
+        _ if n % 2 == 1 => sorted[n / 2],
+        _ => 0.5 * (sorted[n / 2 - 1] + sorted[n / 2]),
+    }
+}
+
+/// A root located by [`brent_root`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Root {
+    /// The estimate: the evaluated point of smallest `|f|` in the final bracket.
+    pub x: f64,
+    /// `f(x)`.
+    pub fx: f64,
+    /// The final bracket (a sign change of `f`), lower end.
+    pub lower: f64,
+    /// The final bracket, upper end.
+    pub upper: f64,
+    /// Evaluations of `f` made by the search (the two given end values not counted).
+    pub evaluations: usize,
+}
+
+/// Iteration cap of [`brent_root`] (bisection alone halves the bracket 200 times).
+const MAX_ITERATIONS: usize = 200;
+
+/// The bracket given to [`brent_root`] holds no sign change, or its tolerance is not > 0.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error("f({a}) = {fa}, f({b}) = {fb}, tol = {tol}: allowed: a sign change and tol > 0")]
+pub struct NoBracket {
+    /// Lower end.
+    pub a: f64,
+    /// `f(a)`.
+    pub fa: f64,
+    /// Upper end.
+    pub b: f64,
+    /// `f(b)`.
+    pub fb: f64,
+    /// The tolerance asked for.
+    pub tol: f64,
+}
+
+/// Brent's root finder (R. P. Brent, *Algorithms for Minimization without Derivatives*, 1973,
+/// ch. 4: inverse quadratic interpolation, secant and bisection steps) on the bracket `[a, b]`
+/// with known values `fa`, `fb` of opposite signs, until the bracket is at most `tol` wide
+/// (or `f` is exactly 0). `f` may fail; its error ends the search.
+///
+/// # Errors
+/// [`NoBracket`] (converted into `E`) if `fa` and `fb` do not bracket a root or `tol` is not
+/// > 0; any error of `f`.
+pub fn brent_root<E: From<NoBracket>>(
+    mut f: impl FnMut(f64) -> Result<f64, E>,
+    (a, fa): (f64, f64),
+    (b, fb): (f64, f64),
+    tol: f64,
+) -> Result<Root, E> {
+    if !(fa * fb <= 0.0 && tol > 0.0) {
+        return Err(NoBracket { a, fa, b, fb, tol }.into());
+    }
+    let (mut a, mut fa, mut b, mut fb) = (a, fa, b, fb);
+    let (mut c, mut fc) = (b, fb);
+    let (mut d, mut e) = (b - a, b - a);
+    let mut evaluations = 0;
+    for _ in 0..MAX_ITERATIONS {
+        if (fb > 0.0 && fc > 0.0) || (fb < 0.0 && fc < 0.0) {
+            (c, fc) = (a, fa);
+            d = b - a;
+            e = d;
+        }
+        if fc.abs() < fb.abs() {
+            (a, fa) = (b, fb);
+            (b, fb) = (c, fc);
+            (c, fc) = (a, fa);
+        }
+        let tol1 = 2.0 * f64::EPSILON * b.abs() + 0.5 * tol;
+        let xm = 0.5 * (c - b);
+        if xm.abs() <= tol1 || fb == 0.0 {
+            break;
+        }
+        if e.abs() >= tol1 && fa.abs() > fb.abs() {
+            let (p, q) = interpolation_step(a, fa, b, fb, c, fc, xm);
+            if 2.0 * p < (3.0 * xm * q - (tol1 * q).abs()).min((e * q).abs()) {
+                e = d;
+                d = p / q;
+            } else {
+                d = xm;
+                e = d;
+            }
+        } else {
+            d = xm;
+            e = d;
+        }
+        (a, fa) = (b, fb);
+        b += if d.abs() > tol1 { d } else { tol1.copysign(xm) };
+        fb = f(b)?;
+        evaluations += 1;
+    }
+    Ok(Root {
+        x: b,
+        fx: fb,
+        lower: b.min(c),
+        upper: b.max(c),
+        evaluations,
+    })
+}
+
+/// The step `p / q` (with `p >= 0`) of Brent's method: inverse quadratic interpolation through
+/// `a`, `b`, `c`, or the secant through `a`, `b` when `a == c`.
+fn interpolation_step(a: f64, fa: f64, b: f64, fb: f64, c: f64, fc: f64, xm: f64) -> (f64, f64) {
+    let s = fb / fa;
+    let (p, q) = if a == c {
+        (2.0 * xm * s, 1.0 - s)
+    } else {
+        let (q, r) = (fa / fc, fb / fc);
+        (
+            s * (2.0 * xm * q * (q - r) - (b - a) * (r - 1.0)),
+            (q - 1.0) * (r - 1.0) * (s - 1.0),
+        )
+    };
+    if p > 0.0 {
+        (p, -q)
+    } else {
+        (-p, q)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_exact_line_is_recovered() {
+        // y = 3x - 2 at x = 0, 1, 2, 5: slope 3, intercept -2, no residual.
+        let fit = line_fit(&[0.0, 1.0, 2.0, 5.0], &[-2.0, 1.0, 4.0, 13.0]).unwrap();
+        assert!((fit.slope - 3.0).abs() < 1e-14);
+        assert!((fit.intercept + 2.0).abs() < 1e-14);
+        assert!(fit.max_residual < 1e-14);
+    }
+
+    #[test]
+    fn residual_of_a_symmetric_scatter() {
+        // (0, 0), (1, 1), (2, 0): mean x 1, mean y 1/3, slope 0; residuals 1/3, 2/3, 1/3.
+        let fit = line_fit(&[0.0, 1.0, 2.0], &[0.0, 1.0, 0.0]).unwrap();
+        assert!(fit.slope.abs() < 1e-15);
+        assert!((fit.max_residual - 2.0 / 3.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn degenerate_input_has_no_line() {
+        assert!(line_fit(&[1.0], &[1.0]).is_none());
+        assert!(line_fit(&[1.0, 1.0], &[0.0, 2.0]).is_none());
+        assert!(line_fit(&[0.0, 1.0], &[0.0, f64::NAN]).is_none());
+        assert!(line_fit(&[0.0, 1.0], &[0.0]).is_none());
+    }
+    #[test]
+    fn time_tolerance_is_the_floor_or_four_ulp() {
+        // ulp(1) = 2^-52 = 2.2e-16, so 4 ulp is far below the 1e-12 floor.
+        assert_eq!(time_tolerance(1.0), 1e-12);
+        // ulp(2^17 = 131072) = 2^(17-52) = 2^-35 = 2.91e-11; 4 ulp = 2^-33 = 1.164e-10.
+        assert_eq!(time_tolerance(131072.0), 2f64.powi(-33));
+        assert_eq!(ulp(1.0), f64::EPSILON);
+    }
+
+    #[test]
+    fn brent_finds_roots_to_the_tolerance() {
+        let mut count = 0;
+        let f = |x: f64| -> Result<f64, NoBracket> {
+            count += 1;
+            Ok(x * x * x - 2.0 * x - 5.0)
+        };
+        let root = brent_root(f, (2.0, -1.0), (3.0, 16.0), 1e-12).unwrap();
+        assert!((root.x - 2.094_551_481_542_327).abs() < 1e-12);
+        assert!(root.upper - root.lower <= 1e-12 + 1e-15);
+        assert!(count < 15);
+        let step = |x: f64| -> Result<f64, NoBracket> { Ok(if x < 0.3 { -1.0 } else { 1.0 }) };
+        let r = brent_root(step, (0.0, -1.0), (1.0, 1.0), 0.002).unwrap();
+        assert!(r.lower <= 0.3 && 0.3 <= r.upper && r.upper - r.lower <= 0.002 + 1e-15);
+        assert!(brent_root(step, (0.5, 1.0), (1.0, 1.0), 0.002).is_err());
+    }
+
+    #[test]
+    fn median_of_odd_and_even_counts() {
+        assert_eq!(median(&[3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median(&[4.0, 1.0, 2.0, 3.0]), 2.5);
+        assert!(median(&[]).is_nan());
+    }
+}

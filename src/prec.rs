@@ -272,7 +272,7 @@ pub fn erratum_verdict(
 }
 
 /// The stability figure of a numeric claim.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct Stability {
     /// The rtol of the measurement.
     pub rtol: f64,

@@ -24,6 +24,7 @@ pub mod errata;
 pub mod exact;
 pub mod identity;
 mod measure;
+pub mod reading;
 pub mod recorded;
 pub mod three_grain;
 
@@ -153,6 +154,9 @@ pub enum ClaimError {
     /// `verification/claims.toml` is malformed or incomplete.
     #[error("claims.toml: {0}")]
     Expectations(String),
+    /// `verification/quantities.toml` is malformed.
+    #[error("quantities.toml: {0}")]
+    Quantities(String),
     /// A file of recorded verdicts is malformed, or a verdict could not be recorded.
     #[error("verdicts.toml: {0}")]
     Recorded(String),
@@ -324,6 +328,8 @@ pub struct ClaimReport {
     pub tolerance: Option<f64>,
     /// The details (on error: the error message as text).
     pub details: serde_json::Value,
+    /// The row in words: what was measured, its unit, the rule's thresholds, the uncertainty.
+    pub reading: Option<reading::Reading>,
 }
 
 impl ClaimReport {
@@ -360,6 +366,7 @@ fn report(claim: &Claim, expected: &str, result: Result<Outcome, ClaimError>) ->
         error: None,
         tolerance: None,
         details: serde_json::json!({ "text": "" }),
+        reading: None,
     };
     match result {
         Ok(o) => ClaimReport {
@@ -430,15 +437,40 @@ pub fn run_claims(
         })
         .collect::<Result<Vec<_>, ClaimError>>()?;
     apply_recorded(&mut reports, &recorded);
+    let quantities = reading::quantities().map_err(ClaimError::Quantities)?;
+    for r in &mut reports {
+        r.reading = quantities
+            .iter()
+            .find(|q| q.id == r.id)
+            .map(|q| reading::reading(r, q));
+    }
     Ok(reports)
 }
 
 /// A short text of the measured value against the reference, for the table.
 pub fn summary(r: &ClaimReport) -> String {
-    match (r.measured, r.reference) {
-        (Some(m), Some(x)) => format!("{} vs {}", short(m), short(x)),
+    match (r.measured, r.reference, &r.reading) {
+        (Some(m), Some(x), Some(reading)) => {
+            format!("{} vs {}", reading.unit.show(m), reading.unit.show(x))
+        }
+        (Some(m), Some(x), None) => format!("{} vs {}", short(m), short(x)),
         _ => "-".into(),
     }
+}
+
+/// One paragraph per claim: what its row measured, in words with units, the rule's thresholds
+/// and the uncertainty ([`reading`]).
+pub fn readings(reports: &[ClaimReport]) -> String {
+    reports
+        .iter()
+        .map(|r| {
+            let text = r
+                .reading
+                .as_ref()
+                .map_or_else(|| r.details["text"].to_string(), |g| g.text.clone());
+            format!("- {}: {text}\n", r.id)
+        })
+        .collect()
 }
 
 /// `x` in four significant digits; a quantity the measurement did not find (NaN) in words.

@@ -37,7 +37,11 @@ fn check(args: &VerifyArgs) -> Result<(), CliError> {
         .display()
         .to_string();
     let summary = claims::summary_line(&reports, &source);
-    println!("{}{summary}", claims::table(&reports));
+    println!(
+        "{}{summary}\n\nWhat each row measured:\n{}",
+        claims::table(&reports),
+        claims::readings(&reports)
+    );
     write_json(args.json.as_deref(), &reports)?;
     if reports.iter().all(ClaimReport::as_recorded) {
         return Ok(());

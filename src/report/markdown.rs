@@ -126,7 +126,7 @@ fn claims_section(md: &mut String, contents: &Contents) {
     );
     let _ = writeln!(
         md,
-        "| id | labels | the paper's words | measured vs reference | rule | verdict |"
+        "| id | labels | the paper's words | what was measured | rule | verdict |"
     );
     let _ = writeln!(md, "|---|---|---|---|---|---|");
     for r in claims {
@@ -139,7 +139,9 @@ fn claims_section(md: &mut String, contents: &Contents) {
             "| `{}` | {labels} | {} | {} | {} | {} |",
             r.id,
             words(r.id),
-            crate::claims::summary(r),
+            r.reading
+                .as_ref()
+                .map_or_else(|| crate::claims::summary(r), |g| g.text.replace('|', "\\|")),
             r.rule,
             verdict_cell(r)
         );

@@ -294,6 +294,7 @@ fn verify_json_has_every_field_of_the_contract() {
             "error",
             "tolerance",
             "details",
+            "reading",
         ] {
             assert!(row.get(field).is_some(), "{} lacks {field}", row["id"]);
         }
@@ -381,6 +382,43 @@ fn what_a_reviewer_reads_has_no_debug_text_and_no_tracker_numbers() {
             .map(|f| format!("verify: {f}")),
     );
     assert!(faults.is_empty(), "{}", faults.join("\n"));
+}
+
+/// Every row says in words what was measured, its value in its unit, what it is compared
+/// with, the thresholds of its rule, and (for a measurement through the integrator) how far
+/// the graded number moves at rtol/10; `verify` prints the same paragraph for each claim.
+#[test]
+fn every_row_says_what_was_measured_with_its_rule_and_uncertainty() {
+    for r in full() {
+        let g = r
+            .reading
+            .as_ref()
+            .unwrap_or_else(|| panic!("{}: no reading", r.id));
+        assert!(g.text.starts_with(&g.quantity), "{}: {}", r.id, g.text);
+        assert!(g.text.contains(&format!("Rule {}", r.rule)), "{}", g.text);
+        assert!(
+            g.text.contains("holds"),
+            "{}: no thresholds: {}",
+            r.id,
+            g.text
+        );
+        let found = r.measured.is_some_and(|m| !m.is_nan());
+        if found {
+            assert!(g.text.contains(&g.value), "{}", g.text);
+        } else {
+            assert!(g.text.contains("not found"), "{}", g.text);
+        }
+        if found && r.details.get("stability").is_some_and(|s| !s.is_null()) {
+            assert!(g.text.contains("moves by"), "{}: {}", r.id, g.text);
+        }
+        assert!(
+            quick_cli()
+                .stdout
+                .contains(&format!("- {}: {}", r.id, g.quantity)),
+            "verify does not print the reading of {}",
+            r.id
+        );
+    }
 }
 
 /// `decochain` with `args`, off a terminal: status, stdout, stderr.

@@ -125,10 +125,11 @@ impl Heatmap {
             message: e.to_string(),
         };
         {
-            let root = SVGBackend::with_string(&mut buffer, (760, 520)).into_drawing_area();
+            let root = SVGBackend::with_string(&mut buffer, (860, 520)).into_drawing_area();
             root.fill(&WHITE).map_err(|e| err(&e))?;
+            let (plot_area, bar_area) = root.split_horizontally(740);
             let title = format!("{}: {}", self.label, self.caption);
-            let mut chart = ChartBuilder::on(&root)
+            let mut chart = ChartBuilder::on(&plot_area)
                 .caption(title, ("sans-serif", 18))
                 .margin(12)
                 .x_label_area_size(44)
@@ -161,26 +162,79 @@ impl Heatmap {
                         .iter()
                         .map(|&(a, b)| PathElement::new(vec![a, b], WHITE.stroke_width(3))),
                 )
-                .map_err(|e| err(&e))?
-                .label(format!("{} = {}", self.z_label, self.level))
-                .legend(|(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(3))
-                });
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK.mix(0.3))
-                .draw()
                 .map_err(|e| err(&e))?;
-            let scale = format!(
-                "colour: {} on a log scale from {lo:.2e} (dark) to {hi:.2e} (yellow)",
-                self.z_label
-            );
-            root.draw(&Text::new(scale, (80, 505), ("sans-serif", 13)))
-                .map_err(|e| err(&e))?;
+            self.colour_bar(&bar_area, lo, hi).map_err(|e| err(&e))?;
             root.present().map_err(|e| err(&e))?;
         }
         Ok(buffer)
+    }
+}
+
+impl Heatmap {
+    /// The colour bar of the cells' log scale from `lo` to `hi`, labelled with the quantity and
+    /// its unit, and under it the key of the contour line: both beside the map, outside the
+    /// data. Nothing is drawn when no cell has a positive finite value.
+    fn colour_bar<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, plotters::coord::Shift>,
+        lo: f64,
+        hi: f64,
+    ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+        if !(lo.is_finite() && hi.is_finite() && lo > 0.0) {
+            return Ok(());
+        }
+        // A bar of one value still gets a height.
+        let hi = if hi > lo { hi } else { lo * 1.01 };
+        let mut bar = ChartBuilder::on(area)
+            .margin_top(48)
+            .margin_bottom(120)
+            .margin_left(8)
+            .margin_right(18)
+            .set_label_area_size(LabelAreaPosition::Right, 70)
+            .build_cartesian_2d(0.0..1.0, (lo..hi).log_scale())?;
+        bar.configure_mesh()
+            .disable_mesh()
+            .disable_x_axis()
+            .y_desc(&self.z_label)
+            .axis_desc_style(("sans-serif", 13))
+            .label_style(("sans-serif", 12))
+            .y_labels(6)
+            .y_label_formatter(&|v| {
+                let text = format!("{v:.3}");
+                text.trim_end_matches('0').trim_end_matches('.').to_string()
+            })
+            .draw()?;
+        let steps = 64;
+        let ratio = (hi / lo).powf(1.0 / f64::from(steps));
+        bar.draw_series((0..steps).map(|k| {
+            let (a, b) = (lo * ratio.powi(k), lo * ratio.powi(k + 1));
+            Rectangle::new(
+                [(0.0, a), (1.0, b)],
+                colour(a.sqrt() * b.sqrt(), lo, hi).filled(),
+            )
+        }))?;
+        let (_, height) = area.dim_in_pixel();
+        let key_y = i32::try_from(height).unwrap_or(520) - 100;
+        area.draw(&PathElement::new(
+            vec![(8, key_y), (36, key_y)],
+            BLACK.stroke_width(3),
+        ))?;
+        area.draw(&Text::new(
+            "white line: the",
+            (8, key_y + 10),
+            ("sans-serif", 12),
+        ))?;
+        area.draw(&Text::new(
+            format!("level {}", self.level),
+            (8, key_y + 26),
+            ("sans-serif", 12),
+        ))?;
+        area.draw(&Text::new(
+            "grey: not computed",
+            (8, key_y + 48),
+            ("sans-serif", 12),
+        ))?;
+        Ok(())
     }
 }
 
@@ -222,7 +276,11 @@ mod tests {
     #[test]
     fn renders_and_writes_its_grid() {
         let m = map();
-        assert!(m.svg().unwrap().contains("<rect"));
+        let svg = m.svg().unwrap();
+        assert!(svg.contains("<rect"));
+        // The colour bar is labelled with the quantity, and the contour's key is beside it.
+        assert!(svg.contains("\nz\n"), "{svg}");
+        assert!(svg.contains("level 2.5"));
         assert_eq!(m.csv().lines().count(), 1 + 6);
         let mut ragged = map();
         ragged.z[1].pop();

@@ -1,26 +1,85 @@
-//! The checks of the six long-chain claims of Sec. V: verdicts on the measurements of
-//! [`super::chain`].
+//! The six long-chain claims of Sec. V, each its data and its check: verdicts on the
+//! measurements of [`super::chain`].
 //!
 //! Each measurement carries its integrator `rtol` and, in `stability`, its headline numbers
 //! re-measured at rtol / 10 ([`chain::Stability`]); the stability figure of a verdict is
 //! computed from the number the verdict uses.
 
+use super::figures::{ERROR, FIGURE3, FIGURE4, FIGURE6, FIGURE7, FIGURE8};
 use super::measure::worst;
-use super::{chain, Check, ClaimError, Details, Mode, Outcome};
+use super::{chain, Claim, ClaimError, Details, Kind, Mode, Outcome};
 use crate::prec::{
     self, word_bound, Rule, Verdict, PAPER_SIZE_RATIO, SHARP_RISE_FACTOR, SIZE_RATIO_MARGIN,
 };
 use chain::Stability;
 use serde::Serialize;
 
-/// The checks, in the order of `chain_data::claims`.
-pub(super) const CHECKS: [Check; 6] = [
-    validity_limit,
-    arrival_linear,
-    tapered_amplitude,
-    tapered_residence,
-    small_energy,
-    effective_chain,
+/// The six long-chain claims of Sec. V, each with its check.
+pub const CLAIMS: &[Claim] = &[
+    Claim {
+        id: "validity-limit",
+        labels: &["lg-5", "lg-6", "ma", "mb", "mc"],
+        figure: Some(ERROR),
+        words: "The average percent difference remains under 1% up to about r = 0.4 and beyond that rises sharply.",
+        kind: Kind::Approximation,
+        rule: Rule::PaperNumber {
+            margin: SIZE_RATIO_MARGIN,
+        },
+        scenes: &["error"],
+        check: validity_limit,
+    },
+    Claim {
+        id: "arrival-linear",
+        labels: &["TK", "compress-time", "totaltime"],
+        figure: Some(FIGURE6),
+        words: "No fitting parameter are involved, and the agreement of the two results is again gratifying.",
+        kind: Kind::Numeric,
+        rule: Rule::Words("gratifying"),
+        scenes: &["figure6-r0.1", "figure6-r0.2", "figure6-r0.3", "figure6-r0.4"],
+        check: arrival_linear,
+    },
+    Claim {
+        id: "tapered-amplitude",
+        labels: &["binary-1", "ma", "mb", "mc"],
+        figure: Some(FIGURE7),
+        words: "the absolute value of the pulse amplitude is not captured correctly by the binary approximation, but the rate of change of the amplitude is close to that obtained from the exact results.",
+        kind: Kind::Approximation,
+        rule: Rule::Words("good"),
+        scenes: &["figure7-S0.002", "figure7-S0.004", "figure7-S0.006"],
+        check: tapered_amplitude,
+    },
+    Claim {
+        id: "tapered-residence",
+        labels: &["TK-eq", "compress-time", "lg-6"],
+        figure: Some(FIGURE8),
+        words: "Here the exact and approximate results disagree for large k values because the size difference between the larger and the smaller granules decreases to where the description in terms of an effective chain breaks down.",
+        kind: Kind::Approximation,
+        rule: Rule::PaperNumber {
+            margin: SIZE_RATIO_MARGIN,
+        },
+        scenes: &["figure8-r0.1", "figure8-r0.2", "figure8-r0.3", "figure8-r0.4"],
+        check: tapered_residence,
+    },
+    Claim {
+        id: "small-energy",
+        labels: &["eq:motion_rescaled"],
+        figure: Some(FIGURE3),
+        words: "The energy of the small granules is negligible compared to that of the larger ones.",
+        kind: Kind::Numeric,
+        rule: Rule::Words("negligible"),
+        scenes: &["figure3"],
+        check: small_energy,
+    },
+    Claim {
+        id: "effective-chain",
+        labels: &["lg-5", "lg-6", "ma", "mb", "mc", "interiorrenmass"],
+        figure: Some(FIGURE4),
+        words: "The results from the effective dynamics are in excellent agreement with the exact solution.",
+        kind: Kind::Approximation,
+        rule: Rule::Words("excellent"),
+        scenes: &["figure4"],
+        check: effective_chain,
+    },
 ];
 
 /// The graded outcome of a long-chain measurement: `error` at `rtol` and `rerun` at rtol / 10.

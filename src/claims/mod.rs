@@ -19,7 +19,6 @@
 //! (printed special cases of Sec. V A), and `chain_checks` (the long chains of Sec. V, measured
 //! by [`chain`]).
 
-mod chain_data;
 pub mod errata;
 pub mod exact;
 pub mod identity;
@@ -31,7 +30,6 @@ pub mod three_grain;
 pub mod chain;
 mod chain_checks;
 
-pub use chain_data::IDS as CHAIN_CLAIM_IDS;
 pub use measure::{numeric_outcome, Numeric};
 
 use crate::identities::IdentityError;
@@ -237,14 +235,9 @@ pub fn registry() -> Vec<Claim> {
     claims.extend(exact::CLAIMS.iter().copied());
     claims.extend(three_grain::CLAIMS.iter().copied());
     claims.extend(identity::CLAIMS.iter().copied());
-    claims.extend(chain_data::claims(chain_checks()));
+    claims.extend(chain_checks::CLAIMS.iter().copied());
     claims.extend(errata::CLAIMS.iter().copied());
     claims
-}
-
-/// The checks of the six long-chain claims, in the order of [`chain_data::claims`].
-fn chain_checks() -> [Check; 6] {
-    chain_checks::CHECKS
 }
 
 /// A claim by id.

@@ -176,8 +176,14 @@ pub struct VerifyArgs {
     /// Write the claims JSON to FILE.
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
-    /// Only these claims (ids, comma-separated; default: every claim).
-    #[arg(long, value_name = "ID,...", value_delimiter = ',')]
+    /// Only these claims (ids, comma-separated; default: every claim). Not with --record,
+    /// which names its own claims.
+    #[arg(
+        long,
+        value_name = "ID,...",
+        value_delimiter = ',',
+        conflicts_with = "record"
+    )]
     pub claim: Vec<String>,
     /// The recorded verdicts to compare with (default: verification/verdicts.toml as built
     /// in); with --record, the file rewritten (default: verification/verdicts.toml).

@@ -473,7 +473,8 @@ fn verify_exits_1_and_names_the_claim_whose_recorded_verdict_was_edited() {
 }
 
 /// `--record` measures the claims and writes their verdicts with the reason into the file;
-/// without a reason, or with an unknown claim, it is bad input and the file is unchanged.
+/// without a reason, with an unknown claim, or with `--claim` beside it, it is bad input and
+/// the file is unchanged.
 #[test]
 fn record_writes_the_measured_verdict_with_its_reason() {
     let dir = tempfile::tempdir().unwrap();
@@ -500,6 +501,17 @@ fn record_writes_the_measured_verdict_with_its_reason() {
             "verify",
             "--record",
             "no-such",
+            "--reason",
+            "r",
+            "--recorded",
+            path,
+        ],
+        vec![
+            "verify",
+            "--record",
+            "bca-velocity",
+            "--claim",
+            "rescaling",
             "--reason",
             "r",
             "--recorded",

@@ -10,9 +10,10 @@
 //!
 //! The expected verdicts live in `verification/claims.toml` ([`expectations`]), written before
 //! each claim was first measured; the verdicts this version of the harness measures, each with
-//! the reason it was recorded, in `verification/verdicts.toml` ([`recorded`]). [`run_claims`] runs the registry in parallel (rayon; the
-//! numbers do not depend on the number of threads) and [`ClaimReport`] is one row of the JSON
-//! of `decochain verify --json` (DESIGN.md section 6).
+//! the reason it was recorded, in `verification/verdicts.toml` ([`recorded`]). [`run_claims`]
+//! runs the registry in parallel (rayon; the numbers do not depend on the number of threads)
+//! and [`ClaimReport`] is one row of the JSON of `decochain verify --json` (DESIGN.md section
+//! 6).
 //!
 //! Groups: [`identity`] (formula against formula), [`exact`] (exact against exact),
 //! [`three_grain`] (Sec. III A against the exact three- and five-grain dynamics), [`errata`]

@@ -219,21 +219,14 @@ impl Heatmap {
             vec![(8, key_y), (36, key_y)],
             BLACK.stroke_width(3),
         ))?;
-        area.draw(&Text::new(
-            "white line: the",
-            (8, key_y + 10),
-            ("sans-serif", 12),
-        ))?;
-        area.draw(&Text::new(
-            format!("level {}", self.level),
-            (8, key_y + 26),
-            ("sans-serif", 12),
-        ))?;
-        area.draw(&Text::new(
-            "grey: not computed",
-            (8, key_y + 48),
-            ("sans-serif", 12),
-        ))?;
+        let key = [
+            ("white line: the".to_string(), 10),
+            (format!("level {}", self.level), 26),
+            ("grey: not computed".to_string(), 48),
+        ];
+        for (line, dy) in key {
+            area.draw(&Text::new(line, (8, key_y + dy), ("sans-serif", 12)))?;
+        }
         Ok(())
     }
 }

@@ -123,7 +123,7 @@ pub fn assert_conserved(label: &str, run: &decochain::integrate::Run, energy: f6
 
 /// What a reviewer should never read in the harness's outputs: Rust's debug text of an
 /// optional value (`Some(`, `None`), a non-number printed as such (`NaN`, `inf` as words), or a
-/// reference to a tracker that is not in the repository (`issue 7`). Returns one line per
+/// reference to a tracker that is not in the repository (the word issue and a number). Returns one line per
 /// finding, with the line of `text` it is on.
 pub fn reviewer_text_faults(text: &str) -> Vec<String> {
     let is_word = |line: &str, word: &str| {

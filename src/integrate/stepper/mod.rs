@@ -56,7 +56,7 @@ use super::{System, Until};
 use crate::numerics::{time_tolerance, ulp};
 use controller::{SigmaModel, CONTROL_EXPONENT, SAFETY};
 use events::{direction, ends_rule_out, find_crossing, reapproach, weak_rate_bound, EVENT_SAMPLES};
-use rk::{add_terms, rhs, stages, Ctx, SlotPairs};
+use rk::{rhs, row_sum, stage_stride, stages, Ctx, SlotPairs};
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 use window::Closing;
@@ -242,7 +242,7 @@ impl<'a> Stepper<'a> {
     /// Prepares a run of `system` from `initial`.
     pub fn new(system: &'a System, initial: &State, settings: &'a Settings) -> Self {
         let n = system.len();
-        let cap = 2 * n + 1;
+        let cap = stage_stride(2 * n + 1);
         let mut s = Stepper {
             sys: system,
             settings,
@@ -676,27 +676,26 @@ impl<'a> Stepper<'a> {
             mode: self.mode,
             front: self.front,
         };
-        let (y0, ys, k) = (&self.y0[..nc], &mut self.ys[..nc], &mut self.k);
+        let ns = stage_stride(nc);
+        let (y0, ys, k) = (&self.y0[..ns], &mut self.ys[..ns], &mut self.k);
         let key = (self.inputs, self.mode);
         let mut evaluated = tab::STAGES;
         let mut first = false;
         if self.first_stage != Some(key) {
-            first = rhs(ctx, s0, y0, &mut k[..nc]);
+            first = rhs(ctx, s0, y0, &mut k[..ns]);
             evaluated += 1;
             self.first_stage = Some(key);
         }
-        self.dormant_force = stages(ctx, s0, hs, y0, ys, k, nc, 1..tab::STAGES + 1) || first;
+        self.dormant_force = stages(ctx, s0, hs, y0, ys, k, ns, 1..tab::STAGES + 1) || first;
         // Row STAGES of the tableau is the 8th-order solution (first same as last).
-        self.y1[..nc].copy_from_slice(ys);
+        self.y1[..nc].copy_from_slice(&ys[..nc]);
         if self.mode == Mode::Time {
             self.y1[2 * m] = s0 + hs;
         }
         self.counters.rhs_evals += evaluated as u64;
         self.counters.grain_stage_updates += (evaluated * m) as u64;
         // The stage workspace is free again: it takes the error estimate.
-        let e = &mut self.ys[..nc];
-        e.fill(0.0);
-        add_terms(hs, tab::E5, &self.k, nc, e);
+        row_sum(None, hs, tab::E5, &self.k, ns, &mut self.ys[..ns]);
         self.error_norm(nc)
     }
 
@@ -749,9 +748,10 @@ impl<'a> Stepper<'a> {
     fn ends(&mut self, s0: f64, hs: f64) {
         let nc = 2 * self.act.len() + 1;
         let k = &self.k;
+        let last = tab::STAGES * stage_stride(nc);
         for i in 0..nc {
             let f0 = self.y1[i] - self.y0[i];
-            let (k0, k12) = (k[i], k[tab::STAGES * nc + i]);
+            let (k0, k12) = (k[i], k[last + i]);
             self.coeffs[i] = f0;
             self.coeffs[nc + i] = hs * k0 - f0;
             self.coeffs[2 * nc + i] = 2.0 * f0 - hs * (k12 + k0);
@@ -781,16 +781,16 @@ impl<'a> Stepper<'a> {
             mode,
             front: self.front,
         };
-        let (y0, ys, k) = (&self.y0[..nc], &mut self.ys[..nc], &mut self.k);
+        let ns = stage_stride(nc);
+        let (y0, ys, k) = (&self.y0[..ns], &mut self.ys[..ns], &mut self.k);
         let rows = tab::STAGES + 1..tab::STAGES_DENSE;
-        self.dormant_force |= stages(ctx, s0, hs, y0, ys, k, nc, rows);
+        self.dormant_force |= stages(ctx, s0, hs, y0, ys, k, ns, rows);
         let extra = tab::STAGES_DENSE - tab::STAGES - 1;
         self.counters.rhs_evals += extra as u64;
         self.counters.grain_stage_updates += (extra * m) as u64;
         for (r, row) in tab::D.iter().enumerate() {
             let out = &mut self.coeffs[(3 + r) * nc..(4 + r) * nc];
-            out.fill(0.0);
-            add_terms(hs, row, &self.k, nc, out);
+            row_sum(None, hs, row, &self.k, ns, out);
         }
     }
 
@@ -880,7 +880,7 @@ impl<'a> Stepper<'a> {
     fn run_ends(&self) -> RunEnds<'_> {
         let m = self.act.len();
         let nc = 2 * m + 1;
-        let last = &self.k[tab::STAGES * nc..(tab::STAGES + 1) * nc];
+        let last = &self.k[tab::STAGES * stage_stride(nc)..][..nc];
         let a = match self.mode {
             Mode::Time => [&self.k[m..2 * m], &last[m..2 * m]],
             _ => [&self.end_acc[..m], &self.end_acc[m..2 * m]],
@@ -944,7 +944,7 @@ impl<'a> Stepper<'a> {
     fn end_acceleration(&self, g: usize, end: usize) -> f64 {
         let m = self.act.len();
         let nc = 2 * m + 1;
-        let stage = &self.k[end * tab::STAGES * nc..][..nc];
+        let stage = &self.k[end * tab::STAGES * stage_stride(nc)..][..nc];
         let s = self.slot[g] as usize;
         if self.mode == Mode::Time {
             return stage[m + s];
@@ -1316,8 +1316,8 @@ impl<'a> Stepper<'a> {
             return;
         }
         let nc = 2 * self.act.len() + 1;
-        self.k
-            .copy_within(tab::STAGES * nc..(tab::STAGES + 1) * nc, 0);
+        let last = tab::STAGES * stage_stride(nc);
+        self.k.copy_within(last..last + nc, 0);
         self.first_stage = Some((inputs, Mode::Time));
     }
 

@@ -8,7 +8,7 @@
 //! size `h`, so that the combinations work on real data. Nothing here is used by the
 //! integrator.
 
-use super::rk::{combine, rhs, stages, Ctx, SlotPairs};
+use super::rk::{combine, rhs, stage_stride, stages, Ctx, SlotPairs};
 use super::{tab, Mode, Stepper};
 use crate::integrate::{Settings, State, System, Until};
 
@@ -64,7 +64,7 @@ impl<'a> RhsProbe<'a> {
         st.mode = Mode::Time;
         st.gather();
         let m = st.act.len();
-        let nc = 2 * m + 1;
+        let ns = stage_stride(2 * m + 1);
         let mut probe = RhsProbe {
             sys: system,
             grains: Grains {
@@ -76,10 +76,10 @@ impl<'a> RhsProbe<'a> {
             },
             t: st.t,
             h,
-            y0: st.y0[..nc].to_vec(),
-            ys: vec![0.0; nc],
-            dy: vec![0.0; nc],
-            k: vec![0.0; (tab::STAGES + 1) * nc],
+            y0: st.y0[..ns].to_vec(),
+            ys: vec![0.0; ns],
+            dy: vec![0.0; ns],
+            k: vec![0.0; (tab::STAGES + 1) * ns],
         };
         probe.fill_stages();
         probe
@@ -87,11 +87,11 @@ impl<'a> RhsProbe<'a> {
 
     /// The stage derivatives of one attempt of size `h`, as `Stepper::attempt` computes them.
     fn fill_stages(&mut self) {
-        let nc = self.components();
+        let ns = self.y0.len();
         let (t, h) = (self.t, self.h);
         let ctx = self.grains.ctx(self.sys);
         // Whether a dormant contact met a force does not matter for timing.
-        let _ = rhs(ctx, t, &self.y0, &mut self.k[..nc]);
+        let _ = rhs(ctx, t, &self.y0, &mut self.k[..ns]);
         let _ = stages(
             ctx,
             t,
@@ -99,7 +99,7 @@ impl<'a> RhsProbe<'a> {
             &self.y0,
             &mut self.ys,
             &mut self.k,
-            nc,
+            ns,
             Self::stage_rows(),
         );
     }
@@ -116,14 +116,14 @@ impl<'a> RhsProbe<'a> {
 
     /// The gathered state `y0 = [x.., v.., t]`.
     pub fn state(&self) -> &[f64] {
-        &self.y0
+        &self.y0[..self.components()]
     }
 
     /// One right-hand-side evaluation at the gathered state (in time); returns the derivatives.
     #[inline(never)]
     pub fn rhs(&mut self) -> &[f64] {
         let _ = rhs(self.grains.ctx(self.sys), self.t, &self.y0, &mut self.dy);
-        &self.dy
+        &self.dy[..self.components()]
     }
 
     /// The stage rows of one attempt, `1..=STAGES` (row `STAGES` is the 8th-order solution).
@@ -152,9 +152,9 @@ impl<'a> RhsProbe<'a> {
     /// One stage combination `ys = y0 + h sum_j a_rj k_j` of row `row`; returns `ys`.
     #[inline(never)]
     pub fn combine(&mut self, row: usize) -> &[f64] {
-        let nc = self.components();
-        combine(&self.y0, self.h, tab::A[row], &self.k, nc, &mut self.ys);
-        &self.ys
+        let ns = self.y0.len();
+        combine(&self.y0, self.h, tab::A[row], &self.k, ns, &mut self.ys);
+        &self.ys[..self.components()]
     }
 }
 

@@ -55,51 +55,119 @@ impl SlotPairs {
     }
 }
 
-/// `ys = y0 + hs sum_j a_j k_j` over the sparse row `row` ([`add_terms`]).
+/// `ys = y0 + hs sum_j a_j k_j` over the sparse row `row` ([`row_sum`]).
 #[inline]
 pub(super) fn combine(
     y0: &[f64],
     hs: f64,
     row: &[(usize, f64)],
     k: &[f64],
-    nc: usize,
+    stride: usize,
     ys: &mut [f64],
 ) {
-    ys.copy_from_slice(y0);
-    add_terms(hs, row, k, nc, ys);
+    row_sum(Some(y0), hs, row, k, stride, ys);
 }
 
-/// `ys += hs sum_j a_j k_j` over the sparse row `row` of stages `k` (`nc` components each),
-/// each component summed in the row's order; the terms are added four per pass over the
-/// contiguous components, which the compiler vectorizes. The stage combinations, the dense
-/// output's rows and the error estimate are all such passes.
-#[multiversion::multiversion(targets("x86_64+avx512f+avx512vl+avx512dq+avx2", "x86_64+avx2"))]
-pub(super) fn add_terms(hs: f64, row: &[(usize, f64)], k: &[f64], nc: usize, ys: &mut [f64]) {
-    let stage = |j: usize| &k[j * nc..(j + 1) * nc];
-    let mut terms = row.chunks_exact(4);
-    for q in terms.by_ref() {
-        let (w0, w1, w2, w3) = (hs * q[0].1, hs * q[1].1, hs * q[2].1, hs * q[3].1);
-        let (k0, k1, k2, k3) = (stage(q[0].0), stage(q[1].0), stage(q[2].0), stage(q[3].0));
-        for ((((y, a), b), c), d) in ys.iter_mut().zip(k0).zip(k1).zip(k2).zip(k3) {
-            let mut v = *y;
-            v += w0 * a;
-            v += w1 * b;
-            v += w2 * c;
-            v += w3 * d;
-            *y = v;
+/// The distance between consecutive stages in the stage workspace for `nc` components: `nc`
+/// rounded up to whole blocks of [`LANES`], so that [`row_sum`] over a stage has no scalar
+/// tail (the padding lanes carry values nobody reads).
+pub(super) fn stage_stride(nc: usize) -> usize {
+    nc.next_multiple_of(LANES)
+}
+
+/// Doubles per block of [`row_sum`]: one vector register of the widest target.
+const LANES: usize = 8;
+
+/// Blocks of [`LANES`] that [`row_sum`] sums at once: independent chains of additions that
+/// keep the adder busy while each waits for its previous sum.
+const GROUP: usize = 4;
+
+/// `G` blocks of [`row_sum`] from component `c` on: `out = base + sum_t w_t k[at_t + ..]`.
+#[inline(always)]
+fn blocks<const G: usize>(
+    base: Option<&[f64]>,
+    w: &[f64],
+    at: &[usize],
+    k: &[f64],
+    c: usize,
+    out: &mut [f64],
+) {
+    let span = c..c + G * LANES;
+    let mut acc = [[0.0; LANES]; G];
+    if let Some(b) = base {
+        for (g, a) in acc.iter_mut().enumerate() {
+            a.copy_from_slice(&b[c + g * LANES..c + (g + 1) * LANES]);
         }
     }
-    for &(j, a) in terms.remainder() {
-        let w = hs * a;
-        for (y, kv) in ys.iter_mut().zip(stage(j)) {
-            *y += w * kv;
+    for (&wt, &a) in w.iter().zip(at) {
+        let kb = &k[a + span.start..a + span.end];
+        for (g, acc) in acc.iter_mut().enumerate() {
+            for l in 0..LANES {
+                acc[l] += wt * kb[g * LANES + l];
+            }
         }
+    }
+    for (o, a) in out[span].chunks_exact_mut(LANES).zip(&acc) {
+        o.copy_from_slice(a);
+    }
+}
+
+/// The most terms a row of the tableau has.
+const MAX_TERMS: usize = 16;
+
+/// `out = base + hs sum_j a_j k_j` over the sparse row `row` of stages `k` (stage `j` starts at
+/// `j * stride`; `out.len()` components each), `base` zero where it is `None`. Each component
+/// is summed in the row's order, `((base + w_0 k_0) + w_1 k_1) + ...` with `w_j = hs a_j`, so
+/// that the values do not depend on how the pass is cut. The pass runs over blocks of
+/// [`LANES`] contiguous components, all terms of the row added to blocks held in registers,
+/// [`GROUP`] blocks at a time ([`blocks`]). The stage combinations, the dense output's rows
+/// and the error estimate are all such passes.
+#[multiversion::multiversion(targets("x86_64+avx512f+avx512vl+avx512dq+avx2", "x86_64+avx2"))]
+pub(super) fn row_sum(
+    base: Option<&[f64]>,
+    hs: f64,
+    row: &[(usize, f64)],
+    k: &[f64],
+    stride: usize,
+    out: &mut [f64],
+) {
+    assert!(
+        row.len() <= MAX_TERMS,
+        "a tableau row has at most {MAX_TERMS} terms"
+    );
+    let len = out.len();
+    let mut w = [0.0; MAX_TERMS];
+    let mut at = [0usize; MAX_TERMS];
+    for (t, &(j, a)) in row.iter().enumerate() {
+        w[t] = hs * a;
+        at[t] = j * stride;
+    }
+    let (w, at) = (&w[..row.len()], &at[..row.len()]);
+    let whole = len / LANES * LANES;
+    let mut c = 0;
+    while c + GROUP * LANES <= whole {
+        blocks::<GROUP>(base, w, at, k, c, out);
+        c += GROUP * LANES;
+    }
+    match (whole - c) / LANES {
+        3 => blocks::<3>(base, w, at, k, c, out),
+        2 => blocks::<2>(base, w, at, k, c, out),
+        1 => blocks::<1>(base, w, at, k, c, out),
+        _ => {}
+    }
+    for i in whole..len {
+        let mut v = base.map_or(0.0, |b| b[i]);
+        for (&wt, &a) in w.iter().zip(at) {
+            v += wt * k[a + i];
+        }
+        out[i] = v;
     }
 }
 
 /// Stages `rows` of one attempt of size `hs` from `y0` at `s0`: for each stage `s`,
-/// `ys = y0 + hs sum_j a_sj k_j`, then `k_s = dy/ds (ys)`. Returns whether any of them met a
-/// force across the first dormant contact (see [`rhs`]).
+/// `ys = y0 + hs sum_j a_sj k_j`, then `k_s = dy/ds (ys)`; stage `s` starts at `s * stride` in
+/// `k`, and `y0`, `ys` span `stride` components (those past the state's are padding). Returns
+/// whether any of them met a force across the first dormant contact (see [`rhs`]).
 #[allow(clippy::too_many_arguments)]
 pub(super) fn stages(
     c: Ctx<'_>,
@@ -108,14 +176,14 @@ pub(super) fn stages(
     y0: &[f64],
     ys: &mut [f64],
     k: &mut [f64],
-    nc: usize,
+    stride: usize,
     rows: std::ops::Range<usize>,
 ) -> bool {
     let mut dormant_force = false;
     for s in rows {
-        let (done, rest) = k.split_at_mut(s * nc);
-        combine(y0, hs, tab::A[s], done, nc, ys);
-        dormant_force |= rhs(c, s0 + tab::C[s] * hs, ys, &mut rest[..nc]);
+        let (done, rest) = k.split_at_mut(s * stride);
+        combine(y0, hs, tab::A[s], done, stride, ys);
+        dormant_force |= rhs(c, s0 + tab::C[s] * hs, ys, &mut rest[..stride]);
     }
     dormant_force
 }

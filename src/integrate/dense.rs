@@ -127,13 +127,18 @@ impl ContactCourse {
     }
 }
 
-/// The course of a velocity over a step (see [`Segment::velocity_trend`]).
+/// What a step's velocity of one grain can hold against a running maximum (see
+/// [`Segment::velocity_screen`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) enum Trend {
+pub(crate) enum Screen {
+    /// Never above the maximum during the step.
+    Below,
     /// Strictly increasing: its maximum over the step is at the end.
     Rising,
     /// Strictly decreasing: its maximum over the step is at the start.
     Falling,
+    /// Neither shown: a maximum may lie inside.
+    Mixed,
 }
 
 /// How many times the distance between the quintic and the cubic Hermite interpolants of a
@@ -265,6 +270,11 @@ pub(crate) fn hull(f: &[f64; DENSE_ROWS]) -> (f64, f64) {
     bernstein(f)
         .into_iter()
         .fold((0.0f64, 0.0f64), |(lo, hi), c| (lo.min(c), hi.max(c)))
+}
+
+/// The upper end of [`hull`] from the Bernstein coefficients `c` (folded in the same order).
+fn upper_end(c: &[f64; DENSE_ROWS + 1]) -> f64 {
+    c.iter().fold(0.0f64, |hi, &c| hi.max(c))
 }
 
 /// The coefficients of `sum_r f_r m_r(theta)` (see [`hull`]) in the Bernstein basis of degree 7.
@@ -462,45 +472,48 @@ impl<'a> Segment<'a> {
         self.velocity_range(i).1
     }
 
-    /// Whether grain `i`'s velocity may exceed `v` during the step: false exactly when the upper
-    /// bound of [`Segment::velocity_range`] does not exceed it, found with the sum of the
-    /// coefficients' sizes first (cheap, enough for most grains) and the Bernstein hull only
-    /// when that does not decide.
-    pub fn velocity_may_exceed(&self, i: usize, v: f64) -> bool {
+    /// Grain `i`'s velocity during the step against `v`, each coefficient computed once:
+    ///
+    /// - [`Screen::Below`] exactly when the upper bound of [`Segment::velocity_range`] does
+    ///   not exceed `v`, found with the sum of the coefficients' sizes first (cheap, enough for
+    ///   most grains) and the Bernstein hull only when that does not decide;
+    /// - otherwise [`Screen::Rising`] or [`Screen::Falling`] where the velocity rises or falls
+    ///   throughout the step by more than the round-off of evaluating its interpolant: the
+    ///   differences of consecutive Bernstein coefficients of DOP853's continuous extension are
+    ///   the derivative's coefficients (up to the degree), so when they all exceed the widening
+    ///   of [`Segment::velocity_range`] the interpolant is strictly increasing, and when they
+    ///   all fall below its negative, strictly decreasing;
+    /// - [`Screen::Mixed`] otherwise, for a grain in free flight above `v` (its velocity is
+    ///   constant) and for the cubic Hermite interpolant.
+    pub(crate) fn velocity_screen(&self, i: usize, v: f64) -> Screen {
         let s = self.slot[i];
+        let above = |exceeds: bool| {
+            if exceeds {
+                Screen::Mixed
+            } else {
+                Screen::Below
+            }
+        };
         let Interpolant::Rk { y0, coeffs, ncomp } = self.interp else {
-            return self.velocity_range(i).1 > v;
+            return above(self.velocity_range(i).1 > v);
         };
         if s == NO_SLOT {
-            return self.free.v[i] > v;
+            return above(self.free.v[i] > v);
         }
         let (v0, f, size, widen) = velocity_terms(y0, coeffs, ncomp, s as usize);
-        v0 + size + widen > v && v0 + hull(&f).1 + widen > v
-    }
-
-    /// Whether grain `i`'s velocity rises or falls throughout the step, by more than the
-    /// round-off of evaluating its interpolant: the differences of consecutive Bernstein
-    /// coefficients of DOP853's continuous extension are the derivative's coefficients (up to
-    /// the degree), so when they all exceed the widening of [`Segment::velocity_range`] the
-    /// interpolant is strictly increasing, and when they all fall below its negative, strictly
-    /// decreasing. `None` when neither holds, for a grain in free flight (its velocity is
-    /// constant) and for the cubic Hermite interpolant.
-    pub(crate) fn velocity_trend(&self, i: usize) -> Option<Trend> {
-        let s = self.slot[i];
-        let Interpolant::Rk { y0, coeffs, ncomp } = self.interp else {
-            return None;
-        };
-        if s == NO_SLOT {
-            return None;
+        if !(v0 + size + widen > v) {
+            return Screen::Below;
         }
-        let (_, f, _, widen) = velocity_terms(y0, coeffs, ncomp, s as usize);
         let c = bernstein(&f);
+        if !(v0 + upper_end(&c) + widen > v) {
+            return Screen::Below;
+        }
         let rises = c.windows(2).all(|w| w[1] - w[0] > widen);
         let falls = c.windows(2).all(|w| w[1] - w[0] < -widen);
         match (rises, falls) {
-            (true, _) => Some(Trend::Rising),
-            (_, true) => Some(Trend::Falling),
-            _ => None,
+            (true, _) => Screen::Rising,
+            (_, true) => Screen::Falling,
+            _ => Screen::Mixed,
         }
     }
 
@@ -700,18 +713,18 @@ mod tests {
         check(&seg);
     }
 
-    /// The trend is claimed only where the sampled interpolant is monotone, and the range of a
+    /// A trend is claimed only where the sampled interpolant is monotone, and the range of a
     /// difference contains every sampled difference.
     #[test]
-    fn velocity_trend_and_difference_range_hold_on_samples() {
+    fn velocity_screen_and_difference_range_hold_on_samples() {
         // theta (1 + (1 - theta) 0.5): rising (derivative 1.5 - theta > 0); its negative falls;
         // theta (0 + (1 - theta) 2): a maximum inside, no trend.
         let rising = [1.0, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0];
         let falling = rising.map(|c| -c);
         let bump = [0.0, 2.0, 0.0, 0.0, 0.0, 0.0, 0.0];
         two_grain_check(rising, bump, |seg| {
-            assert_eq!(seg.velocity_trend(0), Some(Trend::Rising));
-            assert_eq!(seg.velocity_trend(1), None);
+            assert_eq!(seg.velocity_screen(0, f64::NEG_INFINITY), Screen::Rising);
+            assert_eq!(seg.velocity_screen(1, f64::NEG_INFINITY), Screen::Mixed);
             let (lo, hi) = seg.velocity_difference_range(0, 1);
             for k in 0..=100 {
                 let th = k as f64 / 100.0;
@@ -725,7 +738,7 @@ mod tests {
             );
         });
         two_grain_check(falling, rising, |seg| {
-            assert_eq!(seg.velocity_trend(0), Some(Trend::Falling));
+            assert_eq!(seg.velocity_screen(0, f64::NEG_INFINITY), Screen::Falling);
         });
     }
 

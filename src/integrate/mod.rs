@@ -31,7 +31,7 @@ pub mod stepper;
 mod system;
 mod verlet;
 
-pub(crate) use dense::Trend;
+pub(crate) use dense::Screen;
 pub use dense::{ContactEvent, EventKind, Segment};
 /// For the observers' unit tests, which build segments from analytic motions.
 #[cfg(test)]

@@ -20,14 +20,13 @@
 //! step, for the grains whose acceleration is sampled ([`StepPositions`]). A grain not
 //! integrated in a step (at rest or in free flight) has a constant velocity there and is
 //! checked at the step start only. A grain whose velocity rises or falls throughout the step
-//! ([`Segment::velocity_trend`]) has no interior maximum: its candidates are the step's ends,
-//! and the acceleration is not sampled. A step whose velocity bound
-//! ([`Segment::velocity_may_exceed`]) does not exceed the running peak is skipped: none of its
-//! candidates could replace the peak.
+//! ([`Segment::velocity_screen`]) has no interior maximum: its candidates are the step's ends,
+//! and the acceleration is not sampled. A step whose velocity bound (the same screen) does not
+//! exceed the running peak is skipped: none of its candidates could replace the peak.
 
 use super::roots;
 use super::SAMPLES_PER_STEP;
-use crate::integrate::{Segment, Trend};
+use crate::integrate::{Screen, Segment};
 
 /// The sample points theta = j / 8, j = 0..=8.
 pub(crate) fn sample_theta(j: usize) -> f64 {
@@ -115,19 +114,23 @@ impl Peak {
         let i = self.grain;
         // A step whose velocity bound does not exceed the running peak holds no candidate that
         // could replace it (a candidate must be strictly larger).
-        if i >= segment.len() || !segment.velocity_may_exceed(i, self.velocity) {
+        if i >= segment.len() {
+            return;
+        }
+        let screen = segment.velocity_screen(i, self.velocity);
+        if screen == Screen::Below {
             return;
         }
         self.offer(segment.t0(), segment.velocity(i, 0.0));
         if !segment.is_integrated(i) {
             return;
         }
-        match segment.velocity_trend(i) {
+        match screen {
             // Every interior candidate lies below the end the velocity rises to, or below the
             // start it falls from: those decide alone.
-            Some(Trend::Rising) => return self.offer(segment.t1(), segment.velocity(i, 1.0)),
-            Some(Trend::Falling) => return,
-            None => {}
+            Screen::Rising => return self.offer(segment.t1(), segment.velocity(i, 1.0)),
+            Screen::Falling => return,
+            Screen::Below | Screen::Mixed => {}
         }
         let mut a_prev = positions.acceleration(segment, 0, i);
         for j in 1..=SAMPLES_PER_STEP {

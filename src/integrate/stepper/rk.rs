@@ -75,12 +75,14 @@ pub(super) fn stage_stride(nc: usize) -> usize {
     nc.next_multiple_of(LANES)
 }
 
-/// Doubles per block of [`row_sum`]: one vector register of the widest target.
-const LANES: usize = 8;
+/// Doubles per block of [`row_sum`]: one AVX2 register (two blocks fill an AVX-512 one); small,
+/// so that the stage workspace of a cluster of a few grains is padded by at most three
+/// components.
+const LANES: usize = 4;
 
 /// Blocks of [`LANES`] that [`row_sum`] sums at once: independent chains of additions that
 /// keep the adder busy while each waits for its previous sum.
-const GROUP: usize = 4;
+const GROUP: usize = 8;
 
 /// `G` blocks of [`row_sum`] from component `c` on: `out = base + sum_t w_t k[at_t + ..]`.
 #[inline(always)]
@@ -149,7 +151,12 @@ pub(super) fn row_sum(
         blocks::<GROUP>(base, w, at, k, c, out);
         c += GROUP * LANES;
     }
+    // The blocks left over, all in one pass as well.
     match (whole - c) / LANES {
+        7 => blocks::<7>(base, w, at, k, c, out),
+        6 => blocks::<6>(base, w, at, k, c, out),
+        5 => blocks::<5>(base, w, at, k, c, out),
+        4 => blocks::<4>(base, w, at, k, c, out),
         3 => blocks::<3>(base, w, at, k, c, out),
         2 => blocks::<2>(base, w, at, k, c, out),
         1 => blocks::<1>(base, w, at, k, c, out),

@@ -501,11 +501,13 @@ impl<'a> Segment<'a> {
             return above(self.free.v[i] > v);
         }
         let (v0, f, size, widen) = velocity_terms(y0, coeffs, ncomp, s as usize);
-        if !(v0 + size + widen > v) {
+        // A bound that is NaN does not exceed `v` either.
+        let exceeds = |bound: f64| bound > v;
+        if !exceeds(v0 + size + widen) {
             return Screen::Below;
         }
         let c = bernstein(&f);
-        if !(v0 + upper_end(&c) + widen > v) {
+        if !exceeds(v0 + upper_end(&c) + widen) {
             return Screen::Below;
         }
         let rises = c.windows(2).all(|w| w[1] - w[0] > widen);

@@ -275,7 +275,8 @@ impl Observer for Recorder {
             self.kinds.len(),
             "recorder built for another chain"
         );
-        if segment.len() != self.kinds.len() {
+        if segment.len() != self.kinds.len() || !self.reads_interior(segment) {
+            // Nothing is located inside steps (only final velocities are recorded).
             return Flow::Continue;
         }
         merge_sorted(&self.previous, segment.integrated(), &mut self.touched);

@@ -199,6 +199,10 @@ pub struct Stepper<'a> {
     /// step's ends and slopes, rows 3-6 zero). The rest is built when an event search, an
     /// observer or a prediction needs it ([`Stepper::interior`]).
     interior: bool,
+    /// The component count `nc` for which rows 3-6 of `coeffs` are known to be zero (the
+    /// ends-only extension of the last attempt that did not build its interior): `ends` then
+    /// need not clear them again.
+    zero_rows: Option<usize>,
     /// Contacts whose crossing the step's ends do not rule out (see `events::ends_rule_out`).
     suspects: Vec<usize>,
     /// Scratch of `rule_out_by_ends`: each contact's sign ([`direction`]) and verdict, by slot.
@@ -272,6 +276,7 @@ impl<'a> Stepper<'a> {
             coeffs: vec![0.0; tab::DENSE_ROWS * cap],
             described: (0.0, 0.0, Mode::Time),
             interior: false,
+            zero_rows: None,
             suspects: Vec::with_capacity(n),
             end_signs: Vec::with_capacity(n),
             ruled_out: Vec::with_capacity(n),
@@ -705,20 +710,24 @@ impl<'a> Stepper<'a> {
         let (rtol, atol) = (self.settings.rtol, self.settings.atol);
         let last = if self.mode == Mode::Time { nc - 1 } else { nc };
         let m = self.act.len();
-        let mut worst = 0.0f64;
-        for i in 0..last {
-            // Without the window, grains outside it are integrated but do not steer the step
-            // size: with it they are in exact free flight, and the step sizes are the same.
-            if !self.window && i < 2 * m && !self.member[self.act[i % m]] {
-                continue;
-            }
-            let scale = atol + rtol * self.y0[i].abs().max(self.y1[i].abs());
-            let r = self.ys[i].abs() / scale;
-            if r.is_nan() || r > worst {
-                worst = r;
-            }
+        let ratio =
+            |((e, a), b): ((&f64, &f64), &f64)| e.abs() / (atol + rtol * a.abs().max(b.abs()));
+        let ratios = self.ys[..last]
+            .iter()
+            .zip(&self.y0[..last])
+            .zip(&self.y1[..last]);
+        if self.window {
+            return nan_or_max(ratios.map(ratio));
         }
-        worst
+        // Without the window, grains outside it are integrated but do not steer the step size:
+        // with it they are in exact free flight, and the step sizes are the same.
+        let steers = |i: usize| i >= 2 * m || self.member[self.act[i % m]];
+        nan_or_max(
+            ratios
+                .enumerate()
+                .filter(|&(i, _)| steers(i))
+                .map(|(_, r)| ratio(r)),
+        )
     }
 
     /// The change of variable stays regular: the relative velocity of the special contact keeps
@@ -756,7 +765,10 @@ impl<'a> Stepper<'a> {
             self.coeffs[nc + i] = hs * k0 - f0;
             self.coeffs[2 * nc + i] = 2.0 * f0 - hs * (k12 + k0);
         }
-        self.coeffs[3 * nc..tab::DENSE_ROWS * nc].fill(0.0);
+        if self.zero_rows != Some(nc) {
+            self.coeffs[3 * nc..tab::DENSE_ROWS * nc].fill(0.0);
+            self.zero_rows = Some(nc);
+        }
         self.described = (s0, hs, self.mode);
         self.interior = false;
     }
@@ -788,6 +800,7 @@ impl<'a> Stepper<'a> {
         let extra = tab::STAGES_DENSE - tab::STAGES - 1;
         self.counters.rhs_evals += extra as u64;
         self.counters.grain_stage_updates += (extra * m) as u64;
+        self.zero_rows = None;
         for (r, row) in tab::D.iter().enumerate() {
             let out = &mut self.coeffs[(3 + r) * nc..(4 + r) * nc];
             row_sum(None, hs, row, &self.k, ns, out);
@@ -1335,6 +1348,7 @@ impl<'a> Stepper<'a> {
         self.gather();
         let nc = 2 * self.act.len() + 1;
         self.coeffs[..tab::DENSE_ROWS * nc].fill(0.0);
+        self.zero_rows = Some(nc);
         self.interior = true;
         self.events.clear();
         self.events.push(ContactEvent {
@@ -1373,5 +1387,16 @@ impl<'a> Stepper<'a> {
             return Some(StopReason::Disintegrated);
         }
         (flow == Flow::Stop).then_some(StopReason::ObservableKnown)
+    }
+}
+
+/// The largest of `ratios` (0 for none), or NaN if any is NaN: a failed stage must reject the
+/// step. The maximum and the NaN test are separate passes of one loop, so that it vectorizes.
+fn nan_or_max(ratios: impl Iterator<Item = f64>) -> f64 {
+    let (worst, nan) = ratios.fold((0.0f64, false), |(w, nan), r| (w.max(r), nan | r.is_nan()));
+    if nan {
+        f64::NAN
+    } else {
+        worst
     }
 }

@@ -1,6 +1,8 @@
 //! The numerical tools shared by the integrator, the observers, the claims, the report and the
 //! bench, each written once: the spacing of doubles and the time resolution of located events,
-//! the median, the least-squares line, and Brent's bracketed root finder.
+//! the median, the least-squares line, and Brent's bracketed root finder (with its form for a
+//! change of sign class, [`sign_change`], which the event search, the observers and the
+//! inversion of a step's time use).
 
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
@@ -169,6 +171,10 @@ pub fn brent_root<E: From<NoBracket>>(
         fb = f(b)?;
         evaluations += 1;
     }
+    // Out of iterations: `c` must again be the end of the other sign.
+    if (fb > 0.0 && fc > 0.0) || (fb < 0.0 && fc < 0.0) {
+        c = a;
+    }
     Ok(Root {
         x: b,
         fx: fb,
@@ -176,6 +182,66 @@ pub fn brent_root<E: From<NoBracket>>(
         upper: b.max(c),
         evaluations,
     })
+}
+
+/// The final bracket of a change of sign class ([`sign_change`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SignChange {
+    /// The end in the class of the bracket's start.
+    pub before: f64,
+    /// The end in the class of the bracket's end.
+    pub after: f64,
+}
+
+/// Where `f` changes from the sign class of `f(lo)` to that of `f(hi)`, the classes being
+/// `f > 0` and `f <= 0` (NaN in the second), for `lo < hi`: Brent's method ([`brent_root`])
+/// on `f` with its values `<= 0` moved just below zero, so that a function exactly zero on a
+/// stretch (a grain at rest) converges to the end of the stretch, where the class really
+/// changes, and the final bracket has one end in each class, at most `tol` (and a few ulp)
+/// apart. Without a change of class between the given ends, or with `tol` not > 0, the given
+/// ends.
+pub fn sign_change(
+    mut f: impl FnMut(f64) -> f64,
+    (lo, flo): (f64, f64),
+    (hi, fhi): (f64, f64),
+    tol: f64,
+) -> SignChange {
+    let lifted = |v: f64| {
+        if v > 0.0 {
+            v
+        } else {
+            v.min(-f64::MIN_POSITIVE)
+        }
+    };
+    let found = brent_root::<NoBracket>(
+        |x| Ok(lifted(f(x))),
+        (lo, lifted(flo)),
+        (hi, lifted(fhi)),
+        tol,
+    );
+    let Ok(r) = found else {
+        return SignChange {
+            before: lo,
+            after: hi,
+        };
+    };
+    let other = if r.x == r.lower { r.upper } else { r.lower };
+    let (positive, other_class) = if r.fx > 0.0 {
+        (r.x, other)
+    } else {
+        (other, r.x)
+    };
+    if flo > 0.0 {
+        SignChange {
+            before: positive,
+            after: other_class,
+        }
+    } else {
+        SignChange {
+            before: other_class,
+            after: positive,
+        }
+    }
 }
 
 /// The step `p / q` (with `p >= 0`) of Brent's method: inverse quadratic interpolation through
@@ -250,6 +316,41 @@ mod tests {
         let r = brent_root(step, (0.0, -1.0), (1.0, 1.0), 0.002).unwrap();
         assert!(r.lower <= 0.3 && 0.3 <= r.upper && r.upper - r.lower <= 0.002 + 1e-15);
         assert!(brent_root(step, (0.5, 1.0), (1.0, 1.0), 0.002).is_err());
+    }
+
+    #[test]
+    fn sign_change_of_a_cubic_meets_the_tolerance() {
+        // f = x^3 - 0.2: root 0.2^(1/3).
+        let root = 0.2f64.cbrt();
+        let f = |x: f64| x * x * x - 0.2;
+        let b = sign_change(f, (0.0, f(0.0)), (1.0, f(1.0)), 1e-12);
+        assert!(b.before <= root && root <= b.after, "{b:?}");
+        assert!(b.after - b.before <= 1e-12 + 1e-15);
+        assert!(f(b.before) <= 0.0 && f(b.after) > 0.0);
+    }
+
+    #[test]
+    fn sign_change_leaves_a_zero_plateau_at_its_end() {
+        // f = 0 on [0, 0.4], x - 0.4 after: the class (f > 0) changes at 0.4, not at 0.
+        let f = |x: f64| (x - 0.4).max(0.0);
+        let b = sign_change(f, (0.0, f(0.0)), (1.0, f(1.0)), 1e-12);
+        assert!((b.after - 0.4).abs() <= 1e-12, "{b:?}");
+        assert!(f(b.before) <= 0.0 && f(b.after) > 0.0);
+    }
+
+    #[test]
+    fn sign_change_works_from_positive_to_non_positive() {
+        // f = cos(3 x): root at x = pi / 6; NaN counts as non-positive.
+        let f = |x: f64| (3.0 * x).cos();
+        let b = sign_change(f, (0.0, f(0.0)), (1.0, f(1.0)), 1e-12);
+        assert!(f(b.before) > 0.0 && f(b.after) <= 0.0);
+        assert!((b.after - std::f64::consts::PI / 6.0).abs() <= 1e-12);
+        let nan_after = |x: f64| if x < 0.5 { 1.0 } else { f64::NAN };
+        let b = sign_change(nan_after, (0.0, 1.0), (1.0, f64::NAN), 1e-9);
+        assert!(b.before < 0.5 && b.after >= 0.5 && b.after - b.before <= 1e-9 + 1e-15);
+        // No change of class: the given ends.
+        let same = sign_change(|_| 1.0, (0.0, 1.0), (1.0, 1.0), 1e-9);
+        assert_eq!((same.before, same.after), (0.0, 1.0));
     }
 
     #[test]

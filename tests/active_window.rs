@@ -257,9 +257,9 @@ fn chain_length_ahead_of_the_pulse_costs_nothing() {
     assert_eq!(s.steps, 3862, "steps (pinned)");
     assert_eq!(s.rejected_steps, 158, "rejected steps (pinned)");
     assert_eq!(s.retakes, 13, "retakes (pinned)");
-    assert_eq!(s.rhs_evals, 61746, "RHS evaluations (pinned)");
+    assert_eq!(s.rhs_evals, 61749, "RHS evaluations (pinned)");
     assert_eq!(
-        s.grain_stage_updates, 2_531_873,
+        s.grain_stage_updates, 2_531_969,
         "grain-stage updates (pinned)"
     );
 }

@@ -9,6 +9,7 @@
 
 use super::dop853::DENSE_ROWS;
 use super::system::System;
+use crate::numerics::{brent_root, time_tolerance, NoBracket};
 use serde::Serialize;
 
 /// The kind of a contact event.
@@ -419,6 +420,13 @@ impl<'a> Segment<'a> {
         }
     }
 
+    /// The resolution of a located time in this step, in theta: [`time_tolerance`] at its end
+    /// over its span (at least 4 ulp of theta).
+    pub(crate) fn theta_tolerance(&self) -> f64 {
+        let span = (self.t1 - self.t0).abs().max(f64::MIN_POSITIVE);
+        (time_tolerance(self.t1) / span).max(4.0 * f64::EPSILON)
+    }
+
     /// The theta at which `time(theta) = t` (t clamped to the step). Time is monotone over a
     /// step; the inverse is found by safeguarded Newton iteration on the interpolant.
     pub fn theta_at(&self, t: f64) -> f64 {
@@ -637,39 +645,13 @@ fn hermite(y0: f64, d0: f64, y1: f64, d1: f64, h: f64, th: f64) -> f64 {
     h00 * y0 + h10 * h * d0 + h01 * y1 + h11 * h * d1
 }
 
-/// Root of an increasing function `g` on [0, 1] with g(0) <= 0 <= g(1), from a first guess:
-/// bisection safeguarding secant steps, to the resolution of theta.
-pub(crate) fn invert_monotone(g: impl Fn(f64) -> f64, guess: f64) -> f64 {
-    let (mut lo, mut hi) = (0.0f64, 1.0f64);
-    let (mut glo, mut ghi) = (g(0.0), g(1.0));
-    let mut x = guess.clamp(0.0, 1.0);
-    for _ in 0..200 {
-        let gx = g(x);
-        if gx == 0.0 {
-            return x;
-        }
-        if gx < 0.0 {
-            lo = x;
-            glo = gx;
-        } else {
-            hi = x;
-            ghi = gx;
-        }
-        if hi - lo <= 4.0 * f64::EPSILON {
-            break;
-        }
-        let secant = lo - glo * (hi - lo) / (ghi - glo);
-        let mid = 0.5 * (lo + hi);
-        x = if secant.is_finite() && secant > lo && secant < hi && (hi - lo) < 0.5 {
-            secant
-        } else {
-            mid
-        };
-        if x == lo || x == hi {
-            x = mid;
-        }
-    }
-    0.5 * (lo + hi)
+/// Root of an increasing function `g` on [0, 1] with g(0) <= 0 <= g(1), to the resolution of
+/// theta, by Brent's method ([`brent_root`]); `guess` where the ends do not bracket a root
+/// (round-off of a time outside the step).
+pub(crate) fn invert_monotone(mut g: impl FnMut(f64) -> f64, guess: f64) -> f64 {
+    let ends = ((0.0, g(0.0)), (1.0, g(1.0)));
+    let found = brent_root::<NoBracket>(|x| Ok(g(x)), ends.0, ends.1, 4.0 * f64::EPSILON);
+    found.map_or(guess.clamp(0.0, 1.0), |r| r.x)
 }
 
 #[cfg(test)]

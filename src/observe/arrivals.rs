@@ -10,16 +10,16 @@
 //!
 //! # Method
 //! `g_k` is sampled at theta = j/8 of every step in which either granule is integrated; a
-//! sample pair with `g <= 0` then `g > 0` is refined by [`roots::sign_boundary`], and the
+//! sample pair with `g <= 0` then `g > 0` is refined by [`sign_change`], and the
 //! arrival is the final bracket's `after` end (the first time known to have `g > 0`). A sign
 //! change between the end of one step and the start of the next (two interpolants that differ
 //! by round-off at the shared point) counts as a crossing at the step start. A step whose exact
 //! bounds rule a crossing out (`Arrival::may_cross`) is not sampled.
 
 use super::peaks::sample_theta;
-use super::roots;
 use super::{ARRIVAL_GUARD, SAMPLES_PER_STEP};
 use crate::integrate::Segment;
+use crate::numerics::sign_change;
 
 /// The arrival of one large granule.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -82,13 +82,11 @@ impl Arrival {
                 let g = self.g(segment, sample_theta(j));
                 if g_prev <= 0.0 && g > 0.0 {
                     let (lo, hi) = (sample_theta(j - 1), sample_theta(j));
-                    let b = roots::sign_boundary(
-                        |th| segment.time(th),
+                    let b = sign_change(
                         |th| self.g(segment, th),
-                        lo,
-                        hi,
-                        g_prev,
-                        g,
+                        (lo, g_prev),
+                        (hi, g),
+                        segment.theta_tolerance(),
                     );
                     if self.guard_passed(segment, b.after) {
                         self.time = Some(segment.time(b.after));

@@ -12,7 +12,7 @@
 //! Pereyra, "The differentiation of pseudo-inverses and nonlinear least squares problems whose
 //! variables separate", SIAM J. Numer. Anal. 10 (1973) 413-432).
 
-use super::roots::{bracket_minimum, minimize};
+use super::minimum::{bracket_minimum, minimize};
 use super::ObserveError;
 
 /// Relative tolerance of omega in Brent's minimiser.

@@ -3,9 +3,9 @@
 
 use super::fit::fit_sine;
 use super::peaks::sample_theta;
-use super::roots;
 use super::{ObserveError, SAMPLES_PER_STEP};
 use crate::integrate::{EventKind, Flow, Observer, Segment};
+use crate::numerics::sign_change;
 use std::f64::consts::PI;
 
 /// The fewest uniform samples of `v_2` kept on a window (see [`FrequencyObserver`]).
@@ -141,7 +141,7 @@ fn first_sign_change(
         let th = at(j);
         let fj = f(th);
         if (fj > 0.0) != (f_prev > 0.0) {
-            let b = roots::sign_boundary(|t| segment.time(t), &f, at(j - 1), th, f_prev, fj);
+            let b = sign_change(&f, (at(j - 1), f_prev), (th, fj), segment.theta_tolerance());
             return Some(b.after);
         }
         f_prev = fj;

@@ -23,9 +23,9 @@
 mod arrivals;
 mod fit;
 mod frequency;
+mod minimum;
 mod peaks;
 mod recorder;
-mod roots;
 mod trajectory;
 
 #[cfg(test)]

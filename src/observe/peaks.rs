@@ -14,7 +14,7 @@
 //! every interior maximum, and the velocity at the step end. An interior maximum is where the
 //! acceleration (the force law at the interpolated positions, [`Segment::acceleration`])
 //! changes from `a > 0` to `a <= 0` between two of the samples theta = j/8; it is located by
-//! [`roots::sign_boundary`] to [`time_tolerance`](crate::numerics::time_tolerance), and the larger velocity of the final
+//! [`sign_change`] to the time resolution ([`Segment::theta_tolerance`]), and the larger velocity of the final
 //! bracket's two ends is the candidate. A candidate replaces the running peak only if strictly
 //! larger, so the first time is kept. The sampled positions are computed once per grain and
 //! step, for the grains whose acceleration is sampled ([`StepPositions`]). A grain not
@@ -24,9 +24,9 @@
 //! and the acceleration is not sampled. A step whose velocity bound (the same screen) does not
 //! exceed the running peak is skipped: none of its candidates could replace the peak.
 
-use super::roots;
 use super::SAMPLES_PER_STEP;
 use crate::integrate::{Screen, Segment};
+use crate::numerics::sign_change;
 
 /// The sample points theta = j / 8, j = 0..=8.
 pub(crate) fn sample_theta(j: usize) -> f64 {
@@ -145,13 +145,11 @@ impl Peak {
 
     fn offer_interior(&mut self, segment: &Segment<'_>, lo: f64, hi: f64, alo: f64, ahi: f64) {
         let i = self.grain;
-        let b = roots::sign_boundary(
-            |th| segment.time(th),
+        let b = sign_change(
             |th| segment.acceleration(i, th),
-            lo,
-            hi,
-            alo,
-            ahi,
+            (lo, alo),
+            (hi, ahi),
+            segment.theta_tolerance(),
         );
         let (vb, va) = (segment.velocity(i, b.before), segment.velocity(i, b.after));
         if vb >= va {

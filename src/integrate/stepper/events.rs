@@ -4,7 +4,7 @@
 use crate::integrate::dense::ContactCourse;
 use crate::integrate::dense::{hull, EndJet, EventKind, Segment};
 use crate::integrate::dop853 as tab;
-use crate::numerics::time_tolerance;
+use crate::numerics::sign_change;
 
 /// Samples per step for the event search (interior points plus the ends).
 pub(super) const EVENT_SAMPLES: usize = 8;
@@ -134,37 +134,9 @@ pub(super) fn direction(kind: EventKind) -> f64 {
     }
 }
 
-/// Root of `g` in [a, b] with g(a) <= 0 < g(b), by the Illinois variant of regula falsi
-/// (Dowell and Jarratt, BIT 11 (1971) 168), to the time resolution ([`time_tolerance`]).
-/// Returns the right end of the final bracket (a point past the event).
+/// Root of `g` in [a, b] with g(a) <= 0 < g(b), to the time resolution
+/// ([`Segment::theta_tolerance`]), by [`sign_change`]. Returns the end of the final bracket past
+/// the event.
 pub(super) fn root(g: &dyn Fn(f64) -> f64, a: f64, b: f64, seg: &Segment<'_>) -> f64 {
-    let span = (seg.t1() - seg.t0()).abs().max(f64::MIN_POSITIVE);
-    let tol = (time_tolerance(seg.t1()) / span).max(4.0 * f64::EPSILON);
-    let (mut a, mut b) = (a, b);
-    let (mut ga, mut gb) = (g(a), g(b));
-    let mut side = 0i8;
-    for _ in 0..200 {
-        if b - a <= tol {
-            break;
-        }
-        let mut x = b - gb * (b - a) / (gb - ga);
-        if !(x > a && x < b) {
-            x = 0.5 * (a + b);
-        }
-        let gx = g(x);
-        if gx > 0.0 {
-            (b, gb) = (x, gx);
-            if side == 1 {
-                ga *= 0.5;
-            }
-            side = 1;
-        } else {
-            (a, ga) = (x, gx);
-            if side == -1 {
-                gb *= 0.5;
-            }
-            side = -1;
-        }
-    }
-    b
+    sign_change(g, (a, g(a)), (b, g(b)), seg.theta_tolerance()).after
 }

@@ -1,12 +1,6 @@
-//! Root finding and one-dimensional minimisation for the observables.
+//! One-dimensional minimisation for the observables (their roots are located by
+//! [`crate::numerics::sign_change`]).
 //!
-//! - [`sign_boundary`]: where a function changes sign inside one step of dense output, by the
-//!   Illinois variant of regula falsi (M. Dowell and P. Jarratt, "A modified regula falsi
-//!   method for computing the root of an equation", BIT 11 (1971) 168-174), safeguarded by
-//!   bisection whenever an iteration fails to halve the bracket. The bracket is kept as a
-//!   *sign* bracket (`f > 0` on one side, `f <= 0` on the other), so a function that is exactly
-//!   zero on a stretch (a grain at rest) converges to the end of the stretch, where the sign
-//!   really changes. Converged when the bracket spans at most [`time_tolerance`] in time.
 //! - [`minimize`]: Brent's minimiser (R. P. Brent, *Algorithms for Minimization without
 //!   Derivatives*, Prentice-Hall 1973, ch. 5: golden section with parabolic interpolation), as
 //!   transcribed in W. H. Press et al., *Numerical Recipes*, 3rd ed., Sec. 10.3.
@@ -14,92 +8,11 @@
 //!   `a < b < c`, `f(b) <= f(a), f(c)` for [`minimize`] (Numerical Recipes Sec. 10.1, without
 //!   the parabolic extrapolation).
 
-use crate::numerics::time_tolerance;
-
-/// Iteration cap of [`sign_boundary`]; with forced bisection every other iteration at worst,
-/// 200 iterations shrink any bracket of theta in [0, 1] below the resolution of `f64`.
-const MAX_BOUNDARY_ITERATIONS: usize = 200;
-
 /// The golden ratio, the expansion factor of [`bracket_minimum`].
 const GOLDEN: f64 = 1.618_033_988_749_895;
 
 /// `(3 - sqrt 5) / 2`, the golden-section fraction of [`minimize`].
 const GOLDEN_SECTION: f64 = 0.381_966_011_250_105_1;
-
-/// The final bracket of a sign change: `before` is on the side of the starting `lo`, `after`
-/// on the side of the starting `hi` (both in theta).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct Boundary {
-    /// Theta on the side where `f` has the sign it had at the start of the bracket.
-    pub before: f64,
-    /// Theta on the side where `f` has the sign it had at the end of the bracket.
-    pub after: f64,
-}
-
-/// Locates where `f` changes from the sign class of `f(lo)` to that of `f(hi)` (classes
-/// `f > 0` and `f <= 0`), for `lo < hi` in theta with `(flo > 0) != (fhi > 0)`.
-///
-/// `time` maps theta to time (increasing); the search stops when the bracket spans at most
-/// [`time_tolerance`] in time, or cannot shrink any further in theta.
-pub(crate) fn sign_boundary(
-    time: impl Fn(f64) -> f64,
-    f: impl Fn(f64) -> f64,
-    lo: f64,
-    hi: f64,
-    flo: f64,
-    fhi: f64,
-) -> Boundary {
-    let lo_positive = flo > 0.0;
-    let (mut a, mut b, mut fa, mut fb) = (lo, hi, flo, fhi);
-    let mut kept = Kept::Neither;
-    let mut bisect = false;
-    for _ in 0..MAX_BOUNDARY_ITERATIONS {
-        let (ta, tb) = (time(a), time(b));
-        if tb - ta <= time_tolerance(tb) {
-            break;
-        }
-        let mid = 0.5 * (a + b);
-        if mid <= a || mid >= b {
-            break;
-        }
-        let secant = a - fa * (b - a) / (fb - fa);
-        let x = if !bisect && secant > a && secant < b {
-            secant
-        } else {
-            mid
-        };
-        let width = b - a;
-        let fx = f(x);
-        if (fx > 0.0) == lo_positive {
-            a = x;
-            fa = fx;
-            if kept == Kept::B {
-                fb *= 0.5;
-            }
-            kept = Kept::B;
-        } else {
-            b = x;
-            fb = fx;
-            if kept == Kept::A {
-                fa *= 0.5;
-            }
-            kept = Kept::A;
-        }
-        bisect = b - a > 0.5 * width;
-    }
-    Boundary {
-        before: a,
-        after: b,
-    }
-}
-
-/// Which end of the bracket the last Illinois iteration kept.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Kept {
-    Neither,
-    A,
-    B,
-}
 
 /// A bracket of a minimum: `a < b < c` (or `a > b > c`) with `f(b) <= f(a)` and `f(b) < f(c)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -240,34 +153,6 @@ pub(crate) fn minimize(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn sign_boundary_of_a_cubic_meets_the_tolerance() {
-        // f = theta^3 - 0.2 on a step of length 1 starting at t = 3: root 0.2^(1/3).
-        let root = 0.2f64.cbrt();
-        let f = |th: f64| th * th * th - 0.2;
-        let b = sign_boundary(|th| 3.0 + th, f, 0.0, 1.0, f(0.0), f(1.0));
-        assert!(b.before <= root && root <= b.after, "{b:?}");
-        assert!(b.after - b.before <= 1e-12);
-    }
-
-    #[test]
-    fn sign_boundary_leaves_a_zero_plateau_at_its_end() {
-        // f = 0 on [0, 0.4], (theta - 0.4) after: the sign (f > 0) changes at 0.4, not at 0.
-        let f = |th: f64| (th - 0.4).max(0.0);
-        let b = sign_boundary(|th| th, f, 0.0, 1.0, f(0.0), f(1.0));
-        assert!((b.after - 0.4).abs() <= 1e-12, "{b:?}");
-        assert!(f(b.before) <= 0.0 && f(b.after) > 0.0);
-    }
-
-    #[test]
-    fn sign_boundary_works_from_positive_to_non_positive() {
-        // f = cos(3 theta) on a step of length 2 (t = 2 theta): root at theta = pi / 6.
-        let f = |th: f64| (3.0 * th).cos();
-        let b = sign_boundary(|th| 2.0 * th, f, 0.0, 1.0, f(0.0), f(1.0));
-        assert!(f(b.before) > 0.0 && f(b.after) <= 0.0);
-        assert!((b.after - std::f64::consts::PI / 6.0).abs() <= 1e-12);
-    }
 
     #[test]
     fn brent_finds_the_minimum_of_a_cosine() {

@@ -88,6 +88,32 @@ impl Panel {
         self
     }
 
+    /// The series named in the legend, in order (none when the legend is off).
+    fn legend_entries(&self) -> impl Iterator<Item = &Series> {
+        self.series
+            .iter()
+            .filter(move |s| self.legend && !s.name.is_empty())
+    }
+
+    /// The legend's columns under a panel: how many, and the width of one, from the longest
+    /// name; `None` without a legend.
+    fn legend_columns(&self) -> Option<(usize, i32)> {
+        let longest = self
+            .legend_entries()
+            .map(|s| s.name.chars().count())
+            .max()?;
+        let column = GLYPH + 10 + LEGEND_CHAR_WIDTH * longest as i32 + 24;
+        let usable = PANEL_WIDTH as i32 - LEGEND_LEFT;
+        Some(((usable / column).max(1) as usize, column))
+    }
+
+    /// Lines of the legend under a panel.
+    fn legend_lines(&self) -> u32 {
+        let entries = self.legend_entries().count();
+        self.legend_columns()
+            .map_or(0, |(columns, _)| entries.div_ceil(columns) as u32)
+    }
+
     fn bounds(&self) -> Option<((f64, f64), (f64, f64))> {
         let mut pts = self
             .series
@@ -139,6 +165,17 @@ pub enum PlotError {
 
 const PANEL_WIDTH: u32 = 720;
 const HEIGHT: u32 = 480;
+/// Height of one legend entry, in pixels. The legend is drawn below each panel's plot, outside
+/// its data: one entry per line, so that no name is cut.
+const LEGEND_LINE: u32 = 18;
+/// Space above and below the legend's entries.
+const LEGEND_PAD: u32 = 10;
+/// A generous width of one character of the legend's 14-pixel font, for its columns.
+const LEGEND_CHAR_WIDTH: i32 = 8;
+/// Where the legend's entries start, from a panel's left edge (under the plot's y axis).
+const LEGEND_LEFT: i32 = 72;
+/// Width of a legend glyph.
+const GLYPH: i32 = 24;
 
 /// The palette (colour-blind safe, after Okabe and Ito).
 const PALETTE: [RGBColor; 8] = [
@@ -197,8 +234,21 @@ impl Figure {
         }
         let mut buffer = String::new();
         let width = PANEL_WIDTH * self.panels.len().max(1) as u32;
+        // The same legend height under every panel, so that their plots line up.
+        let lines = self
+            .panels
+            .iter()
+            .map(Panel::legend_lines)
+            .max()
+            .unwrap_or(0);
+        let legend = if lines > 0 {
+            lines * LEGEND_LINE + 2 * LEGEND_PAD
+        } else {
+            0
+        };
         {
-            let root = SVGBackend::with_string(&mut buffer, (width, HEIGHT)).into_drawing_area();
+            let root =
+                SVGBackend::with_string(&mut buffer, (width, HEIGHT + legend)).into_drawing_area();
             let draw_err = |e: &dyn std::fmt::Display| PlotError::Draw {
                 figure: self.label.clone(),
                 message: e.to_string(),
@@ -209,7 +259,10 @@ impl Figure {
                 .map_err(|e| draw_err(&e))?;
             let areas = root.split_evenly((1, self.panels.len().max(1)));
             for (i, (panel, area)) in self.panels.iter().zip(areas.iter()).enumerate() {
-                self.draw_panel(i, panel, area).map_err(|e| draw_err(&e))?;
+                let plot_height = area.dim_in_pixel().1.saturating_sub(legend);
+                let (plot, below) = area.split_vertically(plot_height);
+                self.draw_panel(i, panel, &plot).map_err(|e| draw_err(&e))?;
+                draw_legend(panel, &below).map_err(|e| draw_err(&e))?;
             }
             root.present().map_err(|e| draw_err(&e))?;
         }
@@ -247,7 +300,7 @@ impl Figure {
                 .iter()
                 .copied()
                 .filter(|(x, y)| x.is_finite() && y.is_finite());
-            let drawn = match s.style {
+            match s.style {
                 Style::Solid => chart.draw_series(LineSeries::new(pts, c.stroke_width(2)))?,
                 Style::Dashed => {
                     chart.draw_series(DashedLineSeries::new(pts, 8, 5, c.stroke_width(2)))?
@@ -260,38 +313,47 @@ impl Figure {
                 ))?,
                 Style::Points => chart.draw_series(pts.map(|p| Circle::new(p, 3, c.filled())))?,
             };
-            if panel.legend && !s.name.is_empty() {
-                let style = s.style;
-                drawn
-                    .label(s.name.as_str())
-                    .legend(move |(x, y)| legend_glyph(style, c, x, y));
-            }
-        }
-        if panel.legend && panel.series.iter().any(|s| !s.name.is_empty()) {
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK.mix(0.3))
-                .position(SeriesLabelPosition::UpperRight)
-                .draw()?;
         }
         Ok(())
     }
 }
 
-fn legend_glyph<DB: DrawingBackend>(
-    style: Style,
-    c: RGBColor,
-    x: i32,
-    y: i32,
-) -> DynElement<'static, DB, (i32, i32)> {
-    match style {
-        Style::Points => Circle::new((x + 10, y), 3, c.filled()).into_dyn(),
-        Style::Solid => PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)).into_dyn(),
-        Style::Dashed | Style::Reference => {
-            PathElement::new(vec![(x, y), (x + 6, y)], c.stroke_width(2)).into_dyn()
+/// The legend of `panel` in `area` (below its plot): a glyph of each named series' style and
+/// colour, and its name, in as many columns as the longest name leaves room for.
+fn draw_legend(
+    panel: &Panel,
+    area: &DrawingArea<SVGBackend<'_>, plotters::coord::Shift>,
+) -> Result<(), Box<dyn std::error::Error>> {
+    let Some((columns, column)) = panel.legend_columns() else {
+        return Ok(());
+    };
+    for (k, s) in panel.legend_entries().enumerate() {
+        let x = LEGEND_LEFT + (k % columns) as i32 * column;
+        let y = (LEGEND_PAD + (k / columns) as u32 * LEGEND_LINE + LEGEND_LINE / 2) as i32;
+        let c = colour(s.colour);
+        let dash = |a: i32, b: i32, style: ShapeStyle| {
+            PathElement::new(vec![(x + a, y), (x + b, y)], style)
+        };
+        match s.style {
+            Style::Points => area.draw(&Circle::new((x + GLYPH / 2, y), 3, c.filled()))?,
+            Style::Solid => area.draw(&dash(0, GLYPH, c.stroke_width(2)))?,
+            Style::Dashed => {
+                area.draw(&dash(0, 9, c.stroke_width(2)))?;
+                area.draw(&dash(15, GLYPH, c.stroke_width(2)))?;
+            }
+            Style::Reference => {
+                for a in [0, 8, 16] {
+                    area.draw(&dash(a, a + 4, BLACK.mix(0.6).stroke_width(1)))?;
+                }
+            }
         }
+        area.draw(&Text::new(
+            s.name.as_str(),
+            (x + GLYPH + 10, y - 7),
+            ("sans-serif", 14),
+        ))?;
     }
+    Ok(())
 }
 
 fn csv_field(s: &str) -> String {
@@ -326,6 +388,26 @@ mod tests {
                     1,
                     vec![(0.0, 0.0), (49.0, 1.0)],
                 ))],
+        }
+    }
+
+    /// The legend is drawn below the plot, outside the data: every name is a text element
+    /// whose baseline lies under the plot area (which ends at `HEIGHT`).
+    #[test]
+    fn the_legend_lies_below_the_plot() {
+        let svg = sample().svg().unwrap();
+        for name in ["exact", "theory, dashed"] {
+            let at = svg
+                .find(&format!(">\n{name}\n</text>"))
+                .unwrap_or_else(|| panic!("{name} not drawn"));
+            let element = &svg[svg[..at].rfind("<text").unwrap()..at];
+            let y: f64 = element
+                .split("y=\"")
+                .nth(1)
+                .and_then(|rest| rest.split('"').next())
+                .and_then(|v| v.parse().ok())
+                .unwrap_or_else(|| panic!("no y in {element}"));
+            assert!(y > HEIGHT as f64, "{name} at y = {y}, inside the plot");
         }
     }
 

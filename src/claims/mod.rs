@@ -322,6 +322,10 @@ pub struct ClaimReport {
     pub tolerance: Option<f64>,
     /// The details (on error: the error message as text).
     pub details: serde_json::Value,
+    /// The stability figure of the graded number, as the check measured it (also in
+    /// `details`, where the JSON carries it).
+    #[serde(skip)]
+    pub stability: Option<Stability>,
     /// The row in words: what was measured, its unit, the rule's thresholds, the uncertainty.
     pub reading: Option<reading::Reading>,
 }
@@ -360,6 +364,7 @@ fn report(claim: &Claim, expected: &str, result: Result<Outcome, ClaimError>) ->
         error: None,
         tolerance: None,
         details: serde_json::json!({ "text": "" }),
+        stability: None,
         reading: None,
     };
     match result {
@@ -371,6 +376,7 @@ fn report(claim: &Claim, expected: &str, result: Result<Outcome, ClaimError>) ->
             tolerance: Some(o.tolerance),
             details: serde_json::to_value(&o.details)
                 .unwrap_or_else(|e| serde_json::json!({ "text": e.to_string() })),
+            stability: o.details.stability,
             ..base
         },
         Err(e) => ClaimReport {

@@ -8,7 +8,6 @@
 //! number is written twice.
 
 use super::ClaimReport;
-use crate::prec::Stability;
 use serde::{Deserialize, Serialize};
 
 /// The text of `verification/quantities.toml`, embedded.
@@ -146,11 +145,7 @@ fn thresholds(rule: &str, tolerance: f64, unit: Unit) -> String {
 
 /// The uncertainty of a report's graded number, from its stability figure.
 fn uncertainty(r: &ClaimReport, unit: Unit) -> String {
-    let stability = r
-        .details
-        .get("stability")
-        .and_then(|s| serde_json::from_value::<Stability>(s.clone()).ok());
-    match stability {
+    match r.stability {
         Some(s) => {
             let mut text = format!(
                 "the graded number moves by {} from rtol {:.0e} to {:.0e}",

@@ -1,6 +1,8 @@
 //! Criterion benchmarks of the exact integrator: one right-hand side of the canonical chain (by
 //! the force kernel, and grain by grain),
-//! the stepper's own right-hand side and stage combination at the canonical state at t = 50,
+//! the stepper's own right-hand side at the canonical state at t = 50 against its floor (each
+//! active contact force computed once and summed into the accelerations), one stage
+//! combination and the stage combinations of one step attempt there,
 //! adaptive steps, and the canonical scene (decorated, N = 50, r = 0.3, n = 5/2, to t = 100) at
 //! rtol 1e-10.
 //!
@@ -60,12 +62,41 @@ fn mid_pulse(system: &System, state: &State) -> State {
         .state
 }
 
-/// The stepper's right-hand side and stage combination over every grain the pulse has reached
-/// at t = 50 (`decochain bench` times the same, against the floor of the contact forces).
+/// The floor of a right-hand side: each of the `x.len() - 1` contact forces between consecutive
+/// grains `first, first + 1, ..` computed once and summed into the accelerations `acc`.
+#[inline(never)]
+fn floor(sys: &System, first: usize, x: &[f64], inv: &[f64], acc: &mut [f64]) {
+    let m = x.len();
+    let mut left = 0.0;
+    for i in 0..m.saturating_sub(1) {
+        let f = sys.contact_force(first + i, x[i] - x[i + 1]);
+        acc[i] = (left - f) * inv[i];
+        left = f;
+    }
+    if m > 0 {
+        acc[m - 1] = left * inv[m - 1];
+    }
+}
+
+/// The stepper's right-hand side over every grain the pulse has reached at t = 50, against its
+/// floor ([`floor`] over the same grains: contiguous, from the first integrated one), and its
+/// stage combinations.
 fn stepper_rhs_and_stage_combination(c: &mut Criterion) {
     let (system, state) = canonical();
     let mid = mid_pulse(&system, &state);
     let mut probe = RhsProbe::new(&system, &mid, true, 1e-2);
+    let grains = probe.grains().to_vec();
+    let first = grains.first().copied().unwrap_or(0);
+    assert!(
+        grains.iter().enumerate().all(|(i, &g)| g == first + i),
+        "the grains reached are contiguous"
+    );
+    let x = probe.state()[..grains.len()].to_vec();
+    let inv: Vec<f64> = system.masses()[first..first + grains.len()]
+        .iter()
+        .map(|m| 1.0 / m)
+        .collect();
+    let mut acc = vec![0.0; grains.len()];
     let m = probe.grains().len();
     let nc = probe.components();
     let widest = RhsProbe::widest_row();
@@ -76,6 +107,18 @@ fn stepper_rhs_and_stage_combination(c: &mut Criterion) {
             black_box(black_box(&mut probe).rhs());
         })
     });
+    group.bench_function(
+        format!(
+            "floor: the {} contact forces between them once",
+            m.saturating_sub(1)
+        ),
+        |b| {
+            b.iter(|| {
+                floor(&system, first, black_box(&x), &inv, &mut acc);
+                black_box(&acc);
+            })
+        },
+    );
     group.bench_function(
         format!("stage combination, widest DOP853 row ({widest}, {terms} terms), {nc} components"),
         |b| {

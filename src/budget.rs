@@ -341,6 +341,93 @@ pub fn check_steps(scene: &Scene) -> Result<(), BudgetError> {
     Ok(())
 }
 
+/// A wall-time and memory limit that a run's observer checks once per accepted step: the
+/// bench's peers and timed runs stop on it, and so do the runs of the hard cases' no-missed-event
+/// check under a time limit. Apart from [`Budgets`], which a scene states and the integrator
+/// enforces, this one belongs to whoever drives the run.
+#[derive(Debug, Clone)]
+pub struct Watchdog {
+    start: std::time::Instant,
+    wall: Option<std::time::Duration>,
+    rss: Option<u64>,
+    checks: u64,
+    /// Why the watchdog stopped the run, once it did.
+    pub stopped: Option<StopCause>,
+}
+
+/// What stopped a run before its end.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StopCause {
+    /// The wall-time limit.
+    Wall,
+    /// The memory limit (resident set).
+    Memory,
+}
+
+impl StopCause {
+    /// For tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            StopCause::Wall => "stopped (wall-time budget)",
+            StopCause::Memory => "stopped (memory budget)",
+        }
+    }
+}
+
+impl Watchdog {
+    /// No limit.
+    pub fn unlimited() -> Watchdog {
+        Watchdog {
+            start: std::time::Instant::now(),
+            wall: None,
+            rss: None,
+            checks: 0,
+            stopped: None,
+        }
+    }
+    /// At most `wall` of wall time and `rss` bytes resident, from now.
+    pub fn new(wall: std::time::Duration, rss: u64) -> Watchdog {
+        Watchdog {
+            wall: Some(wall),
+            rss: Some(rss),
+            ..Watchdog::unlimited()
+        }
+    }
+    /// True once a limit is passed (and from then on).
+    pub fn exceeded(&mut self) -> bool {
+        if self.stopped.is_some() {
+            return true;
+        }
+        self.checks += 1;
+        if self.wall.is_some_and(|w| self.start.elapsed() > w) {
+            self.stopped = Some(StopCause::Wall);
+        }
+        // Reading /proc costs a few microseconds: every 16th step.
+        if let (Some(limit), true) = (self.rss, self.checks % 16 == 0) {
+            if resident_bytes().is_some_and(|r| r > limit) {
+                self.stopped = Some(StopCause::Memory);
+            }
+        }
+        self.stopped.is_some()
+    }
+}
+
+/// The current resident set size (`VmRSS` of `/proc/self/status`), if readable.
+pub fn resident_bytes() -> Option<u64> {
+    proc_status_kib("VmRSS:").map(|k| k * 1024)
+}
+
+/// The peak resident set size (`VmHWM` of `/proc/self/status`), if readable.
+pub fn peak_resident_bytes() -> Option<u64> {
+    proc_status_kib("VmHWM:").map(|k| k * 1024)
+}
+
+fn proc_status_kib(key: &str) -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = text.lines().find(|l| l.starts_with(key))?;
+    line[key.len()..].split_whitespace().next()?.parse().ok()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -217,7 +217,7 @@ pub struct ReportArgs {
 /// `decochain bench`.
 #[derive(Debug, Args)]
 pub struct BenchArgs {
-    /// Fewer rungs, 3 repetitions instead of 5, 10 s budgets, N up to 10^4.
+    /// Fewer rungs, at most 3 repetitions instead of 5, smaller budgets, N up to 10^4.
     #[arg(long)]
     pub quick: bool,
     /// Write the rows as JSON (DESIGN.md section 6) to FILE.
@@ -246,6 +246,9 @@ pub struct BenchScalePointArgs {
     /// Wall-time budget (s).
     #[arg(long, default_value_t = 60.0)]
     pub budget_seconds: f64,
+    /// The repetitions stop before they take longer than this together (s).
+    #[arg(long, default_value_t = 1.0)]
+    pub repeat_seconds: f64,
 }
 
 /// Why a command did not succeed, with its exit status.
@@ -423,6 +426,7 @@ fn bench_scale_point(args: &BenchScalePointArgs) -> Result<(), CliError> {
         t_end: args.t_end,
         repetitions: args.repetitions,
         budget_seconds: args.budget_seconds,
+        repeat_seconds: args.repeat_seconds,
     })?;
     println!("{line}");
     Ok(())

@@ -76,6 +76,10 @@
 //!   and a counting allocator for the tests; public for the binary, the tests and the
 //!   benchmarks, hidden from these docs, not a library interface.
 //! - [`work_precision`]: the canonical scene's ladder and its reference.
+//! - [`hard_cases`]: the integrator's hard cases (`verification/scenes/hard/`) and their
+//!   no-missed-event check, which the tests assert and `decochain bench` times.
+//! - [`budget`]: a run's budgets, checked before it starts, and the watchdog of a wall-time
+//!   and memory limit that a driver checks during it.
 //! - [`lammps`]: `decochain lammps`: a Hertz scene exported to LAMMPS, its dumps read and
 //!   compared with the exact dynamics (reports/lammps.md).
 //!
@@ -93,6 +97,7 @@ pub mod claims;
 #[doc(hidden)]
 pub mod cli;
 pub mod effective;
+pub mod hard_cases;
 pub mod identities;
 pub mod integrate;
 pub mod lammps;

@@ -2,16 +2,16 @@
 //! it costs does not depend on the length of the chain ahead of the pulse.
 
 use crate::common::{canonical_system, max_abs_diff};
-use decochain::bench::hard::Watch;
-use decochain::bench::peers::Budget;
+use decochain::budget::Watchdog;
 use decochain::chain::Chain;
+use decochain::hard_cases::Watch;
 use decochain::integrate::{integrate, Run, Settings, State, StopReason, System, Until};
 use decochain::observe::{ObserveSpec, Recorder, Selection};
 
 /// The canonical chain (decorated, N = 50, r = 0.3, n = 5/2) to `t_end` at rtol 1e-12, with the
 /// active window on or off (`Settings::active_window`, the debug switch: off, every grain is
 /// integrated in every step and none moves in exact free flight), and its contact events sorted
-/// by [`Watch`] (the hard cases' classification, `bench::hard`): physical events, and round-off
+/// by [`Watch`] (the hard cases' classification, `hard_cases::no_missed_event`): physical events, and round-off
 /// crossings, whose relative speed is not a normal double.
 fn canonical_run(t_end: f64, window: bool) -> (Run, Watch) {
     canonical_run_at(t_end, window, 1.0)
@@ -23,7 +23,7 @@ fn canonical_run_at(t_end: f64, window: bool, v0: f64) -> (Run, Watch) {
     init.v[0] = v0;
     let mut settings = Settings::dop853(1e-12, Until::Time(t_end));
     settings.active_window = window;
-    let mut watch = Watch::new(sys.len(), Budget::unlimited());
+    let mut watch = Watch::new(sys.len(), Watchdog::unlimited());
     let run = integrate(&sys, &init, &settings, &mut watch).unwrap();
     assert_eq!(run.stop, StopReason::TimeReached);
     (run, watch)
@@ -83,7 +83,7 @@ fn round_off_spread(t_end: f64, off: &Run) -> f64 {
 /// contact at rest ahead of the front is open until the precursor closes it by a subnormal
 /// overlap; without it, every grain is integrated from t = 0 and those contacts never record
 /// that crossing. Such a crossing is below the resolution of `f64` and is counted apart, as in
-/// the hard cases' no-missed-event check (`bench::hard`, same classification, same
+/// the hard cases' no-missed-event check (`hard_cases::no_missed_event`, same classification, same
 /// [`Watch`]): the number compared is that of physical events, and the test also checks that
 /// every other event is such a crossing.
 ///

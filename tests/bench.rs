@@ -3,16 +3,14 @@
 //! row contract, the markdown renderer on fake rows, and bad input on the command line. No
 //! timing is asserted anywhere.
 
-use decochain::bench::hard::{CappedRun, EventCheck, HardCase, LONG_CHAIN};
+use decochain::bench::hard::TimedCase;
 use decochain::bench::markdown::{self, Machine};
-use decochain::bench::order::effective_orders;
+use decochain::bench::order::{effective_order, effective_orders, goal_line, table};
 use decochain::bench::peers::{derivatives, PeerRhs};
 use decochain::bench::precision::{at_error_table, cheapest_at, ReferenceCheck, SceneResult};
-use decochain::bench::rhs_cost::RhsCost;
 use decochain::bench::scaling::{row_of, ScalePoint, ScalingResult, OURS};
-use decochain::bench::wake::leave_out::{self, Differences, LeaveOut, Work};
-use decochain::bench::wake::{self, BlockBound, WakeMeasurement, WakeRow};
-use decochain::bench::{json_text, BenchOptions, Measured, Row, Timing};
+use decochain::bench::{json_text, timed_within, BenchOptions, Measured, Row, SectionTime, Timing};
+use decochain::hard_cases::{CappedRun, EventCheck, HardCase, LONG_CHAIN};
 use decochain::integrate::Counters;
 use decochain::work_precision::canonical_system;
 use rand::{RngExt, SeedableRng};
@@ -100,8 +98,8 @@ fn fake_row(scene: &str, method: &str, setting: &str, error: f64, wall: f64) -> 
 }
 
 /// A hard case as the bench would measure it; `capped` gives it a capped run.
-fn fake_hard_case(scene: &str, energy: f64, capped: bool, stopped: Option<&str>) -> HardCase {
-    HardCase {
+fn fake_hard_case(scene: &str, energy: f64, capped: bool, stopped: Option<&str>) -> TimedCase {
+    let case = HardCase {
         scene: scene.into(),
         description: None,
         grains: 99,
@@ -125,7 +123,6 @@ fn fake_hard_case(scene: &str, energy: f64, capped: bool, stopped: Option<&str>)
             events: 321,
             grain_stage_updates: 400_000,
         },
-        timing: Timing::of(&[0.02, 0.021, 0.025]).unwrap(),
         energy_error: energy,
         momentum_error: 3e-14,
         events: EventCheck {
@@ -150,6 +147,10 @@ fn fake_hard_case(scene: &str, energy: f64, capped: bool, stopped: Option<&str>)
             stop: "last_contact_opened".into(),
             budget_stopped: stopped.is_some(),
         },
+    };
+    TimedCase {
+        case,
+        timing: Timing::of(&[0.02, 0.021, 0.025]).unwrap(),
     }
 }
 
@@ -266,30 +267,6 @@ fn json_rows_have_exactly_the_contract_fields() {
     assert_eq!(rows[1]["scene"], "scaling-N100");
 }
 
-fn fake_rhs_cost() -> RhsCost {
-    let t = |median: f64| Timing {
-        median,
-        min: 0.9 * median,
-        max: 1.1 * median,
-        repetitions: 5,
-    };
-    RhsCost {
-        grains: 99,
-        integrated: 60,
-        window: 20,
-        contacts: 59,
-        components: 121,
-        widest_row: (11, 9),
-        step_combinations: (12, 53),
-        rhs_per_attempt: 13,
-        calls: [1000, 2000, 3000, 400],
-        rhs: t(250.0),
-        floor: t(100.0),
-        combine: t(150.0),
-        step_combine: t(2600.0),
-    }
-}
-
 fn fake_measured() -> Measured {
     let rows = fake_rows();
     let hard_rows: Vec<Row> = rows
@@ -359,83 +336,12 @@ fn fake_measured() -> Measured {
             fake_hard_case(LONG_CHAIN, 5e-13, true, Some("stopped (wall-time budget)")),
         ],
         orders,
-        rhs_cost: fake_rhs_cost(),
-        wake: WakeMeasurement {
-            large: 100,
-            r: 0.3,
-            t_end: 150.0,
-            rows: vec![
-                WakeRow {
-                    t: 10.0,
-                    moving: 30,
-                    block: None,
-                },
-                WakeRow {
-                    t: 20.0,
-                    moving: 50,
-                    block: Some(BlockBound {
-                        j: 1,
-                        centre_velocity: -0.05,
-                        internal_energy: 1e-4,
-                        speed: -0.04,
-                    }),
-                },
-            ],
-            leave_out: Some(fake_leave_out()),
-        },
+        sections: vec![SectionTime {
+            section: "work-precision".into(),
+            budget_seconds: 30.0,
+            wall_seconds: 4.5,
+        }],
         wall_seconds: 12.0,
-    }
-}
-
-fn fake_leave_out() -> LeaveOut {
-    let work = |median: f64, updates: u64| Work {
-        timing: Timing {
-            median,
-            min: median,
-            max: median,
-            repetitions: 5,
-        },
-        counters: Counters {
-            steps: 100,
-            rejected_steps: 1,
-            retakes: 0,
-            rhs_evals: 1200,
-            events: 10,
-            grain_stage_updates: updates,
-        },
-        energy_error: 1e-14,
-    };
-    LeaveOut {
-        large: 100,
-        t_end: 150.0,
-        rtol: 1e-12,
-        cut: 20.0,
-        bound: BlockBound {
-            j: 1,
-            centre_velocity: -0.05,
-            internal_energy: 1e-4,
-            speed: -0.04,
-        },
-        closest: 0.5,
-        certified: true,
-        full: work(2.0, 1000),
-        left_out: work(1.5, 990),
-        compared: Differences {
-            ahead: 99,
-            final_in_block: 1,
-            open_in_block: 0,
-            peak: 3e-13,
-            arrival: 2e-12,
-            arrival_relative: 2e-14,
-            arrival_mismatches: 0,
-        },
-        restarted: Differences {
-            ahead: 100,
-            peak: 4e-13,
-            arrival: 3e-12,
-            arrival_relative: 3e-14,
-            ..Differences::default()
-        },
     }
 }
 
@@ -506,42 +412,39 @@ fn the_markdown_renders_fake_rows_honestly() {
     {
         assert!(line.contains("<!-- volatile -->"), "not marked: {line}");
     }
-    // The right-hand-side section: floor, ratios and verdicts; gone from "not measured".
+    // What left the bench is named with the command that measures it, and no number.
+    assert!(md.contains("`cargo bench --bench integrator`"), "{md}");
     assert!(
-        md.contains("## Right-hand side against the cost of the contact forces"),
+        md.contains("`cargo run --release --example wake_leave_out`"),
         "{md}"
     );
-    assert!(md.contains("within 2x of the floor: 250.0 ns / 100.0 ns = 2.50: NOT met"));
-    // The wake section: the criterion, one row per checked time, the saving (2 of 80 grains).
-    assert!(md.contains("## Model only what a scene needs: leaving out the wake"));
-    assert!(md.contains("| 10 | 30 | 0 | - | - | - |"), "{md}");
+    // Each section's budget beside its wall time, and the total.
     assert!(
-        md.contains("| 20 | 50 | 2 | -0.0500 | 1.000e-4 | -0.0400 |"),
-        "{md}"
-    );
-    assert!(md.contains("At most 2.50% of the moving grains"), "{md}");
-    // The leaving-out, run: its table, the saving, the comparison and the goal's verdict.
-    assert!(
-        md.contains("T = 20, the block is grains 0..=1 (2 grains)"),
+        md.contains("| work-precision | 30 s | 4.5 s | yes <!-- volatile --> |"),
         "{md}"
     );
     assert!(
-        md.contains("Smallest margin: 5.00e-1 (the proof holds). Both runs at rtol 1e-12"),
+        md.contains("| total (with the writing) | 30 s | 12.0 s | yes <!-- volatile --> |"),
         "{md}"
     );
-    assert!(md.contains("Saving: 1.000% of the grain-stage updates, 25.0% of the median"));
+    // The speed goals, for the bare integrator and for `run canonical` (absent from these rows).
     assert!(
-        md.contains("Goal, every observable unchanged to 1e-12: met."),
+        md.contains(
+            "- error <= 1e-8, ours (bare integrator) >= 5x faster than ode_solvers Dop853: ours \
+             10.000 ms vs 25.000 ms (rtol=1e-10), ratio 2.50: NOT met <!-- volatile -->"
+        ),
         "{md}"
     );
-    let rhs_rows: Vec<Row> = m
-        .rows()
-        .into_iter()
-        .filter(|r| r.scene == "canonical-rhs-cost")
-        .collect();
-    assert_eq!(rhs_rows.len(), 4);
-    assert_eq!(rhs_rows[1].method, "contact-force-floor");
-    assert!((rhs_rows[1].wall_seconds.unwrap() - 100.0e-9).abs() < 1e-20);
+    assert!(
+        md.contains(
+            "- error <= 1e-8, ours, `run canonical` with its default observers >= 5x faster \
+             than ode_solvers Dop853: ours never reached 1e-8: NOT met\n"
+        ),
+        "{md}"
+    );
+    assert!(md.contains(">= 3x faster than GSL rk8pd: GSL not built (feature `gsl` off)"));
+    // Every placeholder of the template is filled.
+    assert!(!md.contains("{{"), "{md}");
     // Deterministic for the same measurement.
     assert_eq!(md, markdown::render(&m, &options, &machine, &figures));
 }
@@ -590,9 +493,9 @@ fn write_puts_every_file_in_place_and_leaves_no_temporary() {
     assert!(md.starts_with("# Performance"));
     let doc: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
-    // 7 canonical + 7 hard + 2 scaling rows + 3 hard cases + 4 right-hand-side cost rows.
+    // 7 canonical + 7 hard + 2 scaling rows + 3 hard cases.
     let rows = doc["rows"].as_array().unwrap();
-    assert_eq!(rows.len(), 23);
+    assert_eq!(rows.len(), 19);
     assert_eq!(rows[16]["scene"], "hard-r0.02");
     assert_eq!(rows[18]["scene"], "hard-N1e5");
     assert_eq!(rows[16]["repetitions"], 3);
@@ -606,6 +509,7 @@ fn write_puts_every_file_in_place_and_leaves_no_temporary() {
     assert_eq!(orders[0]["method"], "ours-dop853");
     assert!(orders[0]["order"].as_f64().unwrap().is_finite());
     assert!(orders[2]["order"].is_null());
+    assert_eq!(doc["sections"][0]["budget_seconds"], 30.0);
     let mut names: Vec<String> = std::fs::read_dir(options.out.join("figures"))
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
@@ -638,6 +542,7 @@ fn a_scale_point_child_carries_the_pulse_to_the_last_granule() {
         t_end: None,
         repetitions: 2,
         budget_seconds: 60.0,
+        repeat_seconds: 60.0,
     })
     .unwrap();
     let ours: ScalePoint = serde_json::from_str(&line).unwrap();
@@ -653,6 +558,7 @@ fn a_scale_point_child_carries_the_pulse_to_the_last_granule() {
         t_end: Some(ours.t_reached),
         repetitions: 1,
         budget_seconds: 60.0,
+        repeat_seconds: 60.0,
     })
     .unwrap();
     let peer: ScalePoint = serde_json::from_str(&line).unwrap();
@@ -665,13 +571,15 @@ fn a_scale_point_child_carries_the_pulse_to_the_last_granule() {
         t_end: Some(1.0),
         repetitions: 1,
         budget_seconds: 1.0,
+        repeat_seconds: 1.0,
     })
     .is_err());
 }
 
 #[test]
 fn a_spent_budget_stops_every_peer_and_says_so() {
-    use decochain::bench::peers::{run, Budget, Peer};
+    use decochain::bench::peers::{run, Peer};
+    use decochain::budget::Watchdog;
     let (system, state) = canonical_system().unwrap();
     for peer in Peer::ALL {
         let r = run(
@@ -680,7 +588,7 @@ fn a_spent_budget_stops_every_peer_and_says_so() {
             &state,
             100.0,
             1e-8,
-            Budget::new(std::time::Duration::ZERO, u64::MAX),
+            Watchdog::new(std::time::Duration::ZERO, u64::MAX),
         );
         assert_eq!(
             r.stopped.as_deref(),
@@ -691,7 +599,7 @@ fn a_spent_budget_stops_every_peer_and_says_so() {
     }
     // Unlimited: each reaches the end.
     for peer in Peer::ALL {
-        let r = run(peer, &system, &state, 5.0, 1e-8, Budget::unlimited());
+        let r = run(peer, &system, &state, 5.0, 1e-8, Watchdog::unlimited());
         assert_eq!(r.stopped, None, "{peer:?}");
         assert!((r.state.t - 5.0).abs() < 1e-12, "{peer:?}: {}", r.state.t);
     }
@@ -755,103 +663,121 @@ fn the_per_event_goal_counts_stopped_runs_and_says_so() {
     );
 }
 
-/// The wake criterion (`bench::wake`) on a decorated chain N = 40 to t = 80: its premise holds
-/// on the run itself (while a passing block stays isolated, its last grain never crosses the
-/// line that bounds it, and no grain of it exceeds the speed bound), and the blocks it finds
-/// are few grains at the left end, behind open gaps.
-#[test]
-fn the_wake_criterion_bounds_what_it_leaves_out() {
-    use decochain::chain::Chain;
-    use decochain::integrate::System;
-    let m = wake::measure_scene(40, 80.0, 10.0).unwrap();
-    let sys = System::of_chain(&Chain::decorated(40, 0.3, 2.5).unwrap()).unwrap();
-    let rows = wake::trajectory(&sys, 80.0).unwrap();
-    println!(
-        "wake N = 40: left out {:?} of moving {:?}; saving at most {:.2}%",
-        m.rows.iter().map(|r| r.left_out()).collect::<Vec<_>>(),
-        m.rows.iter().map(|r| r.moving).collect::<Vec<_>>(),
-        100.0 * m.saving_fraction()
-    );
-    assert_eq!(m.rows.len(), 7, "T = 10, 20, ..., 70");
-    let mut found = 0;
-    for r in &m.rows {
-        assert!(r.left_out() <= r.moving, "{r:?}");
-        let Some(b) = r.block else { continue };
-        found += 1;
-        let from = rows.iter().position(|s| s.t == r.t).unwrap();
-        let at = &rows[from];
-        assert!(at.x[b.j] < at.x[b.j + 1], "contact {} is open at T", b.j);
-        let masses = sys.masses();
-        let mass: f64 = masses[..=b.j].iter().sum();
-        for later in &rows[from..] {
-            // The line bounds grain j, and the isolated block keeps its momentum.
-            assert!(later.x[b.j] <= at.x[b.j] + b.speed * (later.t - at.t) + 1e-12);
-            let p: f64 = (0..=b.j).map(|i| masses[i] * later.v[i]).sum();
-            assert!(
-                (p / mass - b.centre_velocity).abs() <= 1e-9,
-                "{r:?} at {}",
-                later.t
-            );
-            for (m_i, v_i) in masses[..=b.j].iter().zip(&later.v) {
-                let cap = (2.0 * b.internal_energy * (mass - m_i) / (m_i * mass)).sqrt();
-                assert!((v_i - b.centre_velocity).abs() <= cap * (1.0 + 1e-9) + 1e-12);
-            }
-        }
-    }
-    assert!(found > 0, "no block passes on this chain");
-    assert!(m.saving_fraction() < 0.5);
+// The effective order fitted on the ladder rows.
+
+fn order_row(method: &str, rtol: f64, rhs: u64, error: f64) -> Row {
+    let t = Timing::of(&[0.01]).unwrap();
+    let mut r = Row::timed("canonical", method, format!("rtol={rtol:e}"), 99, t);
+    r.rhs_evals = Some(rhs);
+    r.error = Some(error);
+    r.extra.parameter = Some(rtol);
+    r
 }
 
-/// "Model only what a scene needs": the wake left out at the criterion's best cut on
-/// the decorated chain N = 40 to t = 80 changes no observable of the scene by more than 1e-12
-/// (peak velocities absolute, arrival times relative: `leave_out::UNCHANGED`), with the proof
-/// certified on the left-out run itself, and saves work. A block the criterion does not pass,
-/// forced out at the same cut, fails its certificate.
+/// Rows of `method` with error = C rhs^-p exactly, at rtol 1e-6..1e-13.
+fn synthetic(method: &str, p: f64) -> Vec<Row> {
+    (6..=13)
+        .map(|e| {
+            let rhs = 1000u64 * (1 << (e - 6));
+            order_row(method, 10f64.powi(-e), rhs, 3.0 * (rhs as f64).powf(-p))
+        })
+        .collect()
+}
+
 #[test]
-fn leaving_out_the_wake_changes_no_front_observable() {
-    let m = wake::measure_scene(40, 80.0, 10.0).unwrap();
-    let (cut, j) = m.best_cut().unwrap();
-    let l = leave_out::compare(40, 80.0, cut, j, 1e-12, 1).unwrap();
-    println!("{l:#?}");
-    assert!(l.certified, "smallest margin {}", l.closest);
-    let (c, r) = (&l.compared, &l.restarted);
-    assert_eq!(c.ahead + c.final_in_block + c.open_in_block, 40);
-    assert!(
-        c.ahead >= 38,
-        "large granules ahead of the block: {}",
-        c.ahead
-    );
-    assert!(c.peak <= 1e-12, "peaks: {:e}", c.peak);
-    assert!(
-        c.arrival_relative <= 1e-12,
-        "arrivals: {:e} relative ({:e} absolute)",
-        c.arrival_relative,
-        c.arrival
-    );
-    assert_eq!(c.arrival_mismatches, 0);
-    assert!(l.unchanged());
-    // The control compares every granule, and differs by the step sequence only.
-    assert_eq!((r.ahead, r.arrival_mismatches), (40, 0));
-    assert!(r.peak <= 1e-12 && r.arrival_relative <= 1e-12, "{r:?}");
-    assert!(
-        l.left_out.counters.grain_stage_updates < l.full.counters.grain_stage_updates,
-        "{:?} vs {:?}",
-        l.left_out.counters,
-        l.full.counters
-    );
-    // The longest block behind an open gap at the cut, which the criterion refuses.
-    use decochain::chain::Chain;
-    use decochain::integrate::System;
-    let sys = System::of_chain(&Chain::decorated(40, 0.3, 2.5).unwrap()).unwrap();
-    let rows = wake::trajectory(&sys, cut).unwrap();
-    let at = rows.last().unwrap();
-    assert_eq!(at.t, cut);
-    let refused = (j + 1..30)
-        .rev()
-        .find(|&k| at.x[k] < at.x[k + 1])
-        .expect("an open contact in the wake");
-    let forced = leave_out::compare(40, 80.0, cut, refused, 1e-12, 1).unwrap();
-    println!("forced block 0..={refused}: margin {:e}", forced.closest);
-    assert!(!forced.certified);
-    assert!(!forced.unchanged());
+fn the_slope_of_a_power_law_is_its_order_over_the_fit_range_only() {
+    let mut rows = synthetic("ours-dop853", 8.0);
+    rows.extend(synthetic("ours-dop853-events-only", 5.5));
+    // Outside the range, points that would spoil the fit: left out.
+    rows.push(order_row("ours-dop853", 1e-5, 10, 1.0));
+    rows.push(order_row("ours-dop853", 1e-14, 1 << 30, 1.0));
+    let orders = effective_orders(&rows);
+    assert_eq!(orders.len(), 3);
+    let o = &orders[0];
+    assert_eq!(o.method, "ours-dop853");
+    assert!((o.order.unwrap() - 8.0).abs() < 1e-10, "{o:?}");
+    assert!((o.slope.unwrap() + 8.0).abs() < 1e-10);
+    assert!(o.max_residual.unwrap() < 1e-9);
+    assert_eq!(o.rtols.len(), 6, "rtol 1e-7..1e-12");
+    assert!((orders[1].order.unwrap() - 5.5).abs() < 1e-10);
+    // No rows: not fitted, with the reason, no panic.
+    assert!(orders[2].order.is_none());
+    assert!(orders[2].reason.as_deref().unwrap().contains("0 rungs"));
+    assert!(goal_line(&orders).ends_with(": met"));
+    let text = table(&orders);
+    assert!(text.contains("| 8.00 |"), "{text}");
+    assert!(text.contains("not fitted"));
+}
+
+#[test]
+fn bad_rows_give_a_reason_not_a_panic() {
+    // A zero error has no logarithm.
+    let mut rows = synthetic("ours-dop853", 6.0);
+    rows[3].error = Some(0.0);
+    let o = effective_order(&rows, "ours-dop853", "ours");
+    assert!(o.order.is_none());
+    assert!(o.reason.unwrap().contains("allowed: both finite and > 0"));
+    // Equal costs: no slope.
+    let rows: Vec<Row> = (7..=10)
+        .map(|e| order_row("ours-dop853", 10f64.powi(-e), 500, 10f64.powi(-e)))
+        .collect();
+    let o = effective_order(&rows, "ours-dop853", "ours");
+    assert!(o.reason.unwrap().contains("same RHS"));
+    // Missing error (a stopped row): left out, too few remain.
+    let mut rows = synthetic("ours-dop853", 6.0);
+    for r in rows.iter_mut().skip(2) {
+        r.error = None;
+    }
+    let o = effective_order(&rows, "ours-dop853", "ours");
+    assert!(o.reason.unwrap().contains("1 rungs"));
+    // An order below the goal is NOT met.
+    let orders = vec![effective_order(
+        &synthetic("ours-dop853", 4.0),
+        "ours-dop853",
+        "ours",
+    )];
+    assert!(goal_line(&orders).ends_with("NOT met"));
+}
+
+#[test]
+fn a_point_round_trips_through_its_json_line() {
+    let p = ScalePoint {
+        method: OURS.into(),
+        large: 10,
+        grains: 19,
+        wall_seconds: vec![0.1, 0.2],
+        t_reached: 20.0,
+        steps: 5,
+        rhs_evals: 60,
+        rejected_steps: Some(1),
+        events: Some(3),
+        grain_stage_updates: Some(100),
+        energy_error: 1e-14,
+        stopped: None,
+        front: 10,
+        event_rate: vec![(0.5, 1.0)],
+        peak_rss_bytes: Some(1 << 20),
+    };
+    let line = serde_json::to_string(&p).unwrap();
+    let back: ScalePoint = serde_json::from_str(&line).unwrap();
+    assert_eq!(back, p);
+    let row = row_of(&p, "ours");
+    assert_eq!(row.repetitions, 2);
+    assert_eq!(row.scene, "scaling-N10");
+}
+
+#[test]
+fn repetitions_stop_at_the_count_or_before_the_time_runs_out() {
+    let mut calls = 0;
+    let (t, last) = timed_within(5, f64::INFINITY, || {
+        calls += 1;
+        calls
+    });
+    assert_eq!((calls, last, t.repetitions), (5, 5, 5));
+    assert!(t.min <= t.median && t.median <= t.max);
+    // No time for a second run: one, however many are asked.
+    let (t, _) = timed_within(5, 0.0, || {
+        std::thread::sleep(std::time::Duration::from_millis(1))
+    });
+    assert_eq!(t.repetitions, 1);
 }

@@ -10,7 +10,8 @@
 //! different GSL or libm build changes the step sequence the same way), not for a wrong
 //! right-hand side, which would miss them by orders of magnitude.
 
-use decochain::bench::peers::{run, Budget, Peer, PeerRun};
+use decochain::bench::peers::{run, Peer, PeerRun};
+use decochain::budget::Watchdog;
 use decochain::chain::Chain;
 use decochain::integrate::{integrate, Settings, State, System, Until};
 use decochain::work_precision::{
@@ -53,7 +54,7 @@ fn evals_per_attempt(peer: Peer) -> u64 {
 }
 
 fn gsl(peer: Peer, system: &System, state: &State, t_end: f64, tol: f64) -> PeerRun {
-    let r = run(peer, system, state, t_end, tol, Budget::unlimited());
+    let r = run(peer, system, state, t_end, tol, Watchdog::unlimited());
     assert_eq!(r.stopped, None, "{peer:?} at {tol:e}");
     assert_eq!(
         r.state.t, t_end,

@@ -3,11 +3,11 @@
 //!
 //! The run and the no-missed-event check (a capped run with maximum step at most 1/20 of the
 //! shortest contact duration, its events compared one to one up to the separation time of the
-//! chaotic wakes) are library code, [`decochain::bench::hard`], shared with `decochain bench`,
-//! which tables the same cases; its module doc states the check in full. These tests assert on
-//! what it measures.
+//! chaotic wakes) are library code, [`decochain::hard_cases`], shared with `decochain bench`,
+//! which times and tables the same cases; [`decochain::hard_cases::no_missed_event`] states the
+//! check in full. These tests assert on what it measures.
 
-use decochain::bench::hard::{measure_case, HARD_RTOL};
+use decochain::hard_cases::{measure_case, HARD_RTOL};
 use decochain::integrate::{StopReason, Until};
 use decochain::scene::Scene;
 
@@ -21,7 +21,7 @@ fn hard_case(name: &str, until: Option<Until>, stop: StopReason) {
         (HARD_RTOL, HARD_RTOL),
         "{name}: the scene file's tolerance"
     );
-    let c = measure_case(name, until, 1, None).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let c = measure_case(name, until, None).unwrap_or_else(|e| panic!("{name}: {e}"));
     let e = &c.events;
     println!(
         "{name}: t = {:.3}, {}; {} physical events (+{} round-off), counters {:?}; energy error \

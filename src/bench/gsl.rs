@@ -14,7 +14,7 @@
 //! `gsl_odeiv2_evolve_apply` per accepted step (it retries a rejected step itself), with the
 //! standard control `gsl_odeiv2_control_y_new(tol, tol)` (the error of each component held to
 //! `tol + tol |y_i|`), up to `t_end` exactly (GSL shortens the last step). Driving the loop
-//! from Rust rather than through `gsl_odeiv2_driver_apply` lets the [`Budget`] be checked
+//! from Rust rather than through `gsl_odeiv2_driver_apply` lets the [`Watchdog`] be checked
 //! after every accepted step, as for the other peers. Right-hand-side evaluations are counted
 //! in the callback, so they include every evaluation GSL makes (rejected attempts too): one to
 //! start, then 6 per attempt for rkf45 and 13 for rk8pd (the derivative at the end of a step,
@@ -26,7 +26,8 @@
 //! location the steps that straddle a contact change fall differently. Read the peers' error
 //! columns with that scatter in mind.
 
-use super::peers::{derivatives, Budget, RawRun, GSL_INITIAL_STEP};
+use super::peers::{derivatives, RawRun, GSL_INITIAL_STEP};
+use crate::budget::Watchdog;
 use crate::integrate::System;
 use std::cell::RefCell;
 use std::ffi::{c_char, c_int, c_void, CStr};
@@ -166,7 +167,7 @@ fn message(status: c_int) -> String {
 pub(super) fn run(
     stepper: Stepper,
     system: &System,
-    budget: &RefCell<Budget>,
+    budget: &RefCell<Watchdog>,
     t0: f64,
     t_end: f64,
     tol: f64,
@@ -252,7 +253,7 @@ mod tests {
     #[test]
     fn a_spent_budget_stops_after_the_first_step() {
         let (system, _) = canonical_system().unwrap();
-        let budget = RefCell::new(Budget::new(Duration::ZERO, u64::MAX));
+        let budget = RefCell::new(Watchdog::new(Duration::ZERO, u64::MAX));
         let y0 = impact_state(&system);
         let r = run(Stepper::Rk8pd, &system, &budget, 0.0, 100.0, 1e-10, y0);
         assert_eq!(r.steps, 1);
@@ -270,7 +271,7 @@ mod tests {
     fn each_stepper_reaches_the_end_time_exactly() {
         let (system, _) = canonical_system().unwrap();
         for stepper in [Stepper::Rkf45, Stepper::Rk8pd] {
-            let budget = RefCell::new(Budget::unlimited());
+            let budget = RefCell::new(Watchdog::unlimited());
             let y0 = impact_state(&system);
             let r = run(stepper, &system, &budget, 0.0, 2.0, 1e-8, y0);
             assert_eq!((r.t, r.error.as_deref()), (2.0, None), "{stepper:?}");
@@ -282,7 +283,7 @@ mod tests {
     #[test]
     fn a_state_of_the_wrong_length_is_an_error_before_gsl_sees_it() {
         let (system, _) = canonical_system().unwrap();
-        let budget = RefCell::new(Budget::unlimited());
+        let budget = RefCell::new(Watchdog::unlimited());
         let r = run(
             Stepper::Rk8pd,
             &system,
@@ -301,7 +302,7 @@ mod tests {
     #[test]
     fn a_tolerance_gsl_rejects_is_an_error_not_an_abort() {
         let (system, _) = canonical_system().unwrap();
-        let budget = RefCell::new(Budget::unlimited());
+        let budget = RefCell::new(Watchdog::unlimited());
         let y0 = impact_state(&system);
         let r = run(Stepper::Rkf45, &system, &budget, 0.0, 1.0, -1.0, y0);
         assert!(r.error.is_some_and(|e| e.starts_with("failed")));

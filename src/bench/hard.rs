@@ -1,653 +1,105 @@
-//! The hard cases of the exact integrator, each a scene in
-//! `verification/scenes/hard/`, run at rtol = atol = [`HARD_RTOL`]: completion, no missed contact
-//! event, conservation. `tests/hard_cases.rs` asserts on what [`measure_case`] returns; the bench
-//! tables it ([`section`]).
-//!
-//! # No missed event
-//! The reference is the same scene with the maximum step at most 1/[`CAP_DIVISOR`] of the
-//! shortest contact duration: the two-body closed form (`compress-time`,
-//! [`crate::bca::residence_time`], twice: compression and decompression) over every contact of
-//! the chain, at the largest approach speed seen at any step end of the run. The cap holds for
-//! every step, also those in the overlap or its root (`Settings::max_step`), and the capped run
-//! is checked to keep it. A run whose steps are all already that short is itself such a run (the
-//! cap never binds, so the capped run is the same run); otherwise the capped run is made and
-//! compared.
-//!
-//! Events are compared contact by contact, in order, as *physical* events: a crossing whose
-//! relative speed is not a normal double (below 2.2e-308; measured: about 1e-321) is the
-//! round-off of the precursor that runs ahead of the pulse, below the resolution of `f64`, and
-//! differs between any two step sequences; it is counted apart. The wake of a decorated chain
-//! is chaotic: two runs that differ by round-off separate (their event times drift apart,
-//! 1e-6 by t = 77 for r = 0.02). So the comparison runs to the *separation time*, the first
-//! event of the same contact and kind whose times differ by more than [`AGREE`]; before it
-//! every event of either run has its partner in the other, and a missed event (an event of one
-//! run whose contact sequence is the other's shifted by one or two events, or any other
-//! mismatch) fails. Where the runs never separate this is the equality of the two runs' event counts.
-//!
-//! A run under a wall-time budget (N = 10^5 in the bench) is compared to a capped run to the
-//! time it reached, under the same budget, up to the earlier of the two end times (the *cut*).
-//!
-//! The capped run watches its own events against the run's as it goes, and stops
-//! [`SEPARATION_TAIL`] after the first separation it sees (at the end of that step, or with
-//! clusters of that synchronisation interval): nothing after the separation is compared, and
-//! the tail gives each contact the next events that the check of shifted sequences reads. The
-//! cut is then the time the capped run reached.
+//! The hard cases of [`crate::hard_cases`], timed: each scene of `verification/scenes/hard/` at
+//! rtol = atol = [`HARD_RTOL`], its no-missed-event check made on the last timed run; the long
+//! chain N = 10^5 under a wall-time limit. This module times and tables; the check itself is
+//! the library's.
 
-use super::markdown::{sci, secs};
-use super::peers::{Budget, StopCause};
-use super::scaling::MEMORY_BUDGET;
-use super::{timed, BenchError, Row, Timing};
-use crate::bca::residence_time;
-use crate::chain::Kind;
-use crate::integrate::{
-    integrate, Counters, EventKind, Flow, Observer, Run, Segment, Settings, State, Until,
-};
-use crate::scene::Scene;
+use super::markdown::{sci, secs, VOLATILE};
+use super::{timed, BenchError, BenchOptions, Row, Timing};
+use crate::hard_cases::{self, HardCase, HARD_RTOL, HARD_SCENES, LONG_CHAIN};
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::time::Duration;
 
-/// The tolerance of every hard case (rtol = atol).
-pub const HARD_RTOL: f64 = 1e-12;
-/// The capped run's maximum step is the shortest contact duration over this.
-pub const CAP_DIVISOR: f64 = 20.0;
-/// Event times of two runs that still follow the same trajectory agree to this (measured
-/// before separation: about 1e-11).
-pub const AGREE: f64 = 1e-6;
-/// The hard-case scenes, in table order.
-pub const HARD_SCENES: [&str; 7] = [
-    "hard/r0.02",
-    "hard/r0.7",
-    "hard/n2.05",
-    "hard/n4.0",
-    "hard/tapered-below-r",
-    "hard/three-grain-long",
-    LONG_CHAIN,
-];
-/// The long chain (N = 10^5), run under a wall-time budget.
-pub const LONG_CHAIN: &str = "hard/N1e5";
-/// The long chain's wall-time budget per run (s), for the run and for the capped run each.
-pub const LONG_BUDGET_SECONDS: f64 = 120.0;
+/// The long chain's wall-time limit per run (s), for the run and for its capped run each.
+pub const LONG_BUDGET_SECONDS: f64 = 60.0;
 /// The same with `--quick`.
-pub const QUICK_LONG_BUDGET_SECONDS: f64 = 10.0;
+pub const QUICK_LONG_BUDGET_SECONDS: f64 = 8.0;
 /// Goal: relative energy error at rtol 1e-12 on every hard case but N = 10^5.
 pub const ENERGY_GOAL: f64 = 1e-10;
 /// Goal: momentum error on every hard case.
 pub const MOMENTUM_GOAL: f64 = 1e-12;
 
-/// What the comparison needs from a run: physical events per contact, the round-off crossings,
-/// the largest approach speed and the longest integrated step; and a wall-time budget.
-#[derive(Debug, Clone)]
-pub struct Watch {
-    per_contact: Vec<Vec<(f64, EventKind)>>,
-    round_off: usize,
-    max_approach: f64,
-    longest_step: f64,
-    /// Highest grain integrated so far (the scan for approach speeds stops a little beyond).
-    front: usize,
-    budget: Budget,
-    /// For a capped run: the run's events it is compared with (see [`Watch::against`]).
-    reference: Option<Vec<Vec<(f64, EventKind)>>>,
-    /// The earliest time at which an event of the same contact and kind was seen more than
-    /// [`AGREE`] away from the reference's.
-    separated: Option<f64>,
-    /// Whether this watch stopped the run [`SEPARATION_TAIL`] after the separation.
-    stopped_at_tail: bool,
-}
-
-/// A capped run stops this long (rescaled time) after its events separated from the run's:
-/// the comparison ends at the separation, and the tail leaves each contact's next events for
-/// the check of shifted sequences.
-pub const SEPARATION_TAIL: f64 = 20.0;
-
-impl Watch {
-    /// A watch of a chain of `grains` grains under `budget`.
-    pub fn new(grains: usize, budget: Budget) -> Self {
-        Watch {
-            per_contact: vec![Vec::new(); grains.saturating_sub(1)],
-            round_off: 0,
-            max_approach: 0.0,
-            longest_step: 0.0,
-            front: 0,
-            budget,
-            reference: None,
-            separated: None,
-            stopped_at_tail: false,
-        }
-    }
-
-    /// A watch for the capped run compared with `run`: it stops the run [`SEPARATION_TAIL`]
-    /// after the events separated (the chaotic wake makes everything later incomparable).
-    pub fn against(run: &Watch, budget: Budget) -> Self {
-        Watch {
-            reference: Some(run.per_contact.clone()),
-            ..Watch::new(run.per_contact.len() + 1, budget)
-        }
-    }
-
-    /// Whether the run stopped after its events separated from the reference's.
-    pub fn stopped_after_separation(&self) -> bool {
-        self.stopped_at_tail
-    }
-    /// Physical contact events seen.
-    pub fn physical(&self) -> usize {
-        self.per_contact.iter().map(Vec::len).sum()
-    }
-    /// Round-off crossings seen (relative speed not a normal double).
-    pub fn round_off(&self) -> usize {
-        self.round_off
-    }
-    /// The largest approach speed of neighbours at any step end where a grain was integrated.
-    pub fn max_approach(&self) -> f64 {
-        self.max_approach
-    }
-    /// The longest step in which a grain was integrated.
-    pub fn longest_step(&self) -> f64 {
-        self.longest_step
-    }
-    /// Why the budget stopped the run, if it did.
-    pub fn stopped(&self) -> Option<StopCause> {
-        self.budget.stopped
-    }
-}
-
-impl Observer for Watch {
-    fn observe(&mut self, s: &Segment<'_>) -> Flow {
-        for e in s.events() {
-            let dv = s.velocity(e.contact, 1.0) - s.velocity(e.contact + 1, 1.0);
-            match self.per_contact.get_mut(e.contact) {
-                Some(list) if dv.abs() >= f64::MIN_POSITIVE => {
-                    list.push((e.t, e.kind));
-                    let theirs = self
-                        .reference
-                        .as_ref()
-                        .and_then(|r| r[e.contact].get(list.len() - 1));
-                    if let Some(&(t, kind)) = theirs {
-                        if kind == e.kind && (t - e.t).abs() > AGREE {
-                            let at = t.min(e.t);
-                            self.separated = Some(self.separated.map_or(at, |s| s.min(at)));
-                        }
-                    }
-                }
-                _ => self.round_off += 1,
-            }
-        }
-        let n = s.len();
-        if n >= 2 {
-            let reach = (self.front + 8).min(n - 1);
-            let mut any = false;
-            for g in 0..=reach {
-                if s.is_integrated(g) {
-                    any = true;
-                    self.front = self.front.max(g);
-                }
-            }
-            if any {
-                self.longest_step = self.longest_step.max(s.t1() - s.t0());
-                for j in (0..reach).filter(|&j| s.covers(j) && s.covers(j + 1)) {
-                    self.max_approach = self
-                        .max_approach
-                        .max(s.velocity(j, 1.0) - s.velocity(j + 1, 1.0));
-                }
-            }
-        }
-        if self.budget.exceeded() {
-            Flow::Stop
-        } else if self.separated.is_some_and(|t| s.t0() > t + SEPARATION_TAIL) {
-            self.stopped_at_tail = true;
-            Flow::Stop
-        } else {
-            Flow::Continue
-        }
-    }
-
-    /// Events and approach speeds are read from the grains a segment covers.
-    fn coupled_from(&self) -> usize {
-        usize::MAX
-    }
-}
-
-/// The shortest two-body contact duration (compression and decompression) over the chain's
-/// contacts at approach speed `v`.
-///
-/// # Errors
-/// [`BenchError::Bca`] for a speed or contact outside the closed form's domain.
-pub fn shortest_contact(scene: &Scene, v: f64) -> Result<f64, BenchError> {
-    let sys = scene.system();
-    let m = sys.masses();
-    let mut shortest = f64::INFINITY;
-    for j in 0..m.len().saturating_sub(1) {
-        let mu = m[j] * m[j + 1] / (m[j] + m[j + 1]);
-        let t = 2.0 * residence_time(sys.stiffnesses()[j], mu, sys.exponent(), v)?;
-        shortest = shortest.min(t);
-    }
-    Ok(shortest)
-}
-
-/// Runs `scene` with `settings`, watched, under `budget`.
-///
-/// # Errors
-/// [`BenchError::Integrate`] for invalid settings.
-pub fn run_watched(
-    scene: &Scene,
-    settings: &Settings,
-    budget: Budget,
-) -> Result<(Run, Watch), BenchError> {
-    let mut watch = Watch::new(scene.system().len(), budget);
-    let run = integrate(scene.system(), scene.initial(), settings, &mut watch)?;
-    Ok((run, watch))
-}
-
-/// How two runs' events agree.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Agreement {
-    /// The separation time, or the cut if the runs did not separate before it (infinity: the
-    /// runs never separate).
-    pub horizon: f64,
-    /// Events of the first run before the horizon (each with its partner in the other).
-    pub matched: usize,
-}
-
-/// Compares the physical events of two runs contact by contact (see the module doc), up to
-/// `cut` (infinity: the whole runs; otherwise the earlier end time of two stopped runs).
-///
-/// # Errors
-/// A description of the first missed event before the separation time.
-pub fn compare(a: &Watch, b: &Watch, cut: f64) -> Result<Agreement, String> {
-    let same = |x: (f64, EventKind), y: (f64, EventKind)| x.1 == y.1 && (x.0 - y.0).abs() <= AGREE;
-    // The first mismatch of each contact: (time, is a separation, what).
-    let mut first: Vec<(f64, bool, String)> = Vec::new();
-    for (j, (la, lb)) in a.per_contact.iter().zip(&b.per_contact).enumerate() {
-        let k = (0..la.len().min(lb.len()))
-            .find(|&k| !same(la[k], lb[k]))
-            .unwrap_or(la.len().min(lb.len()));
-        match (la.get(k), lb.get(k)) {
-            (None, None) => {}
-            (Some(&x), Some(&y)) => {
-                let shifted = (1..=2).any(|s| {
-                    lb.get(k + s).is_some_and(|&z| same(x, z))
-                        || la.get(k + s).is_some_and(|&z| same(y, z))
-                });
-                let separation = x.1 == y.1 && !shifted;
-                let what = format!("contact {j}, event {k}: run {x:?}, capped run {y:?}");
-                first.push((x.0.min(y.0), separation, what));
-            }
-            (Some(&x), None) => first.push((x.0, false, format!("contact {j}: only run {x:?}"))),
-            (None, Some(&y)) => {
-                first.push((y.0, false, format!("contact {j}: only capped run {y:?}")))
-            }
-        }
-    }
-    // Past the cut (within AGREE of it), a mismatch is the end of one run, not a missed event.
-    let earliest = first
-        .iter()
-        .filter(|m| m.0 < cut - AGREE)
-        .min_by(|p, q| p.0.total_cmp(&q.0));
-    let horizon = match earliest {
-        None => cut,
-        Some((t, true, _)) => *t,
-        Some((_, false, what)) => return Err(format!("missed event before separation: {what}")),
-    };
-    let matched = a
-        .per_contact
-        .iter()
-        .map(|l| l.iter().filter(|e| e.0 < horizon).count())
-        .sum();
-    Ok(Agreement { horizon, matched })
-}
-
-/// The capped run of the no-missed-event check and how it compared.
+/// A hard case and the wall time of its runs.
 #[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct CappedRun {
-    /// Its stop reason.
-    pub stop: String,
-    /// The budget that stopped it, if one did.
-    pub stopped: Option<String>,
-    /// The time it reached.
-    pub t_reached: f64,
-    /// Its accepted steps.
-    pub steps: u64,
-    /// Its longest step with an integrated grain.
-    pub longest_step: f64,
-    /// Its physical events.
-    pub physical_events: usize,
-    /// Its round-off crossings.
-    pub round_off: usize,
-    /// Where the events were compared to: the separation time or the cut (`None`: the whole
-    /// runs, which never separate).
-    pub agree_until: Option<f64>,
-    /// Events of the run matched one to one before `agree_until`.
-    pub matched: usize,
-    /// The first missed event, if any.
-    pub missed: Option<String>,
-}
-
-/// The no-missed-event check of one run.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct EventCheck {
-    /// The largest approach speed seen (the contact durations are taken at max(this, 1)).
-    pub max_approach: f64,
-    /// The shortest contact duration at that speed.
-    pub shortest_contact: f64,
-    /// The capped run's maximum step: `shortest_contact / CAP_DIVISOR`.
-    pub cap: f64,
-    /// The run's longest step with an integrated grain.
-    pub longest_step: f64,
-    /// The run's physical events.
-    pub physical_events: usize,
-    /// The run's round-off crossings.
-    pub round_off: usize,
-    /// The capped run (`None`: every step of the run was already <= cap: it is its own capped
-    /// run).
-    pub capped: Option<CappedRun>,
-    /// The run's stop reason (what the capped run must repeat, unless a budget stopped either).
-    pub stop: String,
-    /// The run was stopped by its budget.
-    pub budget_stopped: bool,
-}
-
-impl EventCheck {
-    /// `Ok` when no event was missed; otherwise why not.
-    ///
-    /// # Errors
-    /// The reason the check fails: a capped step longer than the cap, a failed or different
-    /// stop of the capped run, a missed event, or different event counts of runs that never
-    /// separate.
-    pub fn verdict(&self) -> Result<(), String> {
-        let Some(c) = &self.capped else {
-            return Ok(());
-        };
-        // The step length t1 - t0 carries the round-off of t1.
-        if c.longest_step > self.cap + 1e-12 {
-            return Err(format!(
-                "the capped run took a step of {:e} > {:e}",
-                c.longest_step, self.cap
-            ));
-        }
-        if !self.budget_stopped && c.stopped.is_none() && c.stop != self.stop {
-            return Err(format!(
-                "the capped run stopped with {}, the run with {}",
-                c.stop, self.stop
-            ));
-        }
-        if ["step_underflow", "step_budget", "event_stall"].contains(&c.stop.as_str()) {
-            return Err(format!("the capped run failed: {}", c.stop));
-        }
-        if let Some(m) = &c.missed {
-            return Err(m.clone());
-        }
-        if c.agree_until.is_none() && c.physical_events != self.physical_events {
-            return Err(format!(
-                "event counts: run {}, capped run {}",
-                self.physical_events, c.physical_events
-            ));
-        }
-        Ok(())
-    }
-}
-
-/// The no-missed-event check of `run` (watched by `watch`, made with `settings`): makes the
-/// capped run where the run's longest step exceeds the cap, under a budget of `budget` if the
-/// run had one, and compares the events.
-///
-/// # Errors
-/// [`BenchError`] for a contact outside the closed form's domain or invalid settings.
-pub fn check_events(
-    scene: &Scene,
-    settings: &Settings,
-    run: &Run,
-    watch: &Watch,
-    budget: Option<Duration>,
-) -> Result<EventCheck, BenchError> {
-    let shortest = shortest_contact(scene, watch.max_approach.max(1.0))?;
-    let cap = shortest / CAP_DIVISOR;
-    let budget_stopped = watch.stopped().is_some();
-    let mut check = EventCheck {
-        max_approach: watch.max_approach,
-        shortest_contact: shortest,
-        cap,
-        longest_step: watch.longest_step,
-        physical_events: watch.physical(),
-        round_off: watch.round_off,
-        capped: None,
-        stop: run.stop.name().to_string(),
-        budget_stopped,
-    };
-    if watch.longest_step <= cap {
-        return Ok(check);
-    }
-    let mut capped = settings.clone();
-    capped.max_step = cap;
-    if budget_stopped {
-        capped.until = Until::Time(run.state.t);
-    }
-    let budget = budget.map_or_else(Budget::unlimited, |b| Budget::new(b, MEMORY_BUDGET));
-    let mut wb = Watch::against(watch, budget);
-    let b = integrate(scene.system(), scene.initial(), &capped, &mut wb)?;
-    let cut = if budget_stopped || wb.stopped().is_some() || wb.stopped_after_separation() {
-        run.state.t.min(b.state.t)
-    } else {
-        f64::INFINITY
-    };
-    let (agree_until, matched, missed) = match compare(watch, &wb, cut) {
-        Ok(a) => (a.horizon.is_finite().then_some(a.horizon), a.matched, None),
-        Err(e) => (None, 0, Some(e)),
-    };
-    check.capped = Some(CappedRun {
-        stop: b.stop.name().to_string(),
-        stopped: wb.stopped().map(|c| c.name().to_string()).or_else(|| {
-            wb.stopped_after_separation()
-                .then(|| format!("stopped {SEPARATION_TAIL} time units after the separation"))
-        }),
-        t_reached: b.state.t,
-        steps: b.counters.steps,
-        longest_step: wb.longest_step,
-        physical_events: wb.physical(),
-        round_off: wb.round_off,
-        agree_until,
-        matched,
-        missed,
-    });
-    Ok(check)
-}
-
-/// One hard case as measured.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct HardCase {
-    /// The scene name (`hard/r0.02`, ...).
-    pub scene: String,
-    /// Its description.
-    pub description: Option<String>,
-    /// Grains.
-    pub grains: usize,
-    /// rtol and atol of the run.
-    pub rtol: f64,
-    /// atol.
-    pub atol: f64,
-    /// The stop reason.
-    pub stop: String,
-    /// The budget that stopped the run, if one did.
-    pub stopped: Option<String>,
-    /// The wall-time budget per run (s), if there was one.
-    pub budget_seconds: Option<f64>,
-    /// The time reached.
-    pub t_reached: f64,
-    /// Large granules set moving by then.
-    pub front: usize,
-    /// Large granules of the chain.
-    pub large: usize,
-    /// Work counters.
-    pub counters: Counters,
+pub struct TimedCase {
+    /// The case as run and checked.
+    #[serde(flatten)]
+    pub case: HardCase,
     /// Wall time of the repetitions.
     pub timing: Timing,
-    /// Relative energy error at the end.
-    pub energy_error: f64,
-    /// Momentum error at the end.
-    pub momentum_error: f64,
-    /// The no-missed-event check.
-    pub events: EventCheck,
 }
 
-impl HardCase {
-    /// True when the run reached its end: no budget stopped it and it did not fail.
-    pub fn completed(&self) -> bool {
-        self.stopped.is_none()
-            && !["step_underflow", "step_budget", "event_stall"].contains(&self.stop.as_str())
-    }
-
+impl TimedCase {
     /// The `bench --json` row of this case (scene `hard-<name>`, method `ours-dop853`).
     pub fn row(&self) -> Row {
-        let key = self.scene.strip_prefix("hard/").unwrap_or(&self.scene);
+        let c = &self.case;
+        let key = c.scene.strip_prefix("hard/").unwrap_or(&c.scene);
+        let variant = crate::work_precision::Variant::Dop853;
         let mut row = Row::timed(
             &format!("hard-{key}"),
-            super::precision::variant_key(crate::work_precision::Variant::Dop853),
-            format!("rtol={:e}", self.rtol),
-            self.grains,
+            super::precision::variant_key(variant),
+            format!("rtol={:e}", c.rtol),
+            c.grains,
             self.timing,
         );
-        row.energy_error = Some(self.energy_error);
-        row.rhs_evals = Some(self.counters.rhs_evals);
-        row.steps = Some(self.counters.steps);
-        row.extra.method_name = crate::work_precision::Variant::Dop853.name().to_string();
-        row.extra.parameter = Some(self.rtol);
-        row.extra.events = Some(self.counters.events);
-        row.extra.grain_stage_updates = Some(self.counters.grain_stage_updates);
-        row.extra.t_reached = Some(self.t_reached);
-        row.extra.stopped = self.stopped.clone();
+        row.energy_error = Some(c.energy_error);
+        row.rhs_evals = Some(c.counters.rhs_evals);
+        row.steps = Some(c.counters.steps);
+        row.extra.method_name = variant.name().to_string();
+        row.extra.parameter = Some(c.rtol);
+        row.extra.events = Some(c.counters.events);
+        row.extra.grain_stage_updates = Some(c.counters.grain_stage_updates);
+        row.extra.t_reached = Some(c.t_reached);
+        row.extra.stopped = c.stopped.clone();
         row
     }
 }
 
-/// Large granules among grains `0..=last moved` of `state`, and of the chain.
-fn front(scene: &Scene, state: &State) -> (usize, usize) {
-    let kinds = scene.kinds();
-    let large = kinds.iter().filter(|k| **k == Kind::Large).count();
-    let last = (0..state.x.len())
-        .rev()
-        .find(|&i| state.x[i] != 0.0 || state.v[i] != 0.0);
-    let moved = last.map_or(0, |last| {
-        kinds
-            .iter()
-            .take(last + 1)
-            .filter(|k| **k == Kind::Large)
-            .count()
-    });
-    (moved, large)
-}
-
-/// Runs hard case `name` at rtol = atol = [`HARD_RTOL`] (to `until` if given, else the scene's
-/// end), `repetitions` times (timed; under `budget` per run if given: a run the budget stops is
-/// not repeated, nor one that would take the runs together past it), and checks the last run
-/// for missed events.
-///
-/// # Errors
-/// [`BenchError`] for an unknown scene, invalid settings or a contact outside the closed form's
-/// domain. A failed run is not an error: its stop reason is in the result.
-pub fn measure_case(
-    name: &str,
-    until: Option<Until>,
-    repetitions: usize,
-    budget: Option<Duration>,
-) -> Result<HardCase, BenchError> {
-    let scene = Scene::named(name)?;
-    let mut settings = scene.settings.clone();
-    settings.rtol = HARD_RTOL;
-    settings.atol = HARD_RTOL;
-    if let Some(u) = until {
-        settings.until = u;
-    }
-    let new_budget = || budget.map_or_else(Budget::unlimited, |b| Budget::new(b, MEMORY_BUDGET));
-    let (timing, (run, watch)) = match budget {
-        None => {
-            let (t, out) = timed(repetitions, || {
-                run_watched(&scene, &settings, Budget::unlimited())
-            });
-            (t, out?)
-        }
-        Some(limit) => {
-            let mut samples = Vec::new();
-            let mut last = None;
-            for _ in 0..repetitions.max(1) {
-                let (t, out) = timed(1, || run_watched(&scene, &settings, new_budget()));
-                let out = out?;
-                samples.push(t.median);
-                let stopped = out.1.stopped().is_some();
-                last = Some(out);
-                let spent: f64 = samples.iter().sum();
-                if stopped || spent + t.median > limit.as_secs_f64() {
-                    break;
-                }
-            }
-            let timing = Timing::of(&samples).unwrap_or(Timing {
-                median: f64::NAN,
-                min: f64::NAN,
-                max: f64::NAN,
-                repetitions: samples.len(),
-            });
-            match last {
-                Some(out) => (timing, out),
-                None => (timing, run_watched(&scene, &settings, new_budget())?),
-            }
-        }
-    };
-    let events = check_events(&scene, &settings, &run, &watch, budget)?;
-    let (front, large) = front(&scene, &run.state);
-    Ok(HardCase {
-        scene: name.to_string(),
-        description: scene.description.clone(),
-        grains: scene.system().len(),
-        rtol: settings.rtol,
-        atol: settings.atol,
-        stop: run.stop.name().to_string(),
-        stopped: watch.stopped().map(|c| c.name().to_string()),
-        budget_seconds: budget.map(|b| b.as_secs_f64()),
-        t_reached: run.state.t,
-        front,
-        large,
-        counters: run.counters,
-        timing,
-        energy_error: run.energy_error,
-        momentum_error: run.momentum_error,
-        events,
-    })
-}
-
-/// Every hard case of [`HARD_SCENES`], the long chain under its budget.
-///
-/// # Errors
-/// [`BenchError`] as [`measure_case`].
-pub fn measure(quick: bool, reps: usize) -> Result<Vec<HardCase>, BenchError> {
-    let long_budget = if quick {
+/// The long chain's limit per run.
+pub fn long_budget(quick: bool) -> f64 {
+    if quick {
         QUICK_LONG_BUDGET_SECONDS
     } else {
         LONG_BUDGET_SECONDS
-    };
+    }
+}
+
+/// Every hard case of [`HARD_SCENES`], timed (repetitions as [`timed`]), the long chain under
+/// its limit; the last run of each is checked for missed events.
+///
+/// # Errors
+/// [`BenchError`] as [`hard_cases::measure_case`].
+pub fn measure(options: &BenchOptions) -> Result<Vec<TimedCase>, BenchError> {
     let mut out = Vec::new();
     for name in HARD_SCENES {
-        let budget = (name == LONG_CHAIN).then(|| Duration::from_secs_f64(long_budget));
-        let case = measure_case(name, None, reps, budget)?;
+        let limit =
+            (name == LONG_CHAIN).then(|| Duration::from_secs_f64(long_budget(options.quick)));
+        let (scene, settings) = hard_cases::prepare(name, None)?;
+        let (timing, last) = timed(options, || {
+            hard_cases::run_watched(&scene, &settings, hard_cases::watchdog(limit))
+        });
+        let (run, watch) = last?;
+        let case = hard_cases::assess(name, &scene, &settings, (&run, &watch), limit)?;
         eprintln!(
-            "  {name}: t = {:.1}, {}{}, {} steps, energy error {:.2e}, momentum error {:.2e}, \
-             {:.3} s; no missed event: {}",
+            "  {name}: t = {:.1}, {}, {} steps, {:.3} s; no missed event: {}",
             case.t_reached,
-            case.stop,
-            case.stopped
-                .as_deref()
-                .map_or(String::new(), |s| format!(" ({s})")),
+            case.stopped.as_deref().unwrap_or(&case.stop),
             case.counters.steps,
-            case.energy_error,
-            case.momentum_error,
-            case.timing.median,
-            case.events
-                .verdict()
-                .map_or_else(|e| format!("FAILED: {e}"), |()| "passed".into())
+            timing.median,
+            verdict(&case)
         );
-        out.push(case);
+        out.push(TimedCase { case, timing });
     }
     Ok(out)
 }
 
-/// `x <= goal` (false for NaN: an error that is not a number meets no goal).
+fn verdict(c: &HardCase) -> String {
+    c.events
+        .verdict()
+        .map_or_else(|e| format!("FAILED: {e}"), |()| "passed".into())
+}
+
+/// `x <= goal` (false for an error that is not a number: it meets no goal).
 fn within(x: f64, goal: f64) -> bool {
     x <= goal
 }
@@ -658,14 +110,16 @@ pub fn unmet_goals(cases: &[HardCase]) -> Vec<String> {
     for c in cases {
         if c.scene != LONG_CHAIN && !within(c.energy_error, ENERGY_GOAL) {
             out.push(format!(
-                "{}: energy error {:.2e} > {ENERGY_GOAL:e}",
-                c.scene, c.energy_error
+                "{}: energy error {} > {ENERGY_GOAL:e}",
+                c.scene,
+                sci(Some(c.energy_error))
             ));
         }
         if !within(c.momentum_error, MOMENTUM_GOAL) {
             out.push(format!(
-                "{}: momentum error {:.2e} > {MOMENTUM_GOAL:e}",
-                c.scene, c.momentum_error
+                "{}: momentum error {} > {MOMENTUM_GOAL:e}",
+                c.scene,
+                sci(Some(c.momentum_error))
             ));
         }
         if let Err(e) = c.events.verdict() {
@@ -685,70 +139,50 @@ pub fn unmet_goals(cases: &[HardCase]) -> Vec<String> {
     out
 }
 
-/// The `performance.md` section (without its heading).
-pub fn section(out: &mut String, cases: &[HardCase], quick: bool) {
-    let budget = if quick {
-        QUICK_LONG_BUDGET_SECONDS
-    } else {
-        LONG_BUDGET_SECONDS
-    };
-    let _ = writeln!(
-        out,
-        "Each scene of `verification/scenes/hard/` (the tests of `tests/hard_cases.rs`), our \
-         default (DOP853, events + onset/release treatment) at rtol = atol = {HARD_RTOL:e}, to \
-         the scene's end. Events: contact events handled (onsets and releases). No missed event: \
-         the same scene with the maximum step at most 1/{CAP_DIVISOR} of the shortest contact \
-         duration (two-body closed form at the largest approach speed seen), its events compared \
-         one to one, contact by contact, up to the separation time of the two chaotic wakes (or \
-         equal counts where they never separate); a run whose every step is already below the \
-         cap is its own capped run. {LONG_CHAIN} (N = 10^5, the full length: until its last \
-         contact opens) runs under a wall-time budget of {budget} s per run (also for its capped \
-         run){}; the table says how far it got.\n",
-        if quick { " (`--quick`)" } else { "" }
-    );
-    out.push_str(
+/// The table of the runs.
+pub fn runs_table(cases: &[TimedCase]) -> String {
+    let mut out = String::from(
         "| scene | stop reason | t reached | large granules moving | steps | rejected | events | wall (median) | min | max | reps | energy error | momentum error | no missed event |\n\
          |---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
-    for c in cases {
-        let stop = c.stopped.clone().unwrap_or_else(|| c.stop.clone());
-        let verdict = match c.events.verdict() {
-            Ok(()) => "passed".to_string(),
-            Err(e) => format!("FAILED: {e}"),
-        };
+    for TimedCase { case: c, timing: t } in cases {
         let _ = writeln!(
             out,
-            "| {} | {stop} | {:.1} | {}/{} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {verdict} {} |",
+            "| {} | {} | {:.1} | {}/{} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} {VOLATILE} |",
             c.scene,
+            c.stopped.as_deref().unwrap_or(&c.stop),
             c.t_reached,
             c.front,
             c.large,
             c.counters.steps,
             c.counters.rejected_steps,
             c.counters.events,
-            secs(Some(c.timing.median)),
-            secs(Some(c.timing.min)),
-            secs(Some(c.timing.max)),
-            c.timing.repetitions,
+            secs(Some(t.median)),
+            secs(Some(t.min)),
+            secs(Some(t.max)),
+            t.repetitions,
             sci(Some(c.energy_error)),
             sci(Some(c.momentum_error)),
-            super::markdown::VOLATILE,
+            verdict(c),
         );
     }
-    out.push_str(
-        "\nThe no-missed-event check in detail: physical events (+ round-off crossings of the \
-         precursor ahead of the pulse, below f64 resolution, counted apart).\n\n\
-         | scene | shortest contact | cap (max step) | longest step | capped run: stop, t reached, steps | events: run / capped run | one to one until | events matched |\n\
+    out
+}
+
+/// The table of the no-missed-event checks.
+pub fn check_table(cases: &[TimedCase]) -> String {
+    let mut out = String::from(
+        "| scene | shortest contact | cap (max step) | longest step | capped run: stop, t reached, steps | events: run / capped run | one to one until | events matched |\n\
          |---|---|---|---|---|---|---|---|\n",
     );
-    for c in cases {
+    for c in cases.iter().map(|t| &t.case) {
         let e = &c.events;
         let (capped, counts, until, matched) = match &e.capped {
             None => (
                 "not needed (every step <= cap)".to_string(),
                 format!("{} (+{})", e.physical_events, e.round_off),
                 "whole run".to_string(),
-                e.physical_events.to_string(),
+                e.physical_events,
             ),
             Some(k) => (
                 format!(
@@ -763,200 +197,60 @@ pub fn section(out: &mut String, cases: &[HardCase], quick: bool) {
                 ),
                 k.agree_until
                     .map_or("whole runs".to_string(), |t| format!("t = {t:.3}")),
-                k.matched.to_string(),
+                k.matched,
             ),
         };
-        // A budget-stopped run's counts depend on the machine's speed.
-        let vol = if e.budget_stopped {
-            format!(" {}", super::markdown::VOLATILE)
-        } else {
-            String::new()
-        };
+        // A run stopped by its limit has counts that depend on the machine's speed.
+        let vol = if e.budget_stopped { VOLATILE } else { "" };
         let _ = writeln!(
             out,
-            "| {} | {} | {} | {} | {capped} | {counts} | {until} | {matched}{vol} |",
+            "| {} | {} | {} | {} | {capped} | {counts} | {until} | {matched} {vol}|",
             c.scene,
             sci(Some(e.shortest_contact)),
             sci(Some(e.cap)),
             sci(Some(e.longest_step)),
         );
     }
-    out.push_str(
-        "\nGoals for the hard cases: relative energy error at rtol 1e-12 <= 1e-10 on \
-         every hard case but N = 10^5 (where it is reported, and should grow no faster than the \
-         number of steps); momentum error <= 1e-12; completion and no missed event on every \
-         hard case.\n\n",
-    );
+    out
+}
+
+/// The long chain's energy line and the unmet goals.
+pub fn goals(cases: &[TimedCase]) -> String {
+    let cases: Vec<HardCase> = cases.iter().map(|t| t.case.clone()).collect();
+    let mut out = String::new();
     if let Some(long) = cases.iter().find(|c| c.scene == LONG_CHAIN) {
         let _ = writeln!(
             out,
             "N = 10^5: energy error {} after {} steps (to t = {:.1}, {}/{} large granules set \
-             moving). {}\n",
+             moving). {VOLATILE}\n",
             sci(Some(long.energy_error)),
             long.counters.steps,
             long.t_reached,
             long.front,
             long.large,
-            super::markdown::VOLATILE
         );
     }
-    let unmet = unmet_goals(cases);
+    let unmet = unmet_goals(&cases);
     if unmet.is_empty() {
-        out.push_str("Unmet: none, in this run.\n\n");
+        out.push_str("Unmet: none, in this run.\n");
     } else {
         out.push_str("Unmet (this run):\n\n");
         for u in unmet {
             let _ = writeln!(out, "- {u}");
         }
-        out.push('\n');
     }
+    out
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn watch(lists: Vec<Vec<(f64, EventKind)>>) -> Watch {
-        let mut w = Watch::new(lists.len() + 1, Budget::unlimited());
-        w.per_contact = lists;
-        w
-    }
-
-    #[test]
-    fn runs_that_agree_match_every_event() {
-        let a = watch(vec![
-            vec![(1.0, EventKind::Onset), (2.0, EventKind::Release)],
-            vec![(1.5, EventKind::Onset)],
-        ]);
-        let mut b = a.clone();
-        b.per_contact[0][1].0 += 1e-9;
-        let agree = compare(&a, &b, f64::INFINITY).unwrap();
-        assert_eq!(agree.horizon, f64::INFINITY);
-        assert_eq!(agree.matched, 3);
-    }
-
-    #[test]
-    fn a_missed_event_is_named_and_a_separation_is_not_one() {
-        let a = watch(vec![vec![
-            (1.0, EventKind::Onset),
-            (2.0, EventKind::Release),
-            (3.0, EventKind::Onset),
-        ]]);
-        // The capped run sees an extra onset-release pair at 1.5: the run missed it.
-        let b = watch(vec![vec![
-            (1.0, EventKind::Onset),
-            (1.5, EventKind::Release),
-            (1.6, EventKind::Onset),
-            (2.0, EventKind::Release),
-        ]]);
-        let e = compare(&a, &b, f64::INFINITY).unwrap_err();
-        assert!(e.contains("missed event"), "{e}");
-        // Same kinds, times drifted apart at t = 2: separation, not a miss.
-        let mut c = a.clone();
-        c.per_contact[0][1].0 = 2.1;
-        c.per_contact[0][2].0 = 3.2;
-        let agree = compare(&a, &c, f64::INFINITY).unwrap();
-        assert_eq!((agree.horizon, agree.matched), (2.0, 1));
-    }
-
-    #[test]
-    fn past_the_cut_a_shorter_run_misses_nothing() {
-        let a = watch(vec![vec![
-            (1.0, EventKind::Onset),
-            (5.0, EventKind::Release),
-        ]]);
-        let b = watch(vec![vec![(1.0, EventKind::Onset)]]);
-        assert!(compare(&a, &b, f64::INFINITY).is_err());
-        let agree = compare(&a, &b, 4.0).unwrap();
-        assert_eq!((agree.horizon, agree.matched), (4.0, 1));
-    }
-
-    fn check(capped: Option<CappedRun>) -> EventCheck {
-        EventCheck {
-            max_approach: 1.0,
-            shortest_contact: 1.0,
-            cap: 0.05,
-            longest_step: 0.5,
-            physical_events: 10,
-            round_off: 0,
-            capped,
-            stop: "last_contact_opened".into(),
-            budget_stopped: false,
-        }
-    }
-
-    fn capped() -> CappedRun {
-        CappedRun {
-            stop: "last_contact_opened".into(),
-            stopped: None,
-            t_reached: 100.0,
-            steps: 2000,
-            longest_step: 0.05,
-            physical_events: 10,
-            round_off: 0,
-            agree_until: None,
-            matched: 10,
-            missed: None,
-        }
-    }
-
-    #[test]
-    fn the_verdict_names_each_failure() {
-        assert!(check(None).verdict().is_ok());
-        assert!(check(Some(capped())).verdict().is_ok());
-        let mut c = capped();
-        c.longest_step = 0.06;
-        assert!(check(Some(c)).verdict().unwrap_err().contains("step"));
-        let mut c = capped();
-        c.stop = "step_budget".into();
-        assert!(check(Some(c)).verdict().is_err());
-        let mut c = capped();
-        c.physical_events = 11;
-        assert!(check(Some(c)).verdict().unwrap_err().contains("counts"));
-        let mut c = capped();
-        c.physical_events = 11;
-        c.agree_until = Some(50.0);
-        assert!(check(Some(c)).verdict().is_ok());
-        let mut c = capped();
-        c.missed = Some("missed event before separation: x".into());
-        assert!(check(Some(c)).verdict().unwrap_err().contains("missed"));
-    }
-
-    #[test]
-    fn unmet_goals_carry_their_numbers() {
-        let case = |scene: &str, energy: f64, momentum: f64| HardCase {
-            scene: scene.into(),
-            description: None,
-            grains: 99,
-            rtol: HARD_RTOL,
-            atol: HARD_RTOL,
-            stop: "last_contact_opened".into(),
-            stopped: None,
-            budget_seconds: None,
-            t_reached: 100.0,
-            front: 50,
-            large: 50,
-            counters: Counters::default(),
-            timing: Timing::of(&[1.0]).unwrap(),
-            energy_error: energy,
-            momentum_error: momentum,
-            events: check(None),
-        };
-        assert!(unmet_goals(&[case("hard/r0.7", 1e-11, 1e-13)]).is_empty());
-        // N = 10^5 has no energy goal.
-        assert!(unmet_goals(&[case(LONG_CHAIN, 1e-9, 1e-13)]).is_empty());
-        let u = unmet_goals(&[case("hard/r0.02", 3e-10, 2e-12)]);
-        assert_eq!(u.len(), 2);
-        assert!(u[0].contains("3.00e-10"), "{u:?}");
-        assert!(u[1].contains("2.00e-12"), "{u:?}");
-        let mut nan = case("hard/n4.0", f64::NAN, 0.0);
-        nan.stopped = Some("stopped (wall-time budget)".into());
-        let u = unmet_goals(&[nan.clone()]);
-        assert_eq!(u.len(), 2, "{u:?}");
-        let mut text = String::new();
-        section(&mut text, &[nan], true);
-        assert!(text.contains("| hard/n4.0 |"));
-        assert!(text.contains("Unmet (this run)"));
-        assert_eq!(case("hard/n4.0", 0.0, 0.0).row().scene, "hard-n4.0");
-    }
+/// The values of the section's template: the tolerance, the cap and the limits.
+pub fn constants(quick: bool) -> Vec<(&'static str, String)> {
+    vec![
+        ("hard_rtol", format!("{HARD_RTOL:e}")),
+        (
+            "cap_divisor",
+            format!("{}", hard_cases::no_missed_event::CAP_DIVISOR),
+        ),
+        ("long_chain", LONG_CHAIN.to_string()),
+        ("long_budget", format!("{}", long_budget(quick))),
+    ]
 }

@@ -1,14 +1,23 @@
-//! `performance.md` and its figures, rendered from what the bench measured. Lines that vary
-//! between runs (anything holding a wall time, the machine) carry `<!-- volatile -->`.
+//! `performance.md` and its figures, rendered from what the bench measured: the prose is the
+//! template `performance.md` beside this file, its `{{name}}` placeholders filled by [`render`]
+//! from plain functions of one table or one list each. Lines that vary between runs (anything
+//! holding a wall time, the machine) carry `<!-- volatile -->`.
 
-use super::peers::{Peer, GSL_INITIAL_STEP, GSL_RK8PD_KEY, GSL_RKF45_KEY};
-use super::precision::{at_error_table, cheapest_at, methods, SceneResult, ERROR_LEVELS};
+use super::peers::{GSL_INITIAL_STEP, GSL_RK8PD_KEY, GSL_RKF45_KEY};
+use super::precision::{
+    at_error_table, cheapest_at, methods, variant_key, SceneResult, ERROR_LEVELS,
+    RUN_CANONICAL_KEY, RUN_CANONICAL_NAME,
+};
 use super::scaling::{ScalingResult, MEMORY_BUDGET, OURS, SCALING_RTOL, SCALING_SMALL_RADIUS};
-use super::{BenchOptions, Measured, Row};
+use super::{BenchOptions, Measured, Row, Timing};
 use crate::report::plot::{Figure, Panel, Series, Style};
+use crate::work_precision::{Variant, ORDER_RTOLS};
 use std::fmt::Write as _;
 
-pub(crate) const VOLATILE: &str = "<!-- volatile -->";
+/// The marker of a line that varies between runs.
+pub const VOLATILE: &str = "<!-- volatile -->";
+/// The prose of `performance.md`, with `{{name}}` placeholders.
+pub const TEMPLATE: &str = include_str!("performance.md");
 
 /// The machine the bench ran on.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -35,16 +44,17 @@ impl Machine {
     }
 }
 
-pub(crate) fn sci(x: Option<f64>) -> String {
+/// A number in scientific notation with 3 digits, `-` for none, `not finite` for the rest.
+pub fn sci(x: Option<f64>) -> String {
     match x {
         Some(v) if v.is_finite() => format!("{v:.2e}"),
-        Some(v) => format!("{v}"),
+        Some(_) => "not finite".into(),
         None => "-".into(),
     }
 }
 
-/// Seconds as milliseconds (3 significant digits) or seconds above 10 s.
-pub(crate) fn secs(x: Option<f64>) -> String {
+/// Seconds as milliseconds (3 decimals) below 1 s, seconds above.
+pub fn secs(x: Option<f64>) -> String {
     match x {
         Some(v) if v.is_finite() && v >= 10.0 => format!("{v:.1} s"),
         Some(v) if v.is_finite() && v >= 1.0 => format!("{v:.3} s"),
@@ -63,8 +73,55 @@ fn name_of(rows: &[Row], key: &str) -> String {
         .map_or(key.to_string(), |r| r.extra.method_name.clone())
 }
 
-fn precision_table(out: &mut String, s: &SceneResult) {
-    out.push_str(
+fn median(p: &[f64]) -> Option<f64> {
+    Timing::of(p).map(|t| t.median)
+}
+
+/// `template` with every `{{name}}` of `values` replaced by its value.
+pub fn fill(template: &str, values: &[(&str, String)]) -> String {
+    values
+        .iter()
+        .fold(template.to_string(), |text, (name, value)| {
+            text.replace(&format!("{{{{{name}}}}}"), value)
+        })
+}
+
+/// The budgets table: each section's budget and wall time, and the total.
+pub fn budgets_table(m: &Measured) -> String {
+    let mut out =
+        String::from("| section | budget | wall time | within budget |\n|---|---|---|---|\n");
+    let mut budget = 0.0;
+    for s in &m.sections {
+        budget += s.budget_seconds;
+        let _ = writeln!(
+            out,
+            "| {} | {:.0} s | {:.1} s | {} {VOLATILE} |",
+            s.section,
+            s.budget_seconds,
+            s.wall_seconds,
+            if s.wall_seconds <= s.budget_seconds {
+                "yes"
+            } else {
+                "NO"
+            }
+        );
+    }
+    let _ = writeln!(
+        out,
+        "| total (with the writing) | {budget:.0} s | {:.1} s | {} {VOLATILE} |",
+        m.wall_seconds,
+        if m.wall_seconds <= budget {
+            "yes"
+        } else {
+            "NO"
+        }
+    );
+    out
+}
+
+/// The table of every ladder point of a scene.
+pub fn precision_table(s: &SceneResult) -> String {
+    let mut out = String::from(
         "| method | setting | error | energy error | wall (median) | min | max | reps | steps | RHS evals | note |\n\
          |---|---|---|---|---|---|---|---|---|---|---|\n",
     );
@@ -85,63 +142,152 @@ fn precision_table(out: &mut String, s: &SceneResult) {
             r.extra.stopped.as_deref().unwrap_or("")
         );
     }
+    out
 }
 
-/// The "at error <= E" table and the honest comparison lines under it.
-fn at_error_section(out: &mut String, s: &SceneResult) {
-    let table = at_error_table(
-        &s.rows,
-        super::precision::variant_key(crate::work_precision::Variant::Dop853),
-        &ERROR_LEVELS,
-    );
-    out.push_str(
+/// The "at error <= E" table and the list of where ours is slower.
+pub fn at_error(s: &SceneResult) -> String {
+    let table = at_error_table(&s.rows, variant_key(Variant::Dop853), &ERROR_LEVELS);
+    let mut out = String::from(
         "\"At error <= E\": the cheapest ladder point (least median wall time) of each method \
          whose max velocity error is at most E; ratio = its time / our default's time at the \
          same E (> 1: ours is faster).\n\n\
          | E | method | cheapest setting | error | wall (median) | ratio to ours |\n\
          |---|---|---|---|---|---|\n",
     );
+    let mut slower = Vec::new();
     for cell in &table {
         let name = name_of(&s.rows, &cell.method);
-        match cell.row {
-            Some(r) => {
-                let _ = writeln!(
-                    out,
-                    "| {:.0e} | {name} | {} | {} | {} | {} {VOLATILE} |",
-                    cell.level,
-                    r.setting,
-                    sci(r.error),
-                    secs(r.wall_seconds),
-                    cell.ratio.map_or("-".into(), |x| format!("{x:.2}"))
-                );
-            }
-            None => {
-                let _ = writeln!(
-                    out,
-                    "| {:.0e} | {name} | not reached | - | - | - |",
-                    cell.level
-                );
-            }
+        let Some(r) = cell.row else {
+            let _ = writeln!(
+                out,
+                "| {:.0e} | {name} | not reached | - | - | - |",
+                cell.level
+            );
+            continue;
+        };
+        let ratio = cell.ratio.map_or("-".into(), |x| format!("{x:.2}"));
+        let _ = writeln!(
+            out,
+            "| {:.0e} | {name} | {} | {} | {} | {ratio} {VOLATILE} |",
+            cell.level,
+            r.setting,
+            sci(r.error),
+            secs(r.wall_seconds),
+        );
+        if let Some(ratio) = cell.ratio.filter(|&x| x < 1.0) {
+            slower.push(format!(
+                "- at E = {:.0e}, {name} ({}) takes {} where ours takes {}: ours is {:.2}x slower. {VOLATILE}",
+                cell.level,
+                r.setting,
+                secs(r.wall_seconds),
+                secs(r.wall_seconds.map(|t| t / ratio)),
+                1.0 / ratio
+            ));
         }
     }
     out.push('\n');
-    let mut slower = Vec::new();
-    for cell in &table {
-        if let (Some(ratio), Some(r)) = (cell.ratio, cell.row) {
-            if ratio < 1.0 {
-                slower.push(format!(
-                    "- at E = {:.0e}, {} ({}) takes {} where ours takes {}: ours is {:.2}x slower. {VOLATILE}",
-                    cell.level,
-                    name_of(&s.rows, &cell.method),
-                    r.setting,
-                    secs(r.wall_seconds),
-                    secs(r.wall_seconds.map(|t| t / ratio)),
-                    1.0 / ratio
-                ));
-            }
+    out + &slower_list(&slower, "at no level of this table, in this run")
+}
+
+/// A speed goal: at error <= `level`, ours at least `factor` times faster than `peer`.
+#[derive(Debug, Clone, Copy)]
+pub struct SpeedGoal {
+    /// The peer's method key.
+    pub peer: &'static str,
+    /// Its name in the goal line.
+    pub label: &'static str,
+    /// The error level.
+    pub level: f64,
+    /// The speed-up asked.
+    pub factor: f64,
+}
+
+/// The speed goals on the canonical scene, each checked for the bare integrator and for
+/// `run canonical` with its default observers.
+pub const SPEED_GOALS: [SpeedGoal; 4] = [
+    SpeedGoal {
+        peer: "ode_solvers-dop853",
+        label: "ode_solvers Dop853",
+        level: 1e-8,
+        factor: 10.0,
+    },
+    SpeedGoal {
+        peer: "ode_solvers-dop853",
+        label: "ode_solvers Dop853",
+        level: 1e-8,
+        factor: 5.0,
+    },
+    SpeedGoal {
+        peer: GSL_RKF45_KEY,
+        label: "GSL rkf45",
+        level: 1e-8,
+        factor: 3.0,
+    },
+    SpeedGoal {
+        peer: GSL_RK8PD_KEY,
+        label: "GSL rk8pd",
+        level: 1e-11,
+        factor: 3.0,
+    },
+];
+
+/// Ours as the goal lines name it: the method key and its name.
+pub const OURS_IN_GOALS: [(&str, &str); 2] = [
+    ("ours-dop853", "ours (bare integrator)"),
+    (RUN_CANONICAL_KEY, RUN_CANONICAL_NAME),
+];
+
+impl SpeedGoal {
+    /// The goal as measured in `rows` for ours `(key, name)`, and whether the line holds a
+    /// wall time (a volatile line). The rows carry no GSL method when the bench was built
+    /// without the feature `gsl`.
+    pub fn line(&self, rows: &[Row], (ours, name): (&str, &str)) -> (String, bool) {
+        let what = format!(
+            "error <= {:.0e}, {name} >= {}x faster than {}",
+            self.level, self.factor, self.label
+        );
+        if !rows.iter().any(|r| r.method == self.peer) {
+            let why = if self.peer.starts_with("gsl") {
+                "GSL not built (feature `gsl` off)"
+            } else {
+                "the peer did not run"
+            };
+            return (format!("{what}: {why}"), false);
+        }
+        let o = cheapest_at(rows, ours, self.level).and_then(|r| r.wall_seconds);
+        let p = cheapest_at(rows, self.peer, self.level);
+        let setting = p.map_or("", |r| r.setting.as_str());
+        match (o, p.and_then(|r| r.wall_seconds)) {
+            (Some(o), Some(t)) => (
+                format!(
+                    "{what}: ours {} vs {} ({setting}), ratio {:.2}: {}",
+                    secs(Some(o)),
+                    secs(Some(t)),
+                    t / o,
+                    if t / o >= self.factor {
+                        "met"
+                    } else {
+                        "NOT met"
+                    }
+                ),
+                true,
+            ),
+            (Some(o), None) => (
+                format!(
+                    "{what}: ours {}, {} never reached {:.0e}: met",
+                    secs(Some(o)),
+                    self.label,
+                    self.level
+                ),
+                true,
+            ),
+            (None, _) => (
+                format!("{what}: ours never reached {:.0e}: NOT met", self.level),
+                false,
+            ),
         }
     }
-    slower_list(out, &slower, "at no level of this table, in this run");
 }
 
 fn best_error(rows: &[Row], method: &str) -> Option<f64> {
@@ -152,40 +298,33 @@ fn best_error(rows: &[Row], method: &str) -> Option<f64> {
         .min_by(f64::total_cmp)
 }
 
-fn goals(out: &mut String, s: &SceneResult, quick: bool) {
-    let ours = super::precision::variant_key(crate::work_precision::Variant::Dop853);
-    let at = |level: f64, method: &str| super::precision::cheapest_at(&s.rows, method, level);
-    out.push_str("Goals on this scene, as measured in this run:\n\n");
-    let o8 = at(1e-8, ours).and_then(|r| r.wall_seconds);
-    let p8 = at(1e-8, Peer::OdeSolversDop853.key()).and_then(|r| r.wall_seconds);
-    let line = match (o8, p8) {
-        (Some(o), Some(p)) => format!(
-            "- error <= 1e-8, >= 10x faster than ode_solvers Dop853: ours {} vs {}, ratio {:.1}: {} {VOLATILE}",
-            secs(Some(o)),
-            secs(Some(p)),
-            p / o,
-            if p / o >= 10.0 { "met" } else { "NOT met" }
-        ),
-        (None, _) => "- error <= 1e-8, >= 10x faster than ode_solvers Dop853: ours never reached 1e-8: NOT met".into(),
-        (Some(o), None) => format!(
-            "- error <= 1e-8, >= 10x faster than ode_solvers Dop853: ours {}, the peer never reached 1e-8: met {VOLATILE}",
-            secs(Some(o))
-        ),
-    };
-    let _ = writeln!(out, "{line}");
-    for c in &GSL_COMPARISONS {
-        let (text, volatile) = c.line(&s.rows, ours);
-        let _ = if volatile {
-            writeln!(out, "- {text} {VOLATILE}")
-        } else {
-            writeln!(out, "- {text}")
-        };
+fn met(ok: bool) -> &'static str {
+    if ok {
+        "met"
+    } else {
+        "NOT met"
     }
-    let line = match at(1e-11, ours).and_then(|r| r.wall_seconds) {
+}
+
+/// The goal lines of the canonical scene.
+pub fn goals(s: &SceneResult, quick: bool) -> String {
+    let mut out = String::from("Goals on this scene, as measured in this run:\n\n");
+    for goal in &SPEED_GOALS {
+        for ours in OURS_IN_GOALS {
+            let (text, volatile) = goal.line(&s.rows, ours);
+            let _ = writeln!(
+                out,
+                "- {text}{}",
+                if volatile { " <!-- volatile -->" } else { "" }
+            );
+        }
+    }
+    let ours = variant_key(Variant::Dop853);
+    let line = match cheapest_at(&s.rows, ours, 1e-11).and_then(|r| r.wall_seconds) {
         Some(o) => format!(
             "- error <= 1e-11 in <= 30 ms: {}: {} {VOLATILE}",
             secs(Some(o)),
-            if o <= 0.030 { "met" } else { "NOT met" }
+            met(o <= 0.030)
         ),
         None => "- error <= 1e-11 in <= 30 ms: 1e-11 not reached: NOT met".into(),
     };
@@ -198,11 +337,7 @@ fn goals(out: &mut String, s: &SceneResult, quick: bool) {
         out,
         "- error <= 1e-12 reached: best error {}: {}; stretch 1e-13: {}",
         sci(best),
-        if best.is_some_and(|b| b <= 1e-12) {
-            "met"
-        } else {
-            "NOT met"
-        },
+        met(best.is_some_and(|b| b <= 1e-12)),
         if best.is_some_and(|b| b <= 1e-13) {
             "met"
         } else {
@@ -215,7 +350,7 @@ fn goals(out: &mut String, s: &SceneResult, quick: bool) {
              1e-13)\n",
         );
     }
-    out.push('\n');
+    out
 }
 
 /// The goal line of our wall time per grain-stage update (the integrated grains summed over the
@@ -233,114 +368,36 @@ fn update_cost(rows: &[Row], ours: &str, rtol: f64) -> String {
             "rtol {rtol:.0e}: {:.1} ns per grain-stage update ({} updates), goal <= 6 ns: {} {VOLATILE}",
             c * 1e9,
             r.extra.grain_stage_updates.unwrap_or(0),
-            if c * 1e9 <= 6.0 { "met" } else { "NOT met" }
+            met(c * 1e9 <= 6.0)
         ),
         _ => format!("rtol {rtol:.0e}: not on this ladder (ns per grain-stage update)"),
     }
 }
 
-/// A comparison with one GSL method at the error level where it is the peer to beat: rkf45,
-/// the cheapest to moderate accuracy, and rk8pd, the most accurate GSL gets.
-struct GslComparison {
-    key: &'static str,
-    label: &'static str,
-    level: f64,
-}
-
-const GSL_COMPARISONS: [GslComparison; 2] = [
-    GslComparison {
-        key: GSL_RKF45_KEY,
-        label: "GSL rkf45",
-        level: 1e-8,
-    },
-    GslComparison {
-        key: GSL_RK8PD_KEY,
-        label: "GSL rk8pd",
-        level: 1e-11,
-    },
-];
-
-impl GslComparison {
-    /// The comparison as measured in `rows`, against the method `ours`, and whether it holds a
-    /// wall time (a volatile line); the rows carry no GSL method when the bench was built
-    /// without the feature `gsl`.
-    fn line(&self, rows: &[Row], ours: &str) -> (String, bool) {
-        let what = format!("error <= {:.0e}, against {}", self.level, self.label);
-        if !rows.iter().any(|r| r.method == self.key) {
-            return (format!("{what}: GSL not built (feature `gsl` off)"), false);
-        }
-        let o = cheapest_at(rows, ours, self.level).and_then(|r| r.wall_seconds);
-        let p = cheapest_at(rows, self.key, self.level);
-        let pt = p.and_then(|r| r.wall_seconds);
-        let setting = p.map_or("", |r| r.setting.as_str());
-        let text = match (o, pt) {
-            (Some(o), Some(t)) => format!(
-                "{what}: ours {} vs {} ({setting}), ratio {:.2} (> 1: ours is faster)",
-                secs(Some(o)),
-                secs(Some(t)),
-                t / o
-            ),
-            (Some(o), None) => format!(
-                "{what}: ours {}, {} never reached {:.0e}",
-                secs(Some(o)),
-                self.label,
-                self.level
-            ),
-            (None, Some(t)) => format!(
-                "{what}: ours never reached {:.0e}, {} {} ({setting})",
-                self.level,
-                self.label,
-                secs(Some(t))
-            ),
-            (None, None) => return (format!("{what}: neither reached {:.0e}", self.level), false),
-        };
-        (text, true)
-    }
-}
-
 /// The GSL line of the peers' description: what ran, or that this build has no GSL.
 fn gsl_description(rows: &[Row]) -> String {
-    let built = rows
+    if rows
         .iter()
-        .any(|r| r.method == GSL_RKF45_KEY || r.method == GSL_RK8PD_KEY);
-    if built {
+        .any(|r| r.method == GSL_RKF45_KEY || r.method == GSL_RK8PD_KEY)
+    {
         format!(
             "- GSL odeiv2 (C; the cargo feature `gsl`, off by default because GSL is GPL-3.0): \
              `rkf45` and `rk8pd`, one `gsl_odeiv2_evolve_apply` per accepted step with \
              `gsl_odeiv2_control_y_new(tol, tol)`, first trial step {GSL_INITIAL_STEP:e} (GSL \
              picks none, and without event location the error at a given tolerance depends \
-             on it), on the same right-hand side, full state, no events.\n\n"
+             on it), on the same right-hand side, full state, no events."
         )
     } else {
         "- GSL odeiv2: not built (feature `gsl` off; GSL is GPL-3.0, so the default build \
          leaves it out): `apt-get install libgsl-dev`, then `cargo run --release --features \
-         gsl -- bench`.\n\n"
+         gsl -- bench`."
             .to_string()
     }
 }
 
-fn scaling_section(out: &mut String, s: &ScalingResult, options: &BenchOptions) {
-    let _ =
-        writeln!(
-        out,
-        "Decorated chains (r = {SCALING_SMALL_RADIUS}, n = 5/2), N large granules, rtol = atol = \
-         {SCALING_RTOL:e}. Ours runs until the last contact opens (the pulse carried to the last \
-         granule), with clusters that advance with their own step sizes (`integrate::clusters`: \
-         runs of touching grains integrated apart, synchronised every 0.5 time units, merged and \
-         redone when a gap between them may close); each peer integrates the full chain (every grain, every step) to the time our \
-         run reached. Budgets per run: ours {} s up to N = 10^3 and {} s beyond, peers {} s, and {} GiB of resident memory; a run \
-         past its budget is stopped, and the table says how far it got (front: large granules \
-         set moving). Each point ran in its own process (peak memory: VmHWM of that process). \
-         Repetitions stop early where the next one would take a point's runs past its budget. Mean active grains = \
-         grain_stage_updates / rhs_evals (integrated grains averaged over RHS evaluations). \
-         The tolerance is the same for all; the accuracy is not (compare the energy errors: the \
-         peers step across contact onsets and releases).{}\n",
-        s.budgets.0,
-        s.budgets.1,
-        s.budgets.2,
-        MEMORY_BUDGET >> 30,
-        if options.quick { " `--quick`: N up to 10^4, 10 s budgets." } else { "" }
-    );
+/// The scaling table.
+pub fn scaling_table(s: &ScalingResult) -> String {
+    let mut out = String::new();
     out.push_str(
         "| N | method | status | t reached | front | wall (median) | min | max | reps | wall / large granule | events / large granule | wall / event | mean active grains | steps | rejected | RHS evals | energy error | peak memory |\n\
          |---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
@@ -383,6 +440,11 @@ fn scaling_section(out: &mut String, s: &ScalingResult, options: &BenchOptions) 
         );
     }
     out.push('\n');
+    out
+}
+
+/// The per-event goal line of the scaling section.
+pub fn scaling_goal(s: &ScalingResult) -> String {
     // Goal: wall time per contact event flat within 1.5x from N = 10^3 to 10^5. A run stopped
     // by its budget counts with the events it did up to the time it reached (said in the line).
     let per_event: Vec<(usize, f64, bool)> = s
@@ -390,7 +452,7 @@ fn scaling_section(out: &mut String, s: &ScalingResult, options: &BenchOptions) 
         .iter()
         .filter(|p| p.method == OURS && p.large >= 1000)
         .filter_map(|p| {
-            let t = super::Timing::of(&p.wall_seconds)?.median;
+            let t = Timing::of(&p.wall_seconds)?.median;
             p.events
                 .filter(|&e| e > 0)
                 .map(|e| (p.large, t / e as f64, p.stopped.is_some()))
@@ -424,7 +486,11 @@ fn scaling_section(out: &mut String, s: &ScalingResult, options: &BenchOptions) 
          fewer than two of our runs with N >= 10^3 and any event."
             .to_string()
     };
-    let _ = writeln!(out, "{line}\n");
+    line + "\n"
+}
+
+/// Where a peer completes a chain faster than ours, or ours was stopped and a peer was not.
+pub fn scaling_slower(s: &ScalingResult) -> String {
     // Where a peer completes faster than ours at the same N (ours completed too), say so.
     let mut slower = Vec::new();
     for p in s
@@ -432,7 +498,7 @@ fn scaling_section(out: &mut String, s: &ScalingResult, options: &BenchOptions) 
         .iter()
         .filter(|p| p.method == OURS && p.stopped.is_none())
     {
-        let Some(ours) = super::Timing::of(&p.wall_seconds).map(|t| t.median) else {
+        let Some(ours) = Timing::of(&p.wall_seconds).map(|t| t.median) else {
             continue;
         };
         for q in s
@@ -440,7 +506,7 @@ fn scaling_section(out: &mut String, s: &ScalingResult, options: &BenchOptions) 
             .iter()
             .filter(|q| q.large == p.large && q.method != OURS && q.stopped.is_none())
         {
-            if let Some(t) = super::Timing::of(&q.wall_seconds).map(|t| t.median) {
+            if let Some(t) = Timing::of(&q.wall_seconds).map(|t| t.median) {
                 if t < ours {
                     slower.push(format!(
                         "- N = {}: {} completes in {} where ours takes {}: ours is {:.2}x \
@@ -474,29 +540,27 @@ fn scaling_section(out: &mut String, s: &ScalingResult, options: &BenchOptions) 
                 p.large,
                 p.t_reached,
                 name_of(&s.rows, &q.method),
-                secs(super::Timing::of(&q.wall_seconds).map(|t| t.median)),
+                secs(Timing::of(&q.wall_seconds).map(|t| t.median)),
             ));
         }
     }
     slower_list(
-        out,
         &slower,
         "no peer completed a chain faster than ours in this run",
-    );
+    )
 }
 
 /// The list "Where ours is slower", or the one line `none` says when it is empty.
-fn slower_list(out: &mut String, slower: &[String], none: &str) {
+fn slower_list(slower: &[String], none: &str) -> String {
     if slower.is_empty() {
-        let _ = writeln!(out, "Where ours is slower: {none}.\n");
-        return;
+        return format!("Where ours is slower: {none}.\n\n");
     }
-    out.push_str("Where ours is slower (this run):\n\n");
+    let mut out = String::from("Where ours is slower (this run):\n\n");
     for l in slower {
         out.push_str(l);
         out.push('\n');
     }
-    out.push('\n');
+    out + "\n"
 }
 
 /// Every figure of `performance.md`.
@@ -569,7 +633,7 @@ pub fn figures(m: &Measured) -> Vec<Figure> {
             .iter()
             .filter(|p| &p.method == key && p.stopped.is_none())
             .filter_map(|p| {
-                let t = super::Timing::of(&p.wall_seconds)?.median;
+                let t = Timing::of(&p.wall_seconds)?.median;
                 Some(((p.large as f64).log10(), t.log10()))
             })
             .collect();
@@ -616,215 +680,138 @@ fn push_figure(out: &mut Vec<Figure>, label: &str, caption: &str, panels: Vec<Pa
     }
 }
 
-fn figure_link(out: &mut String, figures: &[Figure], label: &str) {
-    if let Some(f) = figures.iter().find(|f| f.label == label) {
-        let _ = writeln!(
-            out,
-            "![{}](figures/{label}.svg)\n\n(data: `figures/{label}.csv`)\n",
-            f.title()
-        );
-    }
+fn figure_link(figures: &[Figure], label: &str) -> String {
+    figures
+        .iter()
+        .find(|f| f.label == label)
+        .map_or(String::new(), |f| {
+            format!(
+                "![{}](figures/{label}.svg)\n\n(data: `figures/{label}.csv`)\n\n",
+                f.title()
+            )
+        })
 }
 
-/// The headline numbers for the terminal.
+/// The headline numbers for the terminal: the speed goals of both scenes (the bare
+/// integrator), the best errors and our scaling runs.
 pub fn headline(m: &Measured) -> Vec<String> {
-    let ours = super::precision::variant_key(crate::work_precision::Variant::Dop853);
+    let ours = OURS_IN_GOALS[0];
     let mut out = Vec::new();
     for s in [&m.canonical, &m.hard] {
-        for level in [1e-8, 1e-11, 1e-12] {
-            let o = super::precision::cheapest_at(&s.rows, ours, level);
-            let p = super::precision::cheapest_at(&s.rows, Peer::OdeSolversDop853.key(), level);
-            out.push(format!(
-                "{} at error <= {level:.0e}: ours {} ({}), ode_solvers Dop853 {} ({})",
-                s.scene,
-                secs(o.and_then(|r| r.wall_seconds)),
-                o.map_or("not reached", |r| r.setting.as_str()),
-                secs(p.and_then(|r| r.wall_seconds)),
-                p.map_or("not reached", |r| r.setting.as_str()),
-            ));
+        for goal in &SPEED_GOALS[1..] {
+            out.push(format!("{}: {}", s.scene, goal.line(&s.rows, ours).0));
         }
-        for c in &GSL_COMPARISONS {
-            out.push(format!("{} {}", s.scene, c.line(&s.rows, ours).0));
-        }
-        out.push(format!(
-            "{}: best error of ours {}",
-            s.scene,
-            sci(best_error(&s.rows, ours))
-        ));
+        let best = sci(best_error(&s.rows, ours.0));
+        out.push(format!("{}: best error of ours {best}", s.scene));
     }
     for p in m.scaling.points.iter().filter(|p| p.method == OURS) {
         out.push(format!(
             "scaling N = {}: ours {} ({}), t = {:.1}",
             p.large,
-            secs(super::Timing::of(&p.wall_seconds).map(|t| t.median)),
+            secs(median(&p.wall_seconds)),
             p.stopped.as_deref().unwrap_or("completed"),
             p.t_reached
         ));
     }
-    let c = &m.rhs_cost;
-    out.push(format!(
-        "right-hand side over {} grains: {} ns, floor {} ns (ratio {}), stage combinations per \
-         attempt / right-hand sides per attempt {}",
-        c.integrated,
-        super::rhs_cost::ns(c.rhs.median),
-        super::rhs_cost::ns(c.floor.median),
-        c.rhs_over_floor().map_or("-".into(), |r| format!("{r:.2}")),
-        c.step_combine_over_rhs()
-            .map_or("-".into(), |r| format!("{r:.2}")),
-    ));
     out
 }
 
-/// The text of `performance.md`.
+/// The hard case r = 0.05's reference paragraph.
+fn hard_reference(s: &SceneResult) -> String {
+    s.reference.as_ref().map_or(String::new(), |c| {
+        format!(
+            "Decorated chain, N = 50, r = 0.05 (mass ratio 1.25e-4), to t = 100. Reference: ours \
+             at rtol = atol = 1e-13. It agrees with ours at rtol 1e-12 to {} (max |dv|) and with \
+             Richardson-extrapolated velocity Verlet (4 v(dt/2) - v(dt)) / 3, dt = {:e}, to {} \
+             (Verlet at dt/2 alone: {}). Errors below the rtol-1e-12 agreement ({}) are not \
+             resolved by this reference.\n\n",
+            sci(Some(c.vs_check_rtol)),
+            c.dt,
+            sci(Some(c.vs_richardson)),
+            sci(Some(c.vs_verlet_half)),
+            sci(Some(c.vs_check_rtol))
+        )
+    })
+}
+
+/// The text of `performance.md`: [`TEMPLATE`] filled.
 pub fn render(
     m: &Measured,
     options: &BenchOptions,
     machine: &Machine,
     figures: &[Figure],
 ) -> String {
-    let mut out = String::new();
-    out.push_str("# Performance\n\n");
-    out.push_str(
-        "Generated by `decochain bench`: every number below was measured in one run on \
-         one machine; nothing is typed by hand. Lines marked `volatile` hold wall times and vary \
-         between runs; error, energy and counter columns do not.\n\n",
-    );
-    let _ = writeln!(
-        out,
-        "- mode: {}; each time is the median of {} repetitions (min and max beside it){}",
-        if options.quick {
-            "`--quick` (every other ladder rung, N up to 10^4, 10 s budgets)"
-        } else {
-            "full"
-        },
-        options.repetitions(),
-        if options.quick {
-            "; `--quick` uses 3 repetitions instead of 5"
-        } else {
-            ""
-        }
-    );
-    let _ = writeln!(
-        out,
-        "- machine: {} cores (available_parallelism), {} {VOLATILE}",
+    let quick = options.quick;
+    let mode = if quick {
+        "`--quick` (every other ladder rung, N up to 10^4, smaller limits); `--quick` uses at \
+         most 3 repetitions instead of 5"
+    } else {
+        "full"
+    };
+    let machine = format!(
+        "{} cores (available_parallelism), {}",
         machine.cores.map_or("unknown".into(), |c| c.to_string()),
         machine.model.as_deref().unwrap_or("CPU model unknown")
     );
-    let _ = writeln!(
-        out,
-        "- total bench wall time: {:.1} s {VOLATILE}",
-        m.wall_seconds
-    );
-    out.push_str(
-        "- error: max over granules of |v - v_ref| at t = 100 (the metric of every ratio); \
-         energy error: |E - E0| / E0 at the end; RHS evaluations as each method counts them \
-         (ours: over the integrated grains only)\n\
-         - peers (on the same right-hand side, `bench::peers::derivatives`, tested equal to ours): \
-         `ode_solvers` 0.6.2 Dop853 and Dopri5 with `Sparse` output (its `Dense` output gives a \
-         wrong final state here), the crate's defaults otherwise, step limit raised; \
-         `differential-equations` 0.7 DOP853 **without events**: its events locate the zero \
-         crossings of one scalar g(t, y) for output or termination and neither end a step at a \
-         crossing nor restart there, so no faithful use as contact events exists; its output \
-         keeps only the last state. Peers integrate the full state (no active window).\n",
-    );
-    out.push_str(&gsl_description(&m.canonical.rows));
-
-    out.push_str("## Work-precision, canonical scene\n\n");
-    out.push_str(
-        "Decorated chain, N = 50, r = 0.3, n = 5/2, to t = 100; reference: \
-         `tests/data/canonical-decorated-N50-r0.3-t100-velocities.txt` (independent code, exact to \
-         about 1e-14). Ours: DOP853 with event location and the onset/release treatment (the \
-         default), with events only, without event location; velocity Verlet over a dt ladder.\n\n",
-    );
-    figure_link(&mut out, figures, "perf-work-precision");
-    precision_table(&mut out, &m.canonical);
-    out.push('\n');
-    at_error_section(&mut out, &m.canonical);
-    goals(&mut out, &m.canonical, options.quick);
-
-    out.push_str("## Effective order\n\n");
-    super::order::section(&mut out, &m.orders, options.quick);
-
-    out.push_str("## Hard case r = 0.05\n\n");
-    if let Some(c) = &m.hard.reference {
-        let _ = writeln!(
-            out,
-            "Decorated chain, N = 50, r = 0.05 (mass ratio 1.25e-4), to t = 100. Reference: ours \
-             at rtol = atol = 1e-13. It agrees with ours at rtol 1e-12 to {} (max |dv|) and with \
-             Richardson-extrapolated velocity Verlet (4 v(dt/2) - v(dt)) / 3, dt = {:e}, to {} \
-             (Verlet at dt/2 alone: {}). Errors below the rtol-1e-12 agreement ({}) are not \
-             resolved by this reference.\n",
-            sci(Some(c.vs_check_rtol)),
-            c.dt,
-            sci(Some(c.vs_richardson)),
-            sci(Some(c.vs_verlet_half)),
-            sci(Some(c.vs_check_rtol))
-        );
-    }
-    figure_link(&mut out, figures, "perf-hard-r0.05");
-    precision_table(&mut out, &m.hard);
-    out.push('\n');
-    at_error_section(&mut out, &m.hard);
-
-    out.push_str("## Hard cases\n\n");
-    super::hard::section(&mut out, &m.hard_cases, options.quick);
-
-    out.push_str("## Scaling with chain length\n\n");
-    scaling_section(&mut out, &m.scaling, options);
-    figure_link(&mut out, figures, "perf-scaling");
-
-    super::rhs_cost::section(&mut out, &m.rhs_cost);
-
-    super::wake::section(&mut out, &m.wake);
-    out
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn seconds_render_as_ms_below_ten_seconds() {
-        assert_eq!(secs(Some(0.0123)), "12.300 ms");
-        assert_eq!(secs(Some(12.34)), "12.3 s");
-        assert_eq!(secs(Some(1.5)), "1.500 s");
-        assert_eq!(secs(None), "-");
-    }
-
-    fn row(method: &str, setting: &str, error: f64, wall: f64) -> Row {
-        let t = super::super::Timing::of(&[wall]).unwrap();
-        let mut r = Row::timed("canonical", method, setting.into(), 99, t);
-        r.error = Some(error);
-        r
-    }
-
-    #[test]
-    fn the_gsl_comparison_is_measured_or_says_gsl_is_not_built() {
-        let ours = "ours-dop853";
-        let mut rows = vec![row(ours, "rtol=1e-8", 5e-9, 0.020)];
-        let [rkf45, rk8pd] = &GSL_COMPARISONS;
-        assert_eq!(
-            rkf45.line(&rows, ours),
-            (
-                "error <= 1e-8, against GSL rkf45: GSL not built (feature `gsl` off)".into(),
-                false
-            )
-        );
-        rows.push(row(GSL_RKF45_KEY, "rtol=1e-12", 3e-10, 0.050));
-        rows.push(row(GSL_RKF45_KEY, "rtol=1e-11", 2e-9, 0.030));
-        rows.push(row(GSL_RK8PD_KEY, "rtol=1e-14", 5e-12, 0.070));
-        let (text, volatile) = rkf45.line(&rows, ours);
-        assert!(volatile);
-        assert_eq!(
-            text,
-            "error <= 1e-8, against GSL rkf45: ours 20.000 ms vs 30.000 ms (rtol=1e-11), ratio \
-             1.50 (> 1: ours is faster)"
-        );
-        // Ours never reaches 1e-11 in these rows; GSL rk8pd does.
-        assert_eq!(
-            rk8pd.line(&rows, ours).0,
-            "error <= 1e-11, against GSL rk8pd: ours never reached 1e-11, GSL rk8pd 70.000 ms \
-             (rtol=1e-14)"
-        );
-    }
+    let s = &m.scaling;
+    let mut values = vec![
+        ("mode", mode.to_string()),
+        ("machine", machine),
+        ("total", format!("{:.1} s", m.wall_seconds)),
+        ("gsl", gsl_description(&m.canonical.rows)),
+        ("repetitions", options.repetitions().to_string()),
+        ("repeat_seconds", options.repeat_seconds().to_string()),
+        ("budgets", budgets_table(m)),
+        ("run_canonical", RUN_CANONICAL_NAME.to_string()),
+        (
+            "canonical_figure",
+            figure_link(figures, "perf-work-precision"),
+        ),
+        ("canonical_table", precision_table(&m.canonical)),
+        ("canonical_at_error", at_error(&m.canonical)),
+        ("canonical_goals", goals(&m.canonical, quick)),
+        (
+            "order_rtols",
+            format!("{:e}, {:e}", ORDER_RTOLS.0, ORDER_RTOLS.1),
+        ),
+        (
+            "order_quick",
+            if quick {
+                " (`--quick`: rtol 1e-8, 1e-10, 1e-12 only)"
+            } else {
+                ""
+            }
+            .into(),
+        ),
+        ("order", super::order::table(&m.orders)),
+        ("hard_reference", hard_reference(&m.hard)),
+        ("hard_figure", figure_link(figures, "perf-hard-r0.05")),
+        ("hard_table", precision_table(&m.hard)),
+        ("hard_at_error", at_error(&m.hard)),
+        ("hard_quick", if quick { " (`--quick`)" } else { "" }.into()),
+        ("hard_runs", super::hard::runs_table(&m.hard_cases)),
+        ("hard_checks", super::hard::check_table(&m.hard_cases)),
+        ("hard_goals", super::hard::goals(&m.hard_cases)),
+        ("scaling_r", SCALING_SMALL_RADIUS.to_string()),
+        ("scaling_rtol", format!("{SCALING_RTOL:e}")),
+        ("ours_budget", s.budgets.0.to_string()),
+        ("peer_budget", s.budgets.1.to_string()),
+        ("long_scaling_budget", s.budgets.2.to_string()),
+        ("memory", (MEMORY_BUDGET >> 30).to_string()),
+        (
+            "scaling_quick",
+            if quick {
+                " `--quick`: N up to 10^4, every limit 1.5 s."
+            } else {
+                ""
+            }
+            .into(),
+        ),
+        ("scaling_table", scaling_table(s)),
+        ("scaling_goal", scaling_goal(s)),
+        ("scaling_slower", scaling_slower(s)),
+        ("scaling_figure", figure_link(figures, "perf-scaling")),
+    ];
+    values.extend(super::hard::constants(quick));
+    fill(TEMPLATE, &values)
 }

@@ -1,28 +1,28 @@
 //! `decochain bench`: speed against error, measured in one run on one machine, written to
 //! `DIR/performance.md` with SVG figures (and the CSV of their data) in `DIR/figures/perf-*`.
+//! It measures and writes, nothing else: what the tests check lives in the library
+//! ([`crate::hard_cases`], [`crate::work_precision`]).
 //!
 //! - Work-precision on the canonical scene ([`precision`]): ours (the
-//!   [`crate::work_precision`] variants), velocity Verlet, and the peers of [`peers`] on the same
-//!   right-hand side (GSL odeiv2 among them only with the feature `gsl`, off by default:
-//!   GSL is GPL-3.0, and the default build must not link it); the max absolute velocity error
-//!   at t = 100 against the independent reference, the relative energy error, wall time
-//!   (median, min and max of the repetitions),
-//!   steps and RHS evaluations; "at error <= E" the cheapest point per method.
-//! - The same for the hard case r = 0.05, against our own run at rtol 1e-13, whose agreement
-//!   with rtol 1e-12 and with Richardson-extrapolated Verlet is measured and stated.
-//! - The hard cases ([`hard`]): each scene of `verification/scenes/hard/` at
-//!   rtol 1e-12, with the no-missed-event check; N = 10^5 under a wall-time budget.
+//!   [`crate::work_precision`] variants, and `decochain run canonical` with its default
+//!   observers), velocity Verlet, and the peers of [`peers`] on the same right-hand side (GSL
+//!   odeiv2 among them only with the feature `gsl`, off by default: GSL is GPL-3.0, and the
+//!   default build must not link it); the same for the hard case r = 0.05, against our own
+//!   run at rtol 1e-13, whose agreement with rtol 1e-12 and with Richardson-extrapolated
+//!   Verlet is measured and stated.
 //! - The effective order of our DOP853 configurations ([`order`]), fitted on the canonical
 //!   ladder's rows.
+//! - The hard cases ([`hard`]), timed; N = 10^5 under a wall-time limit.
 //! - Scaling with chain length ([`scaling`]): each point in its own process (this executable,
 //!   re-invoked with the hidden command `bench-scale-point`), peak memory from `VmHWM`.
-//! - The right-hand side against the cost of each active contact force once, and the stage
-//!   arithmetic against the right-hand side ([`rhs_cost`]), in ns per call on the canonical
-//!   mid-pulse state (its own repetition counts, at least 5).
 //!
-//! Every time is a median of [`REPETITIONS`] runs (`--quick`: [`QUICK_REPETITIONS`]), except
-//! where a scaling point's runs exceed its budget: the table then gives the repetitions done.
-//! Nothing is asserted about speed in tests; the numbers are whatever this run measured.
+//! Each section has a wall-time budget ([`SECTION_BUDGETS`]); performance.md prints it beside
+//! the time the section took. Every time is a median of at most [`REPETITIONS`] runs
+//! (`--quick`: [`QUICK_REPETITIONS`]): the repetitions of a point stop once the next would take
+//! them together past [`REPEAT_SECONDS`] (`--quick`: [`QUICK_REPEAT_SECONDS`]), so a long run
+//! is timed once and the table gives the repetitions done. The criterion benchmark
+//! (`benches/integrator.rs`) times the pieces of a step (right-hand side, the contact forces'
+//! floor, stage combinations). Nothing is asserted about speed in tests.
 
 #[cfg(feature = "gsl")]
 pub mod gsl;
@@ -31,19 +31,45 @@ pub mod markdown;
 pub mod order;
 pub mod peers;
 pub mod precision;
-pub mod rhs_cost;
 pub mod scaling;
-pub mod wake;
 
 use serde::Serialize;
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-/// Repetitions of every timed point.
+/// Repetitions of a timed point at most.
 pub const REPETITIONS: usize = 5;
-/// Repetitions with `--quick`.
+/// The same with `--quick`.
 pub const QUICK_REPETITIONS: usize = 3;
+/// The repetitions of one point stop before they take longer than this together (s); the
+/// first run is always made.
+pub const REPEAT_SECONDS: f64 = 1.0;
+/// The same with `--quick`.
+pub const QUICK_REPEAT_SECONDS: f64 = 0.3;
+
+/// The sections and their wall-time budgets (s), in the order they run: full, `--quick`.
+pub const SECTION_BUDGETS: [(&str, f64, f64); 4] = [
+    (
+        "work-precision (canonical, run canonical, hard case r = 0.05)",
+        180.0,
+        30.0,
+    ),
+    ("hard cases", 180.0, 25.0),
+    ("scaling with chain length", 180.0, 30.0),
+    ("the rest (effective order, figures, writing)", 60.0, 5.0),
+];
+
+/// The wall time a section took against its budget.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SectionTime {
+    /// The section.
+    pub section: String,
+    /// Its budget (s).
+    pub budget_seconds: f64,
+    /// What it took (s).
+    pub wall_seconds: f64,
+}
 
 /// Errors of `bench`.
 #[derive(Debug, thiserror::Error)]
@@ -66,9 +92,9 @@ pub enum BenchError {
     /// An observer rejected its input.
     #[error(transparent)]
     Observe(#[from] crate::observe::ObserveError),
-    /// A closed form was asked outside its domain.
+    /// A hard case could not be run or checked.
     #[error(transparent)]
-    Bca(#[from] crate::bca::BcaError),
+    HardCase(#[from] crate::hard_cases::HardCaseError),
     /// A figure could not be drawn.
     #[error(transparent)]
     Plot(#[from] crate::report::plot::PlotError),
@@ -108,6 +134,16 @@ pub struct Timing {
 }
 
 impl Timing {
+    /// No usable timing of `repetitions` runs (a sample was not finite).
+    pub fn none(repetitions: usize) -> Timing {
+        Timing {
+            median: f64::NAN,
+            min: f64::NAN,
+            max: f64::NAN,
+            repetitions,
+        }
+    }
+
     /// The timing of `samples`; `None` when empty or a sample is not finite.
     pub fn of(samples: &[f64]) -> Option<Timing> {
         if samples.is_empty() || samples.iter().any(|s| !s.is_finite()) {
@@ -122,28 +158,29 @@ impl Timing {
     }
 }
 
-/// Runs `f` `repetitions` times (at least once), timing each run; returns the timing and the
-/// last result.
-pub fn timed<T>(repetitions: usize, mut f: impl FnMut() -> T) -> (Timing, T) {
-    let mut once = || {
+/// Runs `f` at most [`BenchOptions::repetitions`] times (at least once), timing each run,
+/// and stops before the runs would take [`BenchOptions::repeat_seconds`] together (the next
+/// run is expected to take as long as the last); returns the timing and the last result.
+pub fn timed<T>(options: &BenchOptions, f: impl FnMut() -> T) -> (Timing, T) {
+    timed_within(options.repetitions(), options.repeat_seconds(), f)
+}
+
+/// [`timed`] with its two limits given.
+pub fn timed_within<T>(repetitions: usize, seconds: f64, mut f: impl FnMut() -> T) -> (Timing, T) {
+    let mut samples = Vec::new();
+    loop {
         let start = Instant::now();
         let out = f();
-        (start.elapsed().as_secs_f64(), out)
-    };
-    let (first, mut last) = once();
-    let mut samples = vec![first];
-    for _ in 1..repetitions {
-        let (s, out) = once();
-        samples.push(s);
-        last = out;
+        samples.push(start.elapsed().as_secs_f64());
+        let spent: f64 = samples.iter().sum();
+        let last = samples[samples.len() - 1];
+        if samples.len() >= repetitions || spent + last > seconds {
+            return (
+                Timing::of(&samples).unwrap_or(Timing::none(samples.len())),
+                out,
+            );
+        }
     }
-    let timing = Timing::of(&samples).unwrap_or(Timing {
-        median: f64::NAN,
-        min: f64::NAN,
-        max: f64::NAN,
-        repetitions: samples.len(),
-    });
-    (timing, last)
 }
 
 /// One row of `bench --json` (DESIGN.md section 6); `None` is `null`.
@@ -241,9 +278,10 @@ pub fn json_text(rows: &[Row]) -> Result<String, crate::output::OutputError> {
 }
 
 /// Everything `bench --json` writes: `{ "rows": [...], "hard_cases": [...],
-/// "effective_order": [...] }`. The rows keep the contract of DESIGN.md section 6 (the hard
-/// cases among them as scenes `hard-<name>`); the other two keys hold what the rows cannot
-/// (momentum errors, the no-missed-event check, the fitted orders).
+/// "effective_order": [...], "sections": [...] }`. The rows keep the contract of DESIGN.md
+/// section 6 (the hard cases among them as scenes `hard-<name>`); the other keys hold what the
+/// rows cannot (momentum errors, the no-missed-event check, the fitted orders, each section's
+/// wall time against its budget).
 ///
 /// # Errors
 /// Not expected (every field serializes); a serde error otherwise.
@@ -251,14 +289,16 @@ pub fn measured_json(m: &Measured) -> Result<String, crate::output::OutputError>
     #[derive(Serialize)]
     struct Doc<'a> {
         rows: &'a [Row],
-        hard_cases: &'a [hard::HardCase],
+        hard_cases: &'a [hard::TimedCase],
         effective_order: &'a [order::EffectiveOrder],
+        sections: &'a [SectionTime],
     }
     let rows = m.rows();
     serde_json::to_string_pretty(&Doc {
         rows: &rows,
         hard_cases: &m.hard_cases,
         effective_order: &m.orders,
+        sections: &m.sections,
     })
     .map(|t| t + "\n")
     .map_err(|source| crate::output::OutputError::Json {
@@ -279,7 +319,7 @@ pub struct BenchOptions {
 }
 
 impl BenchOptions {
-    /// Repetitions per point.
+    /// Repetitions per point at most.
     pub fn repetitions(&self) -> usize {
         if self.quick {
             QUICK_REPETITIONS
@@ -287,25 +327,31 @@ impl BenchOptions {
             REPETITIONS
         }
     }
+    /// The wall time the repetitions of one point may take together (s).
+    pub fn repeat_seconds(&self) -> f64 {
+        if self.quick {
+            QUICK_REPEAT_SECONDS
+        } else {
+            REPEAT_SECONDS
+        }
+    }
 }
 
 /// Everything measured.
 #[derive(Debug, Clone)]
 pub struct Measured {
-    /// Canonical work-precision rows.
+    /// Canonical work-precision rows (the bare integrator, `run canonical`, Verlet, peers).
     pub canonical: precision::SceneResult,
     /// Hard case r = 0.05.
     pub hard: precision::SceneResult,
     /// Scaling rows.
     pub scaling: scaling::ScalingResult,
     /// The hard cases.
-    pub hard_cases: Vec<hard::HardCase>,
+    pub hard_cases: Vec<hard::TimedCase>,
     /// The effective orders on the canonical ladder.
     pub orders: Vec<order::EffectiveOrder>,
-    /// The right-hand side, its floor and the stage arithmetic.
-    pub rhs_cost: rhs_cost::RhsCost,
-    /// How much of the wake a proof can leave out.
-    pub wake: wake::WakeMeasurement,
+    /// Each section's wall time against its budget, in the order they ran.
+    pub sections: Vec<SectionTime>,
     /// Wall time of the whole bench (s).
     pub wall_seconds: f64,
 }
@@ -316,8 +362,7 @@ impl Measured {
         let mut rows = self.canonical.rows.clone();
         rows.extend(self.hard.rows.iter().cloned());
         rows.extend(self.scaling.rows.iter().cloned());
-        rows.extend(self.hard_cases.iter().map(hard::HardCase::row));
-        rows.extend(self.rhs_cost.rows());
+        rows.extend(self.hard_cases.iter().map(hard::TimedCase::row));
         rows
     }
 }
@@ -346,30 +391,47 @@ fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> BenchError + '_ {
 /// [`BenchError`]; files are written only after every measurement succeeded, each atomically.
 pub fn run(options: &BenchOptions) -> Result<BenchSummary, BenchError> {
     let start = Instant::now();
-    let reps = options.repetitions();
-    eprintln!("bench: canonical work-precision ({reps} repetitions per point)");
-    let canonical = precision::canonical(options.quick, reps)?;
+    let mut sections = Vec::new();
+    let mut section = |i: usize, started: Instant| {
+        let (name, full, quick) = SECTION_BUDGETS[i];
+        sections.push(SectionTime {
+            section: name.to_string(),
+            budget_seconds: if options.quick { quick } else { full },
+            wall_seconds: started.elapsed().as_secs_f64(),
+        });
+        eprintln!("bench: {name}: {:.1} s", started.elapsed().as_secs_f64());
+    };
+    let t = Instant::now();
+    eprintln!("bench: canonical work-precision");
+    let canonical = precision::canonical(options)?;
     eprintln!("bench: hard case r = 0.05");
-    let hard = precision::hard_case(options.quick, reps)?;
+    let hard = precision::hard_case(options)?;
+    section(0, t);
+    let t = Instant::now();
     eprintln!("bench: hard cases at rtol 1e-12");
-    let hard_cases = hard::measure(options.quick, reps)?;
-    let orders = order::effective_orders(&canonical.rows);
+    let hard_cases = hard::measure(options)?;
+    section(1, t);
+    let t = Instant::now();
     eprintln!("bench: scaling (one process per point)");
-    let scaling = scaling::measure(options.quick, reps)?;
-    eprintln!("bench: right-hand side against the contact forces");
-    let rhs_cost = rhs_cost::measure(options.quick)?;
-    eprintln!("bench: how much of the wake a proof can leave out");
-    let wake = wake::measure(options.quick, reps)?;
-    let measured = Measured {
+    let scaling = scaling::measure(options)?;
+    section(2, t);
+    let t = Instant::now();
+    let orders = order::effective_orders(&canonical.rows);
+    let mut measured = Measured {
         canonical,
         hard,
         scaling,
         hard_cases,
         orders,
-        rhs_cost,
-        wake,
-        wall_seconds: start.elapsed().as_secs_f64(),
+        sections: Vec::new(),
+        wall_seconds: 0.0,
     };
+    // The last section's time includes rendering the figures; the writing after it is not
+    // counted in any section.
+    let _ = markdown::figures(&measured);
+    section(3, t);
+    measured.sections = sections;
+    measured.wall_seconds = start.elapsed().as_secs_f64();
     write(options, &measured)
 }
 
@@ -405,30 +467,4 @@ pub fn write(options: &BenchOptions, measured: &Measured) -> Result<BenchSummary
         headline: markdown::headline(measured),
         wall_seconds: measured.wall_seconds,
     })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn median_min_max_of_odd_and_even_counts() {
-        let t = Timing::of(&[3.0, 1.0, 2.0, 5.0, 4.0]).unwrap();
-        assert_eq!((t.median, t.min, t.max, t.repetitions), (3.0, 1.0, 5.0, 5));
-        let t = Timing::of(&[4.0, 1.0, 2.0, 3.0]).unwrap();
-        assert_eq!(t.median, 2.5);
-        assert!(Timing::of(&[]).is_none());
-        assert!(Timing::of(&[1.0, f64::NAN]).is_none());
-    }
-
-    #[test]
-    fn timed_runs_the_closure_the_asked_number_of_times() {
-        let mut calls = 0;
-        let (t, last) = timed(5, || {
-            calls += 1;
-            calls
-        });
-        assert_eq!((calls, last, t.repetitions), (5, 5, 5));
-        assert!(t.min <= t.median && t.median <= t.max);
-    }
 }

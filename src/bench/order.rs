@@ -113,128 +113,27 @@ pub fn goal_line(orders: &[EffectiveOrder]) -> String {
     }
 }
 
-/// The `performance.md` section (without its heading).
-pub fn section(out: &mut String, orders: &[EffectiveOrder], quick: bool) {
-    let _ = writeln!(
-        out,
-        "From the canonical ladder above (this run): the least-squares slope of ln(max velocity \
-         error) against ln(RHS evaluations) over the rungs with rtol in [{:e}, {:e}]{}; the \
-         effective order is minus the slope. RHS evaluations are deterministic, so these numbers \
-         do not vary between runs.\n",
-        ORDER_RTOLS.0,
-        ORDER_RTOLS.1,
-        if quick {
-            " (`--quick`: rtol 1e-8, 1e-10, 1e-12 only)"
-        } else {
-            ""
-        }
-    );
-    out.push_str(
+/// The table of the fitted orders and the goal line.
+pub fn table(orders: &[EffectiveOrder]) -> String {
+    let mut out = String::from(
         "| method | rungs (rtol) | slope | effective order | max residual (ln error) |\n\
          |---|---|---|---|---|\n",
     );
     for o in orders {
-        let rtols = o
-            .rtols
-            .iter()
-            .map(|r| format!("{r:.0e}"))
-            .collect::<Vec<_>>()
-            .join(", ");
-        match (o.slope, o.order, o.max_residual) {
+        let rtols: Vec<String> = o.rtols.iter().map(|r| format!("{r:.0e}")).collect();
+        let rtols = rtols.join(", ");
+        let _ = match (o.slope, o.order, o.max_residual) {
             (Some(s), Some(p), Some(res)) => {
-                let _ = writeln!(out, "| {} | {rtols} | {s:.3} | {p:.2} | {res:.2} |", o.name);
+                writeln!(out, "| {} | {rtols} | {s:.3} | {p:.2} | {res:.2} |", o.name)
             }
-            _ => {
-                let _ = writeln!(
-                    out,
-                    "| {} | {rtols} | - | not fitted: {} | - |",
-                    o.name,
-                    o.reason.as_deref().unwrap_or("no fit")
-                );
-            }
-        }
+            _ => writeln!(
+                out,
+                "| {} | {rtols} | - | not fitted: {} | - |",
+                o.name,
+                o.reason.as_deref().unwrap_or("no fit")
+            ),
+        };
     }
-    out.push('\n');
-    let _ = writeln!(out, "{}\n", goal_line(orders));
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::bench::Timing;
-
-    fn row(method: &str, rtol: f64, rhs: u64, error: f64) -> Row {
-        let t = Timing::of(&[0.01]).unwrap();
-        let mut r = Row::timed("canonical", method, format!("rtol={rtol:e}"), 99, t);
-        r.rhs_evals = Some(rhs);
-        r.error = Some(error);
-        r.extra.parameter = Some(rtol);
-        r
-    }
-
-    /// Rows of `method` with error = C rhs^-p exactly, at rtol 1e-6..1e-13.
-    fn synthetic(method: &str, p: f64) -> Vec<Row> {
-        (6..=13)
-            .map(|e| {
-                let rhs = 1000u64 * (1 << (e - 6));
-                row(method, 10f64.powi(-e), rhs, 3.0 * (rhs as f64).powf(-p))
-            })
-            .collect()
-    }
-
-    #[test]
-    fn the_slope_of_a_power_law_is_its_order_over_the_fit_range_only() {
-        let mut rows = synthetic("ours-dop853", 8.0);
-        rows.extend(synthetic("ours-dop853-events-only", 5.5));
-        // Outside the range, points that would spoil the fit: left out.
-        rows.push(row("ours-dop853", 1e-5, 10, 1.0));
-        rows.push(row("ours-dop853", 1e-14, 1 << 30, 1.0));
-        let orders = effective_orders(&rows);
-        assert_eq!(orders.len(), 3);
-        let o = &orders[0];
-        assert_eq!(o.method, "ours-dop853");
-        assert!((o.order.unwrap() - 8.0).abs() < 1e-10, "{o:?}");
-        assert!((o.slope.unwrap() + 8.0).abs() < 1e-10);
-        assert!(o.max_residual.unwrap() < 1e-9);
-        assert_eq!(o.rtols.len(), 6, "rtol 1e-7..1e-12");
-        assert!((orders[1].order.unwrap() - 5.5).abs() < 1e-10);
-        // No rows: not fitted, with the reason, no panic.
-        assert!(orders[2].order.is_none());
-        assert!(orders[2].reason.as_deref().unwrap().contains("0 rungs"));
-        assert!(goal_line(&orders).ends_with(": met"));
-        let mut text = String::new();
-        section(&mut text, &orders, false);
-        assert!(text.contains("| 8.00 |"), "{text}");
-        assert!(text.contains("not fitted"));
-    }
-
-    #[test]
-    fn bad_rows_give_a_reason_not_a_panic() {
-        // A zero error has no logarithm.
-        let mut rows = synthetic("ours-dop853", 6.0);
-        rows[3].error = Some(0.0);
-        let o = effective_order(&rows, "ours-dop853", "ours");
-        assert!(o.order.is_none());
-        assert!(o.reason.unwrap().contains("allowed: both finite and > 0"));
-        // Equal costs: no slope.
-        let rows: Vec<Row> = (7..=10)
-            .map(|e| row("ours-dop853", 10f64.powi(-e), 500, 10f64.powi(-e)))
-            .collect();
-        let o = effective_order(&rows, "ours-dop853", "ours");
-        assert!(o.reason.unwrap().contains("same RHS"));
-        // Missing error (a stopped row): left out, too few remain.
-        let mut rows = synthetic("ours-dop853", 6.0);
-        for r in rows.iter_mut().skip(2) {
-            r.error = None;
-        }
-        let o = effective_order(&rows, "ours-dop853", "ours");
-        assert!(o.reason.unwrap().contains("1 rungs"));
-        // An order below the goal is NOT met.
-        let orders = vec![effective_order(
-            &synthetic("ours-dop853", 4.0),
-            "ours-dop853",
-            "ours",
-        )];
-        assert!(goal_line(&orders).ends_with("NOT met"));
-    }
+    let _ = writeln!(out, "\n{}", goal_line(orders));
+    out
 }

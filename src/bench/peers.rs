@@ -19,9 +19,9 @@
 
 #[cfg(feature = "gsl")]
 use super::gsl::{run as gsl_run, Stepper};
+use crate::budget::Watchdog;
 use crate::integrate::{State, System};
 use std::cell::RefCell;
-use std::time::{Duration, Instant};
 
 /// `dy = (v, a)` of `y = (x, v)`, `a` by [`System::accelerations`] (the integrators' force
 /// kernel).
@@ -38,7 +38,7 @@ pub fn derivatives(system: &System, y: &[f64], dy: &mut [f64]) {
 pub struct PeerRhs<'a> {
     /// The system.
     pub system: &'a System,
-    budget: Option<&'a RefCell<Budget>>,
+    budget: Option<&'a RefCell<Watchdog>>,
 }
 
 impl<'a> PeerRhs<'a> {
@@ -69,92 +69,6 @@ impl differential_equations::ode::ODE<f64, Vec<f64>> for PeerRhs<'_> {
     fn diff(&self, _t: f64, y: &Vec<f64>, dy: &mut Vec<f64>) {
         derivatives(self.system, y, dy);
     }
-}
-
-/// A wall-time and memory budget, checked once per accepted step.
-#[derive(Debug, Clone)]
-pub struct Budget {
-    start: Instant,
-    wall: Option<Duration>,
-    rss: Option<u64>,
-    checks: u64,
-    /// Why the budget stopped the run, once it did.
-    pub stopped: Option<StopCause>,
-}
-
-/// What stopped a run before its end.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum StopCause {
-    /// The wall-time budget.
-    Wall,
-    /// The memory budget (resident set).
-    Memory,
-}
-
-impl StopCause {
-    /// For tables.
-    pub fn name(self) -> &'static str {
-        match self {
-            StopCause::Wall => "stopped (wall-time budget)",
-            StopCause::Memory => "stopped (memory budget)",
-        }
-    }
-}
-
-impl Budget {
-    /// No limit.
-    pub fn unlimited() -> Budget {
-        Budget {
-            start: Instant::now(),
-            wall: None,
-            rss: None,
-            checks: 0,
-            stopped: None,
-        }
-    }
-    /// At most `wall` of wall time and `rss` bytes resident, from now.
-    pub fn new(wall: Duration, rss: u64) -> Budget {
-        Budget {
-            wall: Some(wall),
-            rss: Some(rss),
-            ..Budget::unlimited()
-        }
-    }
-    /// True once the budget is spent (and from then on).
-    pub fn exceeded(&mut self) -> bool {
-        if self.stopped.is_some() {
-            return true;
-        }
-        self.checks += 1;
-        if let Some(w) = self.wall {
-            if self.start.elapsed() > w {
-                self.stopped = Some(StopCause::Wall);
-            }
-        }
-        // Reading /proc costs a few microseconds: every 16th step.
-        if let (Some(limit), true) = (self.rss, self.checks % 16 == 0) {
-            if resident_bytes().is_some_and(|r| r > limit) {
-                self.stopped = Some(StopCause::Memory);
-            }
-        }
-        self.stopped.is_some()
-    }
-}
-
-/// The current resident set size (`VmRSS` of `/proc/self/status`), if readable.
-pub fn resident_bytes() -> Option<u64> {
-    proc_status_kib("VmRSS:").map(|k| k * 1024)
-}
-
-/// The peak resident set size (`VmHWM` of `/proc/self/status`), if readable.
-pub fn peak_resident_bytes() -> Option<u64> {
-    proc_status_kib("VmHWM:").map(|k| k * 1024)
-}
-
-fn proc_status_kib(key: &str) -> Option<u64> {
-    let text = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = text.lines().find(|l| l.starts_with(key))?;
-    line[key.len()..].split_whitespace().next()?.parse().ok()
 }
 
 /// The method key of GSL's `rkf45` ([`Peer::key`] when built with the feature `gsl`); the
@@ -251,7 +165,7 @@ pub fn run(
     initial: &State,
     t_end: f64,
     tol: f64,
-    budget: Budget,
+    budget: Watchdog,
 ) -> PeerRun {
     let mut y0 = initial.x.clone();
     y0.extend_from_slice(&initial.v);
@@ -341,57 +255,44 @@ fn ode_solvers_run(
             },
         }
     };
+    // The crate's controller defaults: safety, beta, smallest and largest step factor.
+    let (safety, beta, fac_min, fac_max) = match peer {
+        Peer::OdeSolversDop853 => (0.9, 0.0, 0.333, 6.0),
+        _ => (0.9, 0.04, 0.2, 10.0),
+    };
+    macro_rules! solve {
+        ($solver:ident) => {{
+            let mut s = $solver::from_param(
+                rhs,
+                t0,
+                t_end,
+                0.0,
+                y0,
+                tol,
+                tol,
+                safety,
+                beta,
+                fac_min,
+                fac_max,
+                h_max,
+                0.0,
+                u32::MAX,
+                1000,
+                OutputType::Sparse,
+            );
+            let r = s.integrate();
+            finish(r, s.results())
+        }};
+    }
     match peer {
-        Peer::OdeSolversDop853 => {
-            let mut s = Dop853::from_param(
-                rhs,
-                t0,
-                t_end,
-                0.0,
-                y0,
-                tol,
-                tol,
-                0.9,
-                0.0,
-                0.333,
-                6.0,
-                h_max,
-                0.0,
-                u32::MAX,
-                1000,
-                OutputType::Sparse,
-            );
-            let r = s.integrate();
-            finish(r, s.results())
-        }
-        _ => {
-            let mut s = Dopri5::from_param(
-                rhs,
-                t0,
-                t_end,
-                0.0,
-                y0,
-                tol,
-                tol,
-                0.9,
-                0.04,
-                0.2,
-                10.0,
-                h_max,
-                0.0,
-                u32::MAX,
-                1000,
-                OutputType::Sparse,
-            );
-            let r = s.integrate();
-            finish(r, s.results())
-        }
+        Peer::OdeSolversDop853 => solve!(Dop853),
+        _ => solve!(Dopri5),
     }
 }
 
 /// Keeps the last state only; stops when the budget is spent.
 struct LastState<'a> {
-    budget: &'a RefCell<Budget>,
+    budget: &'a RefCell<Watchdog>,
     t: f64,
     y: Vec<f64>,
 }
@@ -422,7 +323,7 @@ impl differential_equations::solout::Solout<f64, Vec<f64>> for LastState<'_> {
 
 fn diffeq_run(
     rhs: PeerRhs<'_>,
-    budget: &RefCell<Budget>,
+    budget: &RefCell<Watchdog>,
     t0: f64,
     t_end: f64,
     tol: f64,

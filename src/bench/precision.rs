@@ -1,11 +1,17 @@
 //! Work against precision, timed: the canonical scene (reference: the independent solution of
 //! `tests/data`) and the hard case r = 0.05 (reference: our own run at rtol 1e-13, checked
-//! against rtol 1e-12 and against Richardson-extrapolated Verlet).
+//! against rtol 1e-12 and against Richardson-extrapolated Verlet). On the canonical scene also
+//! `decochain run canonical --rtol X` as a user runs it: the scene resolved from the embedded
+//! file with the flag applied ([`crate::scene::SceneFile::overridden_by`]) and run by
+//! [`crate::scene::Scene::run`], with the default observers of the scene (peak velocity and
+//! time, arrival, residence and final velocity of every granule).
 
-use super::peers::{self, Budget, Peer};
-use super::{timed, BenchError, Row, Timing};
+use super::peers::{self, Peer};
+use super::{timed, BenchError, BenchOptions, Row, Timing};
+use crate::budget::Watchdog;
 use crate::chain::Chain;
-use crate::integrate::{integrate, Settings, State, System, Until};
+use crate::integrate::{integrate, Run, Settings, State, System, Until};
+use crate::scene::{Overrides, SceneFile};
 use crate::work_precision::{
     canonical_reference, canonical_system, ladder, max_abs_error, Variant, CANONICAL_T_END,
 };
@@ -26,9 +32,14 @@ pub const HARD_RICHARDSON_DT: f64 = 1e-4;
 pub const QUICK_RICHARDSON_DT: f64 = 2e-4;
 
 /// The wall-time budget of one peer run in the work-precision ladders.
-pub const PEER_LADDER_BUDGET: Duration = Duration::from_secs(60);
+pub const PEER_LADDER_BUDGET: Duration = Duration::from_secs(10);
 /// The memory budget of every peer run.
 pub const PEER_MEMORY_BUDGET: u64 = 4 << 30;
+
+/// The method key of `decochain run canonical` with its default observers.
+pub const RUN_CANONICAL_KEY: &str = "ours-run-canonical";
+/// Its legend name.
+pub const RUN_CANONICAL_NAME: &str = "ours, `run canonical` with its default observers";
 
 /// The method key of one of our variants.
 pub fn variant_key(v: Variant) -> &'static str {
@@ -79,7 +90,7 @@ struct Scene {
 ///
 /// # Errors
 /// [`BenchError`] for invalid settings (not expected) or reference data.
-pub fn canonical(quick: bool, reps: usize) -> Result<SceneResult, BenchError> {
+pub fn canonical(options: &BenchOptions) -> Result<SceneResult, BenchError> {
     let (system, state) = canonical_system()?;
     let reference = canonical_reference()?;
     let scene = Scene {
@@ -89,15 +100,76 @@ pub fn canonical(quick: bool, reps: usize) -> Result<SceneResult, BenchError> {
         t_end: CANONICAL_T_END,
         reference,
     };
-    let rungs = bench_ladder(quick);
-    measure_scene(&scene, &rungs, quick, reps, None)
+    let rungs = bench_ladder(options.quick);
+    let mut result = measure_scene(&scene, &rungs, options, None)?;
+    // After the bare integrator's rows, before Verlet's: the tables read ours first.
+    let at = result
+        .rows
+        .iter()
+        .position(|r| r.method == variant_key(Variant::Verlet))
+        .unwrap_or(result.rows.len());
+    let run_canonical = run_canonical_rows(&scene, options)?;
+    result.rows.splice(at..at, run_canonical);
+    Ok(result)
+}
+
+/// `decochain run canonical --rtol X` over the default's rungs of the ladder, timed.
+fn run_canonical_rows(scene: &Scene, options: &BenchOptions) -> Result<Vec<Row>, BenchError> {
+    let mut rows = Vec::new();
+    for (_, rtol) in bench_ladder(options.quick)
+        .into_iter()
+        .filter(|&(v, _)| v == Variant::Dop853)
+    {
+        let mut flags = Overrides::default();
+        flags.integrator.rtol = Some(rtol);
+        let user = SceneFile::embedded("canonical")?
+            .overridden_by(&flags)
+            .resolve("canonical")?;
+        let (timing, outcome) = timed(options, || user.run());
+        let run = outcome?.run;
+        let row = row_of(
+            scene,
+            RUN_CANONICAL_KEY,
+            RUN_CANONICAL_NAME,
+            rtol,
+            &run,
+            timing,
+        );
+        rows.push(row);
+    }
+    Ok(rows)
+}
+
+/// The row of one of our runs at ladder parameter `p`.
+fn row_of(scene: &Scene, key: &str, name: &str, p: f64, run: &Run, timing: Timing) -> Row {
+    let setting = if key == variant_key(Variant::Verlet) {
+        format!("dt={p:e}")
+    } else {
+        format!("rtol={p:e}")
+    };
+    let mut row = Row::timed(scene.key, key, setting, scene.system.len(), timing);
+    row.error = Some(max_abs_error(&run.state.v, &scene.reference));
+    row.energy_error = Some(run.energy_error);
+    row.rhs_evals = Some(run.counters.rhs_evals);
+    row.steps = Some(run.counters.steps);
+    row.extra.method_name = name.to_string();
+    row.extra.parameter = Some(p);
+    row.extra.events = Some(run.counters.events);
+    row.extra.grain_stage_updates = Some(run.counters.grain_stage_updates);
+    row.extra.t_reached = Some(run.state.t);
+    if run.stop.is_failure() {
+        row.extra.stopped = Some(run.stop.name().to_string());
+    }
+    progress(scene.key, &row, &timing);
+    row
 }
 
 /// The hard case r = 0.05 (decorated, N = 50, to t = 100): the reference, its check, the ladder.
 ///
 /// # Errors
 /// [`BenchError`] when a reference run fails.
-pub fn hard_case(quick: bool, reps: usize) -> Result<SceneResult, BenchError> {
+pub fn hard_case(options: &BenchOptions) -> Result<SceneResult, BenchError> {
+    let quick = options.quick;
     let chain = Chain::decorated(50, HARD_SMALL_RADIUS, 2.5)?;
     let system = System::of_chain(&chain)?;
     let state = State::impact(system.len(), 1.0);
@@ -147,7 +219,7 @@ pub fn hard_case(quick: bool, reps: usize) -> Result<SceneResult, BenchError> {
         .into_iter()
         .filter(|&(v, p)| !(v == Variant::Dop853 && p <= HARD_REFERENCE_RTOL))
         .collect();
-    measure_scene(&scene, &rungs, quick, reps, Some(check))
+    measure_scene(&scene, &rungs, options, Some(check))
 }
 
 /// Verlet steps the bench adds to the report's ladder in full runs: down to where Verlet's
@@ -180,13 +252,6 @@ pub fn peer_tolerances(quick: bool) -> Vec<f64> {
 /// The peers' extra rung of full runs.
 pub const PEER_EXTRA_RTOL: f64 = 1e-14;
 
-fn setting_of(variant: Variant, p: f64) -> String {
-    match variant {
-        Variant::Verlet => format!("dt={p:e}"),
-        _ => format!("rtol={p:e}"),
-    }
-}
-
 /// The progress line of one measured ladder point.
 fn progress(scene: &str, row: &Row, timing: &Timing) {
     eprintln!(
@@ -201,50 +266,35 @@ fn progress(scene: &str, row: &Row, timing: &Timing) {
 fn measure_scene(
     scene: &Scene,
     rungs: &[(Variant, f64)],
-    quick: bool,
-    reps: usize,
+    options: &BenchOptions,
     reference: Option<ReferenceCheck>,
 ) -> Result<SceneResult, BenchError> {
     let grains = scene.system.len();
     let mut rows = Vec::new();
     for &(variant, p) in rungs {
         let settings = variant.settings(p);
-        let (timing, run) = timed(reps, || {
+        let (timing, run) = timed(options, || {
             integrate(&scene.system, &scene.state, &settings, &mut ())
         });
-        let run = run?;
-        let mut row = Row::timed(
-            scene.key,
+        rows.push(row_of(
+            scene,
             variant_key(variant),
-            setting_of(variant, p),
-            grains,
+            variant.name(),
+            p,
+            &run?,
             timing,
-        );
-        row.error = Some(max_abs_error(&run.state.v, &scene.reference));
-        row.energy_error = Some(run.energy_error);
-        row.rhs_evals = Some(run.counters.rhs_evals);
-        row.steps = Some(run.counters.steps);
-        row.extra.method_name = variant.name().to_string();
-        row.extra.parameter = Some(p);
-        row.extra.events = Some(run.counters.events);
-        row.extra.grain_stage_updates = Some(run.counters.grain_stage_updates);
-        row.extra.t_reached = Some(run.state.t);
-        if run.stop.is_failure() {
-            row.extra.stopped = Some(run.stop.name().to_string());
-        }
-        progress(scene.key, &row, &timing);
-        rows.push(row);
+        ));
     }
     for peer in Peer::ALL {
-        for tol in peer_tolerances(quick) {
-            let (timing, run) = timed(reps, || {
+        for tol in peer_tolerances(options.quick) {
+            let (timing, run) = timed(options, || {
                 peers::run(
                     peer,
                     &scene.system,
                     &scene.state,
                     scene.t_end,
                     tol,
-                    Budget::new(PEER_LADDER_BUDGET, PEER_MEMORY_BUDGET),
+                    Watchdog::new(PEER_LADDER_BUDGET, PEER_MEMORY_BUDGET),
                 )
             });
             let mut row = Row::timed(

@@ -6,17 +6,20 @@
 //! hidden command `bench-scale-point`, which prints one JSON line ([`ScalePoint`]) and reads its
 //! peak memory from `VmHWM` in `/proc/self/status` (peak memory only grows, so a shared process
 //! would report the largest point's peak for every later one). Every run has a wall-time and a
-//! memory budget; a run that exhausts it is "stopped", and the table says how far it got.
-//! Repetitions stop early where the next one would take the point's runs past its budget (the
-//! table gives the count).
+//! memory budget; a run that exhausts it is "stopped", and the table says how far it got (and,
+//! for ours, the wall time per event up to there). Repetitions stop before they would take a
+//! point's runs past the bench's repetition time (the table gives the count).
 //!
 //! Mean active grains is `grain_stage_updates / rhs_evals`: the integrated grains averaged over
 //! right-hand-side evaluations (exact, from the integrator's public counters).
 
-use super::peers::{self, peak_resident_bytes, Budget, Peer};
-use super::{BenchError, Extra, Row, Timing};
+use super::peers::{self, Peer};
+use super::{BenchError, BenchOptions, Extra, Row, Timing};
+use crate::budget::{peak_resident_bytes, Watchdog};
 use crate::chain::Chain;
-use crate::integrate::{integrate, Flow, Observer, Segment, Settings, State, System, Until};
+use crate::integrate::{
+    integrate, Counters, Flow, Observer, Segment, Settings, State, System, Until,
+};
 use serde::{Deserialize, Serialize};
 use std::time::{Duration, Instant};
 
@@ -28,17 +31,18 @@ pub const SCALING_SMALL_RADIUS: f64 = 0.3;
 pub const LENGTHS: [usize; 4] = [100, 1_000, 10_000, 100_000];
 /// Chain lengths with `--quick`.
 pub const QUICK_LENGTHS: [usize; 3] = [100, 1_000, 10_000];
-/// Wall-time budget of one of our runs up to N = 10^3 (s); `--quick`: [`QUICK_BUDGET_SECONDS`].
-pub const OURS_BUDGET_SECONDS: f64 = 600.0;
-/// Wall-time budget of one of our runs beyond N = 10^3 (s): those runs stop at the budget (the
-/// wake's cost grows faster than t), they measure the wall time per event, not completion.
-pub const OURS_LONG_BUDGET_SECONDS: f64 = 300.0;
-/// The longest chain our short budget applies to.
-pub const OURS_SHORT_BUDGET_MAX_LARGE: usize = 1_000;
-/// Wall-time budget of one peer run (s).
-pub const PEER_BUDGET_SECONDS: f64 = 60.0;
-/// Wall-time budget of any run with `--quick` (s).
-pub const QUICK_BUDGET_SECONDS: f64 = 10.0;
+/// Wall-time limit of one of our runs up to N = 10^3 (s): they complete well within it.
+pub const OURS_BUDGET_SECONDS: f64 = 300.0;
+/// The longest chain that limit applies to; beyond it every run (ours and the peers') has
+/// [`LONG_BUDGET_SECONDS`]: those runs stop at it and measure how far they got and, for
+/// ours, the wall time per event.
+pub const SHORT_BUDGET_MAX_LARGE: usize = 1_000;
+/// Wall-time limit of one peer run up to N = 10^3 (s).
+pub const PEER_BUDGET_SECONDS: f64 = 15.0;
+/// Wall-time limit of every run beyond N = 10^3 (s).
+pub const LONG_BUDGET_SECONDS: f64 = 6.0;
+/// Wall-time limit of any run with `--quick` (s).
+pub const QUICK_BUDGET_SECONDS: f64 = 1.5;
 /// Memory budget of any run (bytes).
 pub const MEMORY_BUDGET: u64 = 4 << 30;
 /// Bins of the events-per-unit-time curve.
@@ -93,15 +97,17 @@ pub struct ChildArgs {
     pub method: String,
     /// End time (peers; ours runs until the last contact opens).
     pub t_end: Option<f64>,
-    /// Repetitions asked for.
+    /// Repetitions at most.
     pub repetitions: usize,
-    /// Wall-time budget per run and for the repetitions together (s).
+    /// Wall-time limit per run (s).
     pub budget_seconds: f64,
+    /// The repetitions stop before they take longer than this together (s).
+    pub repeat_seconds: f64,
 }
 
 /// The budget observer of our runs, counting events per unit time.
 struct Watch {
-    budget: Budget,
+    budget: Watchdog,
     bins: Vec<u64>,
 }
 
@@ -143,17 +149,6 @@ fn rate_curve(unit_bins: &[u64]) -> Vec<(f64, f64)> {
         .collect()
 }
 
-/// Large granules among grains `0..=last_moved`.
-fn front(chain: &Chain, state: &State) -> usize {
-    let last = (0..state.x.len())
-        .rev()
-        .find(|&i| state.x[i] != 0.0 || state.v[i] != 0.0);
-    match last {
-        Some(last) => chain.large_indices().iter().filter(|&&i| i <= last).count(),
-        None => 0,
-    }
-}
-
 /// The chain of a scaling point.
 ///
 /// # Errors
@@ -171,92 +166,78 @@ pub fn chain_of(large: usize) -> Result<(Chain, System, State), BenchError> {
 /// [`BenchError`] for an unknown method or a chain that cannot be built.
 pub fn child(args: &ChildArgs) -> Result<String, BenchError> {
     let (chain, system, state) = chain_of(args.large)?;
-    let budget = Duration::from_secs_f64(args.budget_seconds.max(0.0));
-    let start = Instant::now();
-    let mut wall = Vec::new();
-    let mut point = None;
-    for _ in 0..args.repetitions.max(1) {
-        let t0 = Instant::now();
-        let p = if args.method == OURS {
-            let settings = Settings {
-                clusters: true,
-                ..Settings::dop853(SCALING_RTOL, Until::LastContactOpened)
-            };
-            let mut watch = Watch {
-                budget: Budget::new(budget, MEMORY_BUDGET),
-                bins: Vec::new(),
-            };
-            let run = integrate(&system, &state, &settings, &mut watch)?;
-            let stopped = watch
-                .budget
-                .stopped
-                .map(|c| c.name().to_string())
-                .or_else(|| run.stop.is_failure().then(|| run.stop.name().to_string()));
-            ScalePoint {
-                method: args.method.clone(),
-                large: args.large,
-                grains: system.len(),
-                wall_seconds: Vec::new(),
-                t_reached: run.state.t,
-                steps: run.counters.steps,
-                rhs_evals: run.counters.rhs_evals,
-                rejected_steps: Some(run.counters.rejected_steps),
-                events: Some(run.counters.events),
-                grain_stage_updates: Some(run.counters.grain_stage_updates),
-                energy_error: run.energy_error,
-                stopped,
-                front: front(&chain, &run.state),
-                event_rate: rate_curve(&watch.bins),
-                peak_rss_bytes: None,
+    let limit = || {
+        Watchdog::new(
+            Duration::from_secs_f64(args.budget_seconds.max(0.0)),
+            MEMORY_BUDGET,
+        )
+    };
+    let peer = Peer::from_key(&args.method);
+    if peer.is_none() && args.method != OURS {
+        return Err(BenchError::Child {
+            large: args.large,
+            method: args.method.clone(),
+            reason: "unknown method".into(),
+        });
+    }
+    let once = || -> Result<ScalePoint, BenchError> {
+        // The run's end state, counters (the peers count steps and RHS evaluations only),
+        // energy error, event bins (ours) and why it stopped early.
+        let (end, c, energy_error, bins, stopped) = match peer {
+            Some(peer) => {
+                let t_end = args.t_end.unwrap_or(1.0);
+                let r = peers::run(peer, &system, &state, t_end, SCALING_RTOL, limit());
+                let c = Counters {
+                    steps: r.steps,
+                    rhs_evals: r.rhs_evals,
+                    ..Counters::default()
+                };
+                (r.state, c, r.energy_error, None, r.stopped)
             }
-        } else {
-            let peer = Peer::from_key(&args.method).ok_or_else(|| BenchError::Child {
-                large: args.large,
-                method: args.method.clone(),
-                reason: "unknown method".into(),
-            })?;
-            let t_end = args.t_end.unwrap_or(1.0);
-            let run = peers::run(
-                peer,
-                &system,
-                &state,
-                t_end,
-                SCALING_RTOL,
-                Budget::new(budget, MEMORY_BUDGET),
-            );
-            ScalePoint {
-                method: args.method.clone(),
-                large: args.large,
-                grains: system.len(),
-                wall_seconds: Vec::new(),
-                t_reached: run.state.t,
-                steps: run.steps,
-                rhs_evals: run.rhs_evals,
-                rejected_steps: None,
-                events: None,
-                grain_stage_updates: None,
-                energy_error: run.energy_error,
-                stopped: run.stopped,
-                front: front(&chain, &run.state),
-                event_rate: Vec::new(),
-                peak_rss_bytes: None,
+            None => {
+                let settings = Settings {
+                    clusters: true,
+                    ..Settings::dop853(SCALING_RTOL, Until::LastContactOpened)
+                };
+                let mut watch = Watch {
+                    budget: limit(),
+                    bins: Vec::new(),
+                };
+                let run = integrate(&system, &state, &settings, &mut watch)?;
+                let stopped = (watch.budget.stopped.map(|c| c.name().to_string()))
+                    .or_else(|| run.stop.is_failure().then(|| run.stop.name().to_string()));
+                let c = run.counters;
+                (run.state, c, run.energy_error, Some(watch.bins), stopped)
             }
         };
-        let took = t0.elapsed();
-        wall.push(took.as_secs_f64());
-        let stopped = p.stopped.is_some();
-        point = Some(p);
-        // A stopped run measures its budget, not the method: no repetition of it. Nor one
-        // that would take the point's runs past the budget.
-        if stopped || start.elapsed() + took > budget {
-            break;
-        }
-    }
-    let mut point = point.ok_or_else(|| BenchError::Child {
-        large: args.large,
-        method: args.method.clone(),
-        reason: "no run".into(),
-    })?;
+        let ours = bins.is_some();
+        Ok(ScalePoint {
+            method: args.method.clone(),
+            large: args.large,
+            grains: system.len(),
+            wall_seconds: Vec::new(),
+            t_reached: end.t,
+            steps: c.steps,
+            rhs_evals: c.rhs_evals,
+            rejected_steps: ours.then_some(c.rejected_steps),
+            events: ours.then_some(c.events),
+            grain_stage_updates: ours.then_some(c.grain_stage_updates),
+            energy_error,
+            stopped,
+            front: crate::hard_cases::large_moved(chain.kinds(), &end),
+            event_rate: bins.map_or_else(Vec::new, |b| rate_curve(&b)),
+            peak_rss_bytes: None,
+        })
+    };
+    // A stopped run takes its whole limit, longer than the repetition time: it is not repeated.
+    let mut wall = Vec::new();
+    let (_, point) = super::timed_within(args.repetitions, args.repeat_seconds, || {
+        let start = Instant::now();
+        let p = once();
+        wall.push(start.elapsed().as_secs_f64());
+        p
+    });
+    let mut point = point?;
     point.wall_seconds = wall;
     point.peak_rss_bytes = peak_resident_bytes();
     serde_json::to_string(&point).map_err(|source| {
@@ -274,7 +255,7 @@ pub struct ScalingResult {
     pub rows: Vec<Row>,
     /// The points as the children reported them.
     pub points: Vec<ScalePoint>,
-    /// Our budget up to N = 10^3, beyond it, and the peers' (s).
+    /// The limits per run (s): ours up to N = 10^3, the peers' there, every run beyond.
     pub budgets: (f64, f64, f64),
 }
 
@@ -295,7 +276,9 @@ fn spawn(args: &ChildArgs) -> Result<ScalePoint, BenchError> {
         .arg("--repetitions")
         .arg(args.repetitions.to_string())
         .arg("--budget-seconds")
-        .arg(args.budget_seconds.to_string());
+        .arg(args.budget_seconds.to_string())
+        .arg("--repeat-seconds")
+        .arg(args.repeat_seconds.to_string());
     if let Some(t) = args.t_end {
         cmd.arg("--t-end").arg(format!("{t:e}"));
     }
@@ -347,9 +330,13 @@ pub fn row_of(p: &ScalePoint, name: &str) -> Row {
 ///
 /// # Errors
 /// [`BenchError::Child`] when a child fails.
-pub fn measure(quick: bool, reps: usize) -> Result<ScalingResult, BenchError> {
-    let lengths: &[usize] = if quick { &QUICK_LENGTHS } else { &LENGTHS };
-    let budgets = if quick {
+pub fn measure(options: &BenchOptions) -> Result<ScalingResult, BenchError> {
+    let lengths: &[usize] = if options.quick {
+        &QUICK_LENGTHS
+    } else {
+        &LENGTHS
+    };
+    let budgets = if options.quick {
         (
             QUICK_BUDGET_SECONDS,
             QUICK_BUDGET_SECONDS,
@@ -358,51 +345,41 @@ pub fn measure(quick: bool, reps: usize) -> Result<ScalingResult, BenchError> {
     } else {
         (
             OURS_BUDGET_SECONDS,
-            OURS_LONG_BUDGET_SECONDS,
             PEER_BUDGET_SECONDS,
+            LONG_BUDGET_SECONDS,
         )
     };
-    let peer_budget = budgets.2;
     let mut rows = Vec::new();
     let mut points = Vec::new();
     for &large in lengths {
-        let ours = spawn(&ChildArgs {
+        let short = large <= SHORT_BUDGET_MAX_LARGE;
+        let args = |method: &str, t_end: Option<f64>, budget: f64| ChildArgs {
             large,
-            method: OURS.into(),
-            t_end: None,
-            repetitions: reps,
-            budget_seconds: if large <= OURS_SHORT_BUDGET_MAX_LARGE {
-                budgets.0
-            } else {
-                budgets.1
-            },
-        })?;
-        eprintln!(
-            "  N = {large} ours: t = {:.1}, {:?} s{}",
-            ours.t_reached,
-            ours.wall_seconds,
-            ours.stopped.as_deref().unwrap_or("")
-        );
+            method: method.to_string(),
+            t_end,
+            repetitions: options.repetitions(),
+            budget_seconds: if short { budget } else { budgets.2 },
+            repeat_seconds: options.repeat_seconds(),
+        };
+        let ours = spawn(&args(OURS, None, budgets.0))?;
         let t_end = ours.t_reached;
-        rows.push(row_of(&ours, "ours (DOP853, clusters)"));
-        points.push(ours);
-        for peer in Peer::ALL {
-            let p = spawn(&ChildArgs {
-                large,
-                method: peer.key().into(),
-                t_end: Some(t_end),
-                repetitions: reps,
-                budget_seconds: peer_budget,
-            })?;
+        let mut point = |p: ScalePoint, name: &str| {
             eprintln!(
                 "  N = {large} {}: t = {:.1}, {:?} s {}",
-                peer.key(),
+                p.method,
                 p.t_reached,
                 p.wall_seconds,
                 p.stopped.as_deref().unwrap_or("")
             );
-            rows.push(row_of(&p, peer.name()));
+            rows.push(row_of(&p, name));
             points.push(p);
+        };
+        point(ours, "ours (DOP853, clusters)");
+        for peer in Peer::ALL {
+            point(
+                spawn(&args(peer.key(), Some(t_end), budgets.1))?,
+                peer.name(),
+            );
         }
     }
     Ok(ScalingResult {
@@ -423,32 +400,5 @@ mod tests {
         assert_eq!(c.len(), 60);
         assert_eq!(c[0], (1.0, 2.0));
         assert!(rate_curve(&[]).is_empty());
-    }
-
-    #[test]
-    fn a_point_round_trips_through_its_json_line() {
-        let p = ScalePoint {
-            method: OURS.into(),
-            large: 10,
-            grains: 19,
-            wall_seconds: vec![0.1, 0.2],
-            t_reached: 20.0,
-            steps: 5,
-            rhs_evals: 60,
-            rejected_steps: Some(1),
-            events: Some(3),
-            grain_stage_updates: Some(100),
-            energy_error: 1e-14,
-            stopped: None,
-            front: 10,
-            event_rate: vec![(0.5, 1.0)],
-            peak_rss_bytes: Some(1 << 20),
-        };
-        let line = serde_json::to_string(&p).unwrap();
-        let back: ScalePoint = serde_json::from_str(&line).unwrap();
-        assert_eq!(back, p);
-        let row = row_of(&p, "ours");
-        assert_eq!(row.repetitions, 2);
-        assert_eq!(row.scene, "scaling-N10");
     }
 }

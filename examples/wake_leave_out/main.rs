@@ -1,4 +1,7 @@
-//! "Model only what a scene needs": how much of the wake a proof can leave out.
+//! "Model only what a scene needs": how much of the wake a proof can leave out. Run with
+//! `cargo run --release --example wake_leave_out [-- --quick]`; it prints its findings as
+//! markdown. Measured: the proof leaves out almost nothing (well under 1% of the work), which
+//! is why no scene of the library does it.
 //!
 //! A scene that observes only front quantities (peak velocities, arrival times) could leave
 //! out the wake from the time it provably cannot reach the front any more. The criterion used
@@ -28,16 +31,37 @@
 //! does it certifies itself on its own trajectory) and compares every observable with the full
 //! run's. The measured bound leaves almost nothing out (performance.md says how much).
 
-pub mod leave_out;
+mod leave_out;
 
-use super::BenchError;
-use crate::chain::Chain;
-use crate::integrate::{integrate, Settings, State, System, Until};
-use crate::observe::{TrajectoryRow, TrajectorySampler};
+use decochain::chain::Chain;
+use decochain::integrate::{integrate, Settings, State, System, Until};
+use decochain::observe::{TrajectoryRow, TrajectorySampler};
 use serde::Serialize;
 
+/// Any failure of the measurement (an example program reports and exits).
+type Error = Box<dyn std::error::Error>;
+
+const VOLATILE: &str = "<!-- volatile -->";
+
+fn sci(x: Option<f64>) -> String {
+    x.map_or("-".into(), |v| format!("{v:.2e}"))
+}
+
+fn secs(x: Option<f64>) -> String {
+    x.map_or("-".into(), |v| format!("{:.3} ms", v * 1e3))
+}
+
+fn main() -> Result<(), Error> {
+    let quick = std::env::args().any(|a| a == "--quick");
+    let m = measure(quick, 3)?;
+    let mut out = String::new();
+    section(&mut out, &m);
+    print!("{out}");
+    Ok(())
+}
+
 /// Sampling interval of grain `j + 1`'s trajectory.
-pub const SAMPLE_DT: f64 = 0.05;
+const SAMPLE_DT: f64 = 0.05;
 /// Small radius and exponent of the measured scene (the canonical chain, longer).
 const R: f64 = 0.3;
 const EXPONENT: f64 = 2.5;
@@ -46,27 +70,27 @@ const RTOL: f64 = 1e-10;
 
 /// The isolated-block bound at one time.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct BlockBound {
+struct BlockBound {
     /// Last grain of the block `0..=j`.
-    pub j: usize,
+    j: usize,
     /// `P / M`.
-    pub centre_velocity: f64,
+    centre_velocity: f64,
     /// `E_int = E - P^2 / (2 M)`.
-    pub internal_energy: f64,
+    internal_energy: f64,
     /// `s`: the bound on the speed of grain `j` while the block is isolated.
-    pub speed: f64,
+    speed: f64,
 }
 
 /// The largest speed relative to the centre of mass that a grain of mass `m_i` can have in an
 /// isolated block of mass `mass` and internal energy `internal`:
 /// `sqrt(2 E_int (M - m_i) / (m_i M))` (module doc).
-pub fn relative_speed_cap(internal: f64, mass: f64, m_i: f64) -> f64 {
+fn relative_speed_cap(internal: f64, mass: f64, m_i: f64) -> f64 {
     (2.0 * internal * (mass - m_i) / (m_i * mass)).sqrt()
 }
 
 /// The bound of the block `0..=j` in the state `x`, `v` (module doc); `None` unless contact
 /// `j` is open.
-pub fn block_bound(sys: &System, x: &[f64], v: &[f64], j: usize) -> Option<BlockBound> {
+fn block_bound(sys: &System, x: &[f64], v: &[f64], j: usize) -> Option<BlockBound> {
     let m = sys.masses();
     if j + 1 >= x.len() || x[j] >= x[j + 1] {
         return None;
@@ -89,41 +113,41 @@ pub fn block_bound(sys: &System, x: &[f64], v: &[f64], j: usize) -> Option<Block
 
 /// One time of the measurement.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct WakeRow {
+struct WakeRow {
     /// The time `T`.
-    pub t: f64,
+    t: f64,
     /// Grains that have moved by `T` (the pulse and its wake).
-    pub moving: usize,
+    moving: usize,
     /// The longest block that passes the criterion to the scene's end (`None`: none does).
-    pub block: Option<BlockBound>,
+    block: Option<BlockBound>,
 }
 
 impl WakeRow {
     /// Grains the block would leave out.
-    pub fn left_out(&self) -> usize {
+    fn left_out(&self) -> usize {
         self.block.map_or(0, |b| b.j + 1)
     }
 }
 
 /// The measurement on one scene.
 #[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct WakeMeasurement {
+struct WakeMeasurement {
     /// Large granules of the decorated chain.
-    pub large: usize,
+    large: usize,
     /// Small radius.
-    pub r: f64,
+    r: f64,
     /// End of the scene.
-    pub t_end: f64,
+    t_end: f64,
     /// One row per checked time.
-    pub rows: Vec<WakeRow>,
+    rows: Vec<WakeRow>,
     /// The leaving-out at [`WakeMeasurement::best_cut`], run and compared with the full run
     /// ([`leave_out`]); `None` when no block passes at any checked time.
-    pub leave_out: Option<leave_out::LeaveOut>,
+    leave_out: Option<leave_out::LeaveOut>,
 }
 
 impl WakeMeasurement {
     /// The row whose block leaves out the most grain-time, `(j + 1) (t_end - T)`: its `(T, j)`.
-    pub fn best_cut(&self) -> Option<(f64, usize)> {
+    fn best_cut(&self) -> Option<(f64, usize)> {
         self.rows
             .iter()
             .filter_map(|r| r.block.map(|b| (r.t, b.j)))
@@ -135,7 +159,7 @@ impl WakeMeasurement {
 
     /// The upper bound on the saving: grains left out over grains moving, summed over the
     /// checked times.
-    pub fn saving_fraction(&self) -> f64 {
+    fn saving_fraction(&self) -> f64 {
         let left: usize = self.rows.iter().map(WakeRow::left_out).sum();
         let moving: usize = self.rows.iter().map(|r| r.moving).sum();
         left as f64 / moving.max(1) as f64
@@ -160,7 +184,7 @@ fn longest_block(sys: &System, rows: &[TrajectoryRow], from: usize) -> Option<Bl
 }
 
 /// The full run's trajectory, sampled every [`SAMPLE_DT`].
-pub fn trajectory(sys: &System, t_end: f64) -> Result<Vec<TrajectoryRow>, BenchError> {
+fn trajectory(sys: &System, t_end: f64) -> Result<Vec<TrajectoryRow>, Error> {
     let mut sampler = TrajectorySampler::new(sys.len(), SAMPLE_DT)?;
     let init = State::impact(sys.len(), 1.0);
     let run = integrate(
@@ -170,17 +194,14 @@ pub fn trajectory(sys: &System, t_end: f64) -> Result<Vec<TrajectoryRow>, BenchE
         &mut sampler,
     )?;
     if run.stop.is_failure() {
-        return Err(BenchError::RunFailed {
-            what: "the wake measurement's run".into(),
-            stop: run.stop.name(),
-        });
+        return Err(format!("the wake measurement's run failed ({})", run.stop.name()).into());
     }
     Ok(sampler.into_rows())
 }
 
 /// The criterion on the decorated chain of `large` granules (r = 0.3, n = 5/2) to `t_end`,
 /// checked every `every` time units (not at `t_end` itself, where every block passes).
-pub fn measure_scene(large: usize, t_end: f64, every: f64) -> Result<WakeMeasurement, BenchError> {
+fn measure_scene(large: usize, t_end: f64, every: f64) -> Result<WakeMeasurement, Error> {
     let chain = Chain::decorated(large, R, EXPONENT)?;
     let sys = System::of_chain(&chain)?;
     let rows = trajectory(&sys, t_end)?;
@@ -210,7 +231,7 @@ pub fn measure_scene(large: usize, t_end: f64, every: f64) -> Result<WakeMeasure
 /// The bench's measurement: N = 300 to t = 400 (the pulse reaches the end near t = 380),
 /// every 20 time units; `--quick`: N = 100 to t = 150, every 10. Then the leaving-out at the
 /// best cut, against the full run, each timed over `repetitions` runs.
-pub fn measure(quick: bool, repetitions: usize) -> Result<WakeMeasurement, BenchError> {
+fn measure(quick: bool, repetitions: usize) -> Result<WakeMeasurement, Error> {
     let mut m = if quick {
         measure_scene(100, 150.0, 10.0)?
     } else {
@@ -231,12 +252,12 @@ pub fn measure(quick: bool, repetitions: usize) -> Result<WakeMeasurement, Bench
 }
 
 /// The section of performance.md.
-pub fn section(out: &mut String, m: &WakeMeasurement) {
+fn section(out: &mut String, m: &WakeMeasurement) {
     use std::fmt::Write;
     out.push_str("## Model only what a scene needs: leaving out the wake\n\n");
     let _ = writeln!(
         out,
-        "Criterion (`bench::wake`, stated in full there): a block of grains `0..=j` behind an \
+        "Criterion (`examples/wake_leave_out/main.rs`, stated in full there): a block of grains `0..=j` behind an \
          open gap is isolated; its momentum P, mass M and energy E are conserved until it \
          touches grain j+1, so grain j cannot move faster than `s = P/M + sqrt(2 E_int (M - \
          m_j) / (m_j M))`, `E_int = E - P^2/(2M)`. If grain j+1 stays above the line `x_j(T) + \
@@ -279,5 +300,109 @@ pub fn section(out: &mut String, m: &WakeMeasurement) {
     match &m.leave_out {
         Some(l) => leave_out::section(out, l),
         None => out.push_str("No block passes at any checked time: nothing was left out.\n\n"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use decochain::chain::Chain;
+    use decochain::integrate::System;
+
+    /// The wake criterion on a decorated chain N = 40 to t = 80: its premise holds
+    /// on the run itself (while a passing block stays isolated, its last grain never crosses the
+    /// line that bounds it, and no grain of it exceeds the speed bound), and the blocks it finds
+    /// are few grains at the left end, behind open gaps.
+    #[test]
+    fn the_wake_criterion_bounds_what_it_leaves_out() {
+        let m = measure_scene(40, 80.0, 10.0).unwrap();
+        let sys = System::of_chain(&Chain::decorated(40, 0.3, 2.5).unwrap()).unwrap();
+        let rows = trajectory(&sys, 80.0).unwrap();
+        println!(
+            "wake N = 40: left out {:?} of moving {:?}; saving at most {:.2}%",
+            m.rows.iter().map(|r| r.left_out()).collect::<Vec<_>>(),
+            m.rows.iter().map(|r| r.moving).collect::<Vec<_>>(),
+            100.0 * m.saving_fraction()
+        );
+        assert_eq!(m.rows.len(), 7, "T = 10, 20, ..., 70");
+        let mut found = 0;
+        for r in &m.rows {
+            assert!(r.left_out() <= r.moving, "{r:?}");
+            let Some(b) = r.block else { continue };
+            found += 1;
+            let from = rows.iter().position(|s| s.t == r.t).unwrap();
+            let at = &rows[from];
+            assert!(at.x[b.j] < at.x[b.j + 1], "contact {} is open at T", b.j);
+            let masses = sys.masses();
+            let mass: f64 = masses[..=b.j].iter().sum();
+            for later in &rows[from..] {
+                // The line bounds grain j, and the isolated block keeps its momentum.
+                assert!(later.x[b.j] <= at.x[b.j] + b.speed * (later.t - at.t) + 1e-12);
+                let p: f64 = (0..=b.j).map(|i| masses[i] * later.v[i]).sum();
+                assert!(
+                    (p / mass - b.centre_velocity).abs() <= 1e-9,
+                    "{r:?} at {}",
+                    later.t
+                );
+                for (m_i, v_i) in masses[..=b.j].iter().zip(&later.v) {
+                    let cap = (2.0 * b.internal_energy * (mass - m_i) / (m_i * mass)).sqrt();
+                    assert!((v_i - b.centre_velocity).abs() <= cap * (1.0 + 1e-9) + 1e-12);
+                }
+            }
+        }
+        assert!(found > 0, "no block passes on this chain");
+        assert!(m.saving_fraction() < 0.5);
+    }
+
+    /// "Model only what a scene needs": the wake left out at the criterion's best cut on
+    /// the decorated chain N = 40 to t = 80 changes no observable of the scene by more than 1e-12
+    /// (peak velocities absolute, arrival times relative: `leave_out::UNCHANGED`), with the proof
+    /// certified on the left-out run itself, and saves work. A block the criterion does not pass,
+    /// forced out at the same cut, fails its certificate.
+    #[test]
+    fn leaving_out_the_wake_changes_no_front_observable() {
+        let m = measure_scene(40, 80.0, 10.0).unwrap();
+        let (cut, j) = m.best_cut().unwrap();
+        let l = leave_out::compare(40, 80.0, cut, j, 1e-12, 1).unwrap();
+        println!("{l:#?}");
+        assert!(l.certified, "smallest margin {}", l.closest);
+        let (c, r) = (&l.compared, &l.restarted);
+        assert_eq!(c.ahead + c.final_in_block + c.open_in_block, 40);
+        assert!(
+            c.ahead >= 38,
+            "large granules ahead of the block: {}",
+            c.ahead
+        );
+        assert!(c.peak <= 1e-12, "peaks: {:e}", c.peak);
+        assert!(
+            c.arrival_relative <= 1e-12,
+            "arrivals: {:e} relative ({:e} absolute)",
+            c.arrival_relative,
+            c.arrival
+        );
+        assert_eq!(c.arrival_mismatches, 0);
+        assert!(l.unchanged());
+        // The control compares every granule, and differs by the step sequence only.
+        assert_eq!((r.ahead, r.arrival_mismatches), (40, 0));
+        assert!(r.peak <= 1e-12 && r.arrival_relative <= 1e-12, "{r:?}");
+        assert!(
+            l.left_out.counters.grain_stage_updates < l.full.counters.grain_stage_updates,
+            "{:?} vs {:?}",
+            l.left_out.counters,
+            l.full.counters
+        );
+        // The longest block behind an open gap at the cut, which the criterion refuses.
+        let sys = System::of_chain(&Chain::decorated(40, 0.3, 2.5).unwrap()).unwrap();
+        let rows = trajectory(&sys, cut).unwrap();
+        let at = rows.last().unwrap();
+        assert_eq!(at.t, cut);
+        let refused = (j + 1..30)
+            .rev()
+            .find(|&k| at.x[k] < at.x[k + 1])
+            .expect("an open contact in the wake");
+        let forced = leave_out::compare(40, 80.0, cut, refused, 1e-12, 1).unwrap();
+        println!("forced block 0..={refused}: margin {:e}", forced.closest);
+        assert!(!forced.certified);
+        assert!(!forced.unchanged());
     }
 }

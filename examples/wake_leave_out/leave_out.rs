@@ -11,7 +11,7 @@
 //! above the block's line `x_j(T) + s (t - T)` ([`super::block_bound`]). Each step is cut into
 //! [`PIECES`] pieces; on a piece `[ta, tb]` grain `j + 1` is at least at
 //! `x(ta) + min(0, v_low) (tb - ta)`, with `v_low` the step's lower velocity bound
-//! ([`crate::integrate::Segment::velocity_range`]), and the line at most at the larger of its
+//! ([`decochain::integrate::Segment::velocity_range`]), and the line at most at the larger of its
 //! values at `ta` and `tb`.
 //! If that margin stays positive, the block never touched grain `j + 1` (its last grain stays
 //! under the line as long as it is isolated, and it is isolated until it touches grain `j + 1`),
@@ -29,13 +29,14 @@
 //! after `T`, so its differences are those any change of the step sequence makes at this
 //! tolerance: the yardstick of the left-out run's.
 
+use super::Error;
 use super::{block_bound, relative_speed_cap, BlockBound, EXPONENT, R};
-use crate::bench::{timed, BenchError, Timing};
-use crate::chain::Chain;
-use crate::integrate::{
+use decochain::bench::{timed_within, Timing};
+use decochain::chain::Chain;
+use decochain::integrate::{
     integrate, Counters, Flow, Observer, Run, Segment, Settings, State, System, Until,
 };
-use crate::observe::{Granule, ObserveSpec, Recorder, Selection, Tee};
+use decochain::observe::{Granule, ObserveSpec, Recorder, Selection, Tee};
 use serde::Serialize;
 
 /// Pieces per step of the certificate's check.
@@ -44,7 +45,7 @@ pub const PIECES: usize = 8;
 pub const LEAVE_OUT_RTOL: f64 = 1e-12;
 /// The goal: every compared peak velocity unchanged to this (absolute), every arrival time to
 /// this relative to itself. Arrival times are compared relatively because they are located
-/// only to `max(1e-12, 4 ulp(t))` absolute ([`crate::observe::time_tolerance`], DESIGN.md
+/// only to `max(1e-12, 4 ulp(t))` absolute ([`decochain::observe::time_tolerance`], DESIGN.md
 /// section 3): two runs of the same motion may place them up to twice that apart.
 pub const UNCHANGED: f64 = 1e-12;
 
@@ -157,7 +158,7 @@ fn recorded(
     init: &State,
     settings: &Settings,
     decider: &mut dyn Observer,
-) -> Result<(Run, Vec<Granule>), BenchError> {
+) -> Result<(Run, Vec<Granule>), Error> {
     let sys = System::of_chain(chain)?;
     let mut recorder = Recorder::new(chain.kinds(), front_spec())?;
     let run = {
@@ -165,10 +166,7 @@ fn recorded(
         integrate(&sys, init, settings, &mut tee)?
     };
     if run.stop.is_failure() {
-        return Err(BenchError::RunFailed {
-            what: "the wake leave-out's run".into(),
-            stop: run.stop.name(),
-        });
+        return Err(format!("the wake leave-out's run failed ({})", run.stop.name()).into());
     }
     let granules = recorder.granules(&run.state);
     Ok((run, granules))
@@ -194,7 +192,7 @@ fn run_from_cut(
     cut: f64,
     first: usize,
     rtol: f64,
-) -> Result<CutRun, BenchError> {
+) -> Result<CutRun, Error> {
     let init = State::impact(chain.len(), 1.0);
     let (head, before) = recorded(
         chain,
@@ -206,12 +204,8 @@ fn run_from_cut(
     let bound = match first.checked_sub(1) {
         None => None,
         Some(j) => Some(
-            block_bound(&System::of_chain(chain)?, &s.x, &s.v, j).ok_or_else(|| {
-                BenchError::RunFailed {
-                    what: format!("the wake leave-out: contact {j} is closed at T = {cut}"),
-                    stop: head.stop.name(),
-                }
-            })?,
+            block_bound(&System::of_chain(chain)?, &s.x, &s.v, j)
+                .ok_or_else(|| format!("the wake leave-out: contact {j} is closed at T = {cut}"))?,
         ),
     };
     let rest = Chain::custom(
@@ -309,16 +303,16 @@ pub fn compare(
     j: usize,
     rtol: f64,
     repetitions: usize,
-) -> Result<LeaveOut, BenchError> {
+) -> Result<LeaveOut, Error> {
     let chain = Chain::decorated(large, R, EXPONENT)?;
     let sys = System::of_chain(&chain)?;
     let init = State::impact(chain.len(), 1.0);
     let full_settings = Settings::dop853(rtol, Until::Time(t_end));
-    let (full_timing, full) = timed(repetitions, || {
+    let (full_timing, full) = timed_within(repetitions, f64::INFINITY, || {
         recorded(&chain, &init, &full_settings, &mut ())
     });
     let (full_run, full_granules) = full?;
-    let (left_timing, left) = timed(repetitions, || {
+    let (left_timing, left) = timed_within(repetitions, f64::INFINITY, || {
         run_from_cut(&chain, t_end, cut, j + 1, rtol)
     });
     let left = left?;
@@ -359,7 +353,7 @@ impl LeaveOut {
 
 /// The part of performance.md's wake section on the run that leaves the block out.
 pub fn section(out: &mut String, l: &LeaveOut) {
-    use crate::bench::markdown::{sci, secs, VOLATILE};
+    use super::{sci, secs, VOLATILE};
     use std::fmt::Write;
     let b = &l.bound;
     let _ = writeln!(
@@ -369,7 +363,7 @@ pub fn section(out: &mut String, l: &LeaveOut) {
          ({} grains), s = {:.4}. The left-out run integrates the whole chain to T, then grains \
          {}.. alone, from their state at T, to t = {}; it certifies itself on every step \
          (grain {} above the line, {} pieces per step, bounds from the dense output: \
-         `bench::wake::leave_out`). Smallest margin: {} ({}). Both runs at rtol {:e}, each \
+         `examples/wake_leave_out/leave_out.rs`). Smallest margin: {} ({}). Both runs at rtol {:e}, each \
          timed {} times.\n",
         l.cut,
         b.j,

@@ -204,32 +204,14 @@ pub struct SpeedGoal {
 }
 
 /// The speed goals on the canonical scene, each checked for the bare integrator and for
-/// `run canonical` with its default observers.
+/// `run canonical` with its default observers: 10x ode_solvers Dop853 at 1e-8 (the first goal
+/// of this bench), and the goals of the integrator's speed work (5x ode_solvers Dop853 and 3x
+/// GSL rkf45 at 1e-8, 3x GSL rk8pd at 1e-11).
 pub const SPEED_GOALS: [SpeedGoal; 4] = [
-    SpeedGoal {
-        peer: "ode_solvers-dop853",
-        label: "ode_solvers Dop853",
-        level: 1e-8,
-        factor: 10.0,
-    },
-    SpeedGoal {
-        peer: "ode_solvers-dop853",
-        label: "ode_solvers Dop853",
-        level: 1e-8,
-        factor: 5.0,
-    },
-    SpeedGoal {
-        peer: GSL_RKF45_KEY,
-        label: "GSL rkf45",
-        level: 1e-8,
-        factor: 3.0,
-    },
-    SpeedGoal {
-        peer: GSL_RK8PD_KEY,
-        label: "GSL rk8pd",
-        level: 1e-11,
-        factor: 3.0,
-    },
+    SpeedGoal::new("ode_solvers-dop853", "ode_solvers Dop853", 1e-8, 10.0),
+    SpeedGoal::new("ode_solvers-dop853", "ode_solvers Dop853", 1e-8, 5.0),
+    SpeedGoal::new(GSL_RKF45_KEY, "GSL rkf45", 1e-8, 3.0),
+    SpeedGoal::new(GSL_RK8PD_KEY, "GSL rk8pd", 1e-11, 3.0),
 ];
 
 /// Ours as the goal lines name it: the method key and its name.
@@ -239,6 +221,16 @@ pub const OURS_IN_GOALS: [(&str, &str); 2] = [
 ];
 
 impl SpeedGoal {
+    /// The goal of `factor` times `peer`'s speed at error <= `level`.
+    pub const fn new(peer: &'static str, label: &'static str, level: f64, factor: f64) -> Self {
+        SpeedGoal {
+            peer,
+            label,
+            level,
+            factor,
+        }
+    }
+
     /// The goal as measured in `rows` for ours `(key, name)`, and whether the line holds a
     /// wall time (a volatile line). The rows carry no GSL method when the bench was built
     /// without the feature `gsl`.
@@ -489,30 +481,32 @@ pub fn scaling_goal(s: &ScalingResult) -> String {
     line + "\n"
 }
 
-/// Where a peer completes a chain faster than ours, or ours was stopped and a peer was not.
+/// Where a peer completes a chain faster than ours (ours completed too), or integrated the full
+/// chain to where ours was stopped by its limit.
 pub fn scaling_slower(s: &ScalingResult) -> String {
-    // Where a peer completes faster than ours at the same N (ours completed too), say so.
     let mut slower = Vec::new();
-    for p in s
-        .points
-        .iter()
-        .filter(|p| p.method == OURS && p.stopped.is_none())
-    {
-        let Some(ours) = Timing::of(&p.wall_seconds).map(|t| t.median) else {
-            continue;
-        };
-        for q in s
+    for p in s.points.iter().filter(|p| p.method == OURS) {
+        let peers = s
             .points
             .iter()
-            .filter(|q| q.large == p.large && q.method != OURS && q.stopped.is_none())
-        {
-            if let Some(t) = Timing::of(&q.wall_seconds).map(|t| t.median) {
+            .filter(|q| q.large == p.large && q.method != OURS);
+        for q in peers.filter(|q| q.stopped.is_none()) {
+            let (t, ours) = (median(&q.wall_seconds), median(&p.wall_seconds));
+            let name = name_of(&s.rows, &q.method);
+            if p.stopped.is_some() {
+                slower.push(format!(
+                    "- N = {}: ours was stopped by its budget at t = {:.1}; {name} integrated the \
+                     full chain to that t in {}. {VOLATILE}",
+                    p.large,
+                    p.t_reached,
+                    secs(t),
+                ));
+            } else if let (Some(t), Some(ours)) = (t, ours) {
                 if t < ours {
                     slower.push(format!(
-                        "- N = {}: {} completes in {} where ours takes {}: ours is {:.2}x \
+                        "- N = {}: {name} completes in {} where ours takes {}: ours is {:.2}x \
                          slower (energy error: ours {}, peer {}). {VOLATILE}",
                         p.large,
-                        name_of(&s.rows, &q.method),
                         secs(Some(t)),
                         secs(Some(ours)),
                         ours / t,
@@ -521,27 +515,6 @@ pub fn scaling_slower(s: &ScalingResult) -> String {
                     ));
                 }
             }
-        }
-    }
-    // Where ours was stopped and a peer completed the same stretch.
-    for p in s
-        .points
-        .iter()
-        .filter(|p| p.method == OURS && p.stopped.is_some())
-    {
-        for q in s
-            .points
-            .iter()
-            .filter(|q| q.large == p.large && q.method != OURS && q.stopped.is_none())
-        {
-            slower.push(format!(
-                "- N = {}: ours was stopped by its budget at t = {:.1}; {} integrated the full \
-                 chain to that t in {}. {VOLATILE}",
-                p.large,
-                p.t_reached,
-                name_of(&s.rows, &q.method),
-                secs(Timing::of(&q.wall_seconds).map(|t| t.median)),
-            ));
         }
     }
     slower_list(
@@ -618,26 +591,14 @@ pub fn figures(m: &Measured) -> Vec<Figure> {
         "log10 N (large granules)",
         "log10 wall time (s), median",
     );
-    let keys: Vec<String> = {
-        let mut k: Vec<String> = Vec::new();
-        for p in &s.points {
-            if !k.contains(&p.method) {
-                k.push(p.method.clone());
-            }
-        }
-        k
-    };
-    for (i, key) in keys.iter().enumerate() {
+    // The rows are the points, in the same order: their methods in order of appearance.
+    for (i, (key, name)) in methods(&s.rows).into_iter().enumerate() {
         let pts: Vec<(f64, f64)> = s
             .points
             .iter()
-            .filter(|p| &p.method == key && p.stopped.is_none())
-            .filter_map(|p| {
-                let t = Timing::of(&p.wall_seconds)?.median;
-                Some(((p.large as f64).log10(), t.log10()))
-            })
+            .filter(|p| p.method == key && p.stopped.is_none())
+            .filter_map(|p| Some(((p.large as f64).log10(), median(&p.wall_seconds)?.log10())))
             .collect();
-        let name = name_of(&s.rows, key);
         wall = wall.with(Series::new(name, Style::Solid, i, pts));
     }
     let mut rate = Panel::new("ours: contact events", "log10 t", "events per unit time");

@@ -89,9 +89,6 @@ pub enum BenchError {
     /// A scene could not be loaded.
     #[error(transparent)]
     Scene(#[from] crate::scene::SceneError),
-    /// An observer rejected its input.
-    #[error(transparent)]
-    Observe(#[from] crate::observe::ObserveError),
     /// A hard case could not be run or checked.
     #[error(transparent)]
     HardCase(#[from] crate::hard_cases::HardCaseError),

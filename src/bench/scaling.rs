@@ -38,9 +38,9 @@ pub const OURS_BUDGET_SECONDS: f64 = 300.0;
 /// ours, the wall time per event.
 pub const SHORT_BUDGET_MAX_LARGE: usize = 1_000;
 /// Wall-time limit of one peer run up to N = 10^3 (s).
-pub const PEER_BUDGET_SECONDS: f64 = 15.0;
+pub const PEER_BUDGET_SECONDS: f64 = 12.0;
 /// Wall-time limit of every run beyond N = 10^3 (s).
-pub const LONG_BUDGET_SECONDS: f64 = 6.0;
+pub const LONG_BUDGET_SECONDS: f64 = 5.0;
 /// Wall-time limit of any run with `--quick` (s).
 pub const QUICK_BUDGET_SECONDS: f64 = 1.5;
 /// Memory budget of any run (bytes).

@@ -82,6 +82,14 @@ fn floor(sys: &System, first: usize, x: &[f64], inv: &[f64], acc: &mut [f64]) {
 /// floor ([`floor`] over the same grains: contiguous, from the first integrated one), and its
 /// stage combinations.
 fn stepper_rhs_and_stage_combination(c: &mut Criterion) {
+    // The floor is a right-hand side: on three grains it gives the integrator's accelerations.
+    let three = System::new(vec![1.0, 2.0, 4.0], vec![1.0, 3.0], 2.0).expect("three grains");
+    let (x3, inv3) = ([0.5, 0.25, 0.25], [1.0, 0.5, 0.25]);
+    let mut a3 = [f64::NAN; 3];
+    floor(&three, 0, &x3, &inv3, &mut a3);
+    for (i, a) in a3.iter().enumerate() {
+        assert_eq!(*a, three.acceleration(&x3, i), "floor, grain {i}");
+    }
     let (system, state) = canonical();
     let mid = mid_pulse(&system, &state);
     let mut probe = RhsProbe::new(&system, &mid, true, 1e-2);

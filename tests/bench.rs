@@ -781,3 +781,43 @@ fn repetitions_stop_at_the_count_or_before_the_time_runs_out() {
     });
     assert_eq!(t.repetitions, 1);
 }
+
+/// Each unmet goal of the hard cases carries its number; a case stopped by its limit is listed
+/// as not completed, on a volatile line.
+#[test]
+fn unmet_goals_carry_their_numbers() {
+    use decochain::bench::hard::{goals, runs_table, unmet_goals};
+    let case = |scene: &str, energy: f64, momentum: f64| {
+        let mut c = fake_hard_case(scene, energy, false, None).case;
+        c.momentum_error = momentum;
+        c
+    };
+    assert!(unmet_goals(&[case("hard/r0.7", 1e-11, 1e-13)]).is_empty());
+    // N = 10^5 has no energy goal.
+    assert!(unmet_goals(&[case(LONG_CHAIN, 1e-9, 1e-13)]).is_empty());
+    let u = unmet_goals(&[case("hard/r0.02", 3e-10, 2e-12)]);
+    assert_eq!(u.len(), 2);
+    assert!(u[0].contains("3.00e-10"), "{u:?}");
+    assert!(u[1].contains("2.00e-12"), "{u:?}");
+    let mut nan = case("hard/n4.0", f64::NAN, 0.0);
+    nan.stopped = Some("stopped (wall-time budget)".into());
+    let u = unmet_goals(std::slice::from_ref(&nan));
+    assert_eq!(u.len(), 2, "{u:?}");
+    let timed = TimedCase {
+        case: nan,
+        timing: Timing::of(&[1.0]).unwrap(),
+    };
+    let cases = [timed];
+    assert!(runs_table(&cases).contains("| hard/n4.0 |"));
+    let text = goals(&cases);
+    assert!(text.contains("Unmet (this run)"));
+    assert!(
+        text.contains("did not complete: stopped (wall-time budget) at t = 123.4")
+            && text
+                .lines()
+                .filter(|l| l.starts_with("- "))
+                .all(|l| l.ends_with("<!-- volatile -->")),
+        "{text}"
+    );
+    assert_eq!(cases[0].row().scene, "hard-n4.0");
+}

@@ -230,13 +230,26 @@ pub fn goals(cases: &[TimedCase]) -> String {
             long.large,
         );
     }
-    let unmet = unmet_goals(&cases);
+    // A case stopped by its limit fails its goals by how far the machine got: volatile.
+    let unmet: Vec<String> = cases
+        .iter()
+        .flat_map(|c| {
+            let vol = if c.stopped.is_some() {
+                " <!-- volatile -->"
+            } else {
+                ""
+            };
+            unmet_goals(std::slice::from_ref(c))
+                .into_iter()
+                .map(move |u| format!("- {u}{vol}"))
+        })
+        .collect();
     if unmet.is_empty() {
         out.push_str("Unmet: none, in this run.\n");
     } else {
         out.push_str("Unmet (this run):\n\n");
         for u in unmet {
-            let _ = writeln!(out, "- {u}");
+            let _ = writeln!(out, "{u}");
         }
     }
     out

@@ -296,12 +296,7 @@ fn spawn(args: &ChildArgs) -> Result<ScalePoint, BenchError> {
 
 /// The row of a point.
 pub fn row_of(p: &ScalePoint, name: &str) -> Row {
-    let t = Timing::of(&p.wall_seconds).unwrap_or(Timing {
-        median: f64::NAN,
-        min: f64::NAN,
-        max: f64::NAN,
-        repetitions: 0,
-    });
+    let t = Timing::of(&p.wall_seconds).unwrap_or(Timing::none(0));
     let mut row = Row::timed(
         &format!("scaling-N{}", p.large),
         &p.method,

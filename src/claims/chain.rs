@@ -43,8 +43,8 @@ pub use numerics::{brent_root, line_fit, median, LineFit, Root};
 pub use residence::{tapered_residence, Departure, ResidenceCurve, TaperedResidence};
 pub use tapered::{tapered_amplitude, TaperedAmplitude};
 pub use validity::{
-    mean_amplitude_difference, validity_limit, Crossing, MapPoint, OtherMeasures, SlopeWindow,
-    ValidityPoint, ValiditySweep,
+    below_two, mean_amplitude_difference, validity_limit, BelowTwo, Crossing, MapPoint,
+    OtherMeasures, SlopeWindow, ValidityPoint, ValiditySweep,
 };
 
 use crate::bca::BcaError;

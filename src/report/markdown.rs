@@ -265,6 +265,29 @@ fn inconsistencies_section(md: &mut String) {
     );
 }
 
+/// Why the map over n starts at 2, in words with the numbers this report measured.
+fn below_two_text(below: &Result<crate::claims::chain::BelowTwo, String>) -> String {
+    match below {
+        Ok(b) => format!(
+            "Chains with n < 2 are left out, measured at r = {r}, n = {n}: there the force has an \
+             infinite slope at contact, and the map's run (until the last contact opens) stops \
+             at t = {stop:.2e}, when the precursor opens the last contact before the pulse has \
+             travelled (at n = 2 it stops at t = {two:.1}, when the pulse has left the chain); run \
+             to t = {two:.1} instead, it reaches t = {reached:.2e} in its budget of {budget} \
+             step attempts, after {events} contact events of the contacts the precursor keeps \
+             opening and closing.",
+            r = b.at.r,
+            n = b.at.exponent,
+            stop = b.stop_time,
+            two = b.end_at_two,
+            reached = b.reached,
+            budget = b.budget,
+            events = b.events,
+        ),
+        Err(e) => format!("Chains with n < 2 are left out; the run that measures why failed: {e}."),
+    }
+}
+
 fn maps_section(md: &mut String, contents: &Contents) {
     let maps = &contents.maps;
     let _ = writeln!(md, "## Beyond the paper: where the effective chain holds\n");
@@ -272,11 +295,10 @@ fn maps_section(md: &mut String, contents: &Contents) {
         md,
         "The measure of Fig. 9 (mean over large granules of 100 |vpeak_exact - vpeak_effective| / \
          vpeak_exact, paper start, N = 50, rtol {:.0e}) over the plane of the small radius r and \
-         the taper S (n = 5/2), and over r and the exponent n >= 2 (untapered; chains with n < 2 \
-         are left out: there the force has an infinite slope at contact, and the decorated chains \
-         with small r do not finish in the exact integrator, n = 1.5 and r = 0.05 ending at its \
-         step budget; the BCA itself needs n > 2). The white line is the 1% contour (between cells).\n",
-        crate::claims::chain::RTOL
+         the taper S (n = 5/2), and over r and the exponent n >= 2 (untapered; the BCA itself \
+         needs n > 2). The white line is the 1% contour (between cells). {}\n",
+        crate::claims::chain::RTOL,
+        below_two_text(&maps.below_two)
     );
     for m in [&maps.taper, &maps.exponent] {
         let _ = writeln!(

@@ -6,7 +6,7 @@
 use super::heatmap::Heatmap;
 use super::plot::{Figure, Panel, Series, Style};
 use super::ReportError;
-use crate::claims::chain::{self, ErrorDecomposition, MapPoint};
+use crate::claims::chain::{self, BelowTwo, ErrorDecomposition, MapPoint};
 use rayon::prelude::*;
 
 /// Integrator tolerance of the map (that of the chain claims).
@@ -14,9 +14,9 @@ const MAP_RTOL: f64 = chain::RTOL;
 
 /// The grids, full mode: r = 0.05..0.60 by 0.05; S = 0..0.01 by 0.002; n = 2..4 by 0.5.
 ///
-/// n starts at 2: below it the force d^{n-1} has an infinite slope at contact, the precursor
-/// wakes the whole chain at once, and the decorated chains with small r do not finish (n = 1.5,
-/// r = 0.05: `step_budget`, with the window on or off); the BCA itself needs n > 2.
+/// n starts at 2: below it the force d^{n-1} has an infinite slope at contact, and the map's
+/// runs do not measure the pulse there ([`BELOW_TWO`], measured in every report); the BCA
+/// itself needs n > 2.
 fn grids(quick: bool) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     let r: Vec<f64> = (1..=12).map(|i| 0.05 * i as f64).collect();
     let s: Vec<f64> = (0..=5).map(|i| 0.002 * i as f64).collect();
@@ -29,6 +29,18 @@ fn grids(quick: bool) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     }
 }
 
+/// The chain below n = 2 whose runs say why the map starts at 2: the smallest radius of the
+/// map at n = 3/2.
+const BELOW_TWO: MapPoint = MapPoint {
+    r: 0.05,
+    taper: 0.0,
+    exponent: 1.5,
+};
+
+/// Step attempts allowed to the run of [`BELOW_TWO`] to the time its chain at n = 2 ends
+/// (`--quick`: a fifth): enough to show its pace, a few seconds.
+const BELOW_TWO_BUDGET: u64 = 100_000;
+
 /// The heat maps and how many of their runs failed.
 pub struct ValidityMaps {
     /// Over r and S at n = 5/2.
@@ -37,6 +49,8 @@ pub struct ValidityMaps {
     pub exponent: Heatmap,
     /// Grid points whose runs failed (drawn grey), with the reason.
     pub failures: Vec<(MapPoint, String)>,
+    /// Why the map over n starts at 2, measured (or why that measurement failed).
+    pub below_two: Result<BelowTwo, String>,
 }
 
 type Cell = (MapPoint, Result<f64, String>);
@@ -113,6 +127,16 @@ pub fn validity_maps(quick: bool) -> ValidityMaps {
             &exponent_cells,
         ),
         failures,
+        below_two: chain::below_two(
+            BELOW_TWO,
+            MAP_RTOL,
+            if quick {
+                BELOW_TWO_BUDGET / 5
+            } else {
+                BELOW_TWO_BUDGET
+            },
+        )
+        .map_err(|e| e.to_string()),
     }
 }
 

@@ -7,6 +7,7 @@
 //! Run with `cargo test --release --test claims chain -- --nocapture` to see the headlines.
 
 use super::{full_data, quick_cli};
+use decochain::claims::chain;
 use decochain::claims::chain::{
     error_decomposition, ArrivalFit, EffectiveChainComparison, ErrorDecomposition, SmallEnergy,
     TaperedAmplitude, TaperedResidence, ValiditySweep,
@@ -401,4 +402,24 @@ fn decomposition_agrees_with_the_other_measurements() {
     for (i, fit) in arrivals().iter().enumerate() {
         assert_eq!(rows[i].r, fit.r);
     }
+}
+
+/// Why the validity map over n starts at 2, as the report measures it: below 2 the map's run
+/// stops when the precursor opens the last contact, long before a pulse could cross the chain,
+/// and a run to the time the chain at n = 2 ends gets nowhere near it within a budget.
+#[test]
+fn below_n_two_the_map_measures_no_pulse() {
+    let at = chain::MapPoint {
+        r: 0.05,
+        taper: 0.0,
+        exponent: 1.5,
+    };
+    let b = chain::below_two(at, chain::RTOL, 10_000).expect("the runs complete or stop");
+    assert!(
+        b.end_at_two > 100.0,
+        "at n = 2 the pulse crosses the chain: {b:?}"
+    );
+    assert!(b.stop_time < 1e-3 * b.end_at_two, "{b:?}");
+    assert!(b.reached < 1e-3 * b.end_at_two, "{b:?}");
+    assert!(b.events > 1000, "{b:?}");
 }

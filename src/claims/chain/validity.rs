@@ -355,6 +355,55 @@ fn sweep_scene(
     })
 }
 
+/// Why the validity map over the exponent stops at n = 2, measured on its smallest radius: the
+/// map's own run (to the last contact's opening) at an exponent below 2 and at n = 2, and the
+/// run below 2 to the time the run at n = 2 ends, under a budget of step attempts.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct BelowTwo {
+    /// The radius and the exponent below 2 probed.
+    pub at: MapPoint,
+    /// When the map's run below 2 stops: the last contact opens by the precursor, before the
+    /// pulse has travelled.
+    pub stop_time: f64,
+    /// When the map's run at n = 2 stops (the pulse has left the chain).
+    pub end_at_two: f64,
+    /// The budget of step attempts of the run below 2 to `end_at_two`.
+    pub budget: u64,
+    /// The time that run reached within its budget.
+    pub reached: f64,
+    /// Contact events it handled on the way.
+    pub events: u64,
+}
+
+/// Measures [`BelowTwo`] at `at` (exponent below 2) with a budget of `budget` step attempts.
+///
+/// # Errors
+/// A [`ChainClaimError`] if a scene does not resolve or the run at n = 2 fails.
+pub fn below_two(at: MapPoint, rtol: f64, budget: u64) -> Result<BelowTwo, ChainClaimError> {
+    let two = MapPoint {
+        exponent: 2.0,
+        ..at
+    };
+    let end_at_two = run(&sweep_scene(two, None, rtol)?)?.run.state.t;
+    let stop_time = sweep_scene(at, None, rtol)?.run()?.run.state.t;
+    let capped = scene_with(VALIDITY_SCENE, rtol, |f| {
+        f.chain.small_radius = Some(at.r);
+        f.chain.exponent = Some(at.exponent);
+        f.observe.until = Some(crate::scene::UntilName::Time);
+        f.observe.t_end = Some(end_at_two);
+        f.integrator.max_steps = Some(budget);
+    })?
+    .run()?;
+    Ok(BelowTwo {
+        at,
+        stop_time,
+        end_at_two,
+        budget,
+        reached: capped.run.state.t,
+        events: capped.run.counters.events,
+    })
+}
+
 /// The average amplitude difference (DESIGN.md section 3: mean over large granules of
 /// 100 |vpeak_exact - vpeak_effective| / vpeak_exact, paper start) of the chain `at`, at
 /// tolerance `rtol`: one point of the validity map beyond the paper (r-S and r-n planes).

@@ -203,6 +203,14 @@ pub struct Stepper<'a> {
     /// ends-only extension of the last attempt that did not build its interior): `ends` then
     /// need not clear them again.
     zero_rows: Option<usize>,
+    /// Counts the changes of what the event search visits (the integrated grains, the window's
+    /// members, the contacts' states).
+    shape: u64,
+    /// The contacts the event search visits, with the event each would be, in chain order
+    /// ([`Stepper::refresh_searched`]), as they were at `searched_shape`.
+    searched: Vec<(usize, EventKind)>,
+    /// The `shape` at which `searched` was built.
+    searched_shape: u64,
     /// Contacts whose crossing the step's ends do not rule out (see `events::ends_rule_out`).
     suspects: Vec<usize>,
     /// Scratch of `rule_out_by_ends`: each contact's sign ([`direction`]) and verdict, by slot.
@@ -277,6 +285,9 @@ impl<'a> Stepper<'a> {
             described: (0.0, 0.0, Mode::Time),
             interior: false,
             zero_rows: None,
+            shape: 0,
+            searched: Vec::with_capacity(2 * n),
+            searched_shape: u64::MAX,
             suspects: Vec::with_capacity(n),
             end_signs: Vec::with_capacity(n),
             ruled_out: Vec::with_capacity(n),
@@ -837,18 +848,31 @@ impl<'a> Stepper<'a> {
 
     /// The contacts the event search looks at, in chain order: each contact of a grain of the
     /// window, except the special mode's own, the one the step was cut back to (`pending`) and
-    /// dormant ones.
+    /// dormant ones. Reads the list of [`Stepper::refresh_searched`], which the caller brings up
+    /// to date.
     fn searched_contacts(&self, pending: Option<usize>, mut visit: impl FnMut(usize, EventKind)) {
+        debug_assert_eq!(self.searched_shape, self.shape, "searched list out of date");
         let special = self.mode.special_contact();
-        let mut consider = |j: usize| {
-            if Some(j) == special || Some(j) == pending {
-                return;
+        for &(j, kind) in &self.searched {
+            if Some(j) != special && Some(j) != pending {
+                visit(j, kind);
             }
-            match self.contacts[j] {
-                Contact::Closed => visit(j, EventKind::Release),
-                Contact::Open => visit(j, EventKind::Onset),
-                Contact::Dormant => {}
-            }
+        }
+    }
+
+    /// Rebuilds the list of [`Stepper::searched_contacts`] if the window, the integrated set or
+    /// a contact's state changed since it was built (they change only at events and window
+    /// updates, so most steps reuse it).
+    fn refresh_searched(&mut self) {
+        if self.searched_shape == self.shape {
+            return;
+        }
+        let mut list = std::mem::take(&mut self.searched);
+        list.clear();
+        let mut consider = |j: usize| match self.contacts[j] {
+            Contact::Closed => list.push((j, EventKind::Release)),
+            Contact::Open => list.push((j, EventKind::Onset)),
+            Contact::Dormant => {}
         };
         for &g in self.act.iter().filter(|&&g| self.member[g]) {
             if g > 0 && !self.member[g - 1] {
@@ -858,6 +882,8 @@ impl<'a> Stepper<'a> {
                 consider(g);
             }
         }
+        self.searched = list;
+        self.searched_shape = self.shape;
     }
 
     /// Contact `j`'s overlap over the step just attempted, which spans the time `h`, from the
@@ -999,6 +1025,7 @@ impl<'a> Stepper<'a> {
         self.rule_out_by_ends(pending, h);
         let mut suspects = std::mem::take(&mut self.suspects);
         suspects.clear();
+        self.refresh_searched();
         self.searched_contacts(pending, |j, kind| {
             let s = self.slot[j] as usize;
             if self.ruled_out.get(s).copied().unwrap_or(false) {
@@ -1122,7 +1149,8 @@ impl<'a> Stepper<'a> {
 
     /// The time until the first contact event of a searched contact, each moving on at its
     /// present relative velocity (infinite when none is moving toward its event).
-    fn next_crossing_linear(&self) -> f64 {
+    fn next_crossing_linear(&mut self) -> f64 {
+        self.refresh_searched();
         let mut first = f64::INFINITY;
         self.searched_contacts(None, |j, kind| {
             let sign = direction(kind);

@@ -123,6 +123,7 @@ impl Stepper<'_> {
         // only when some contact is left for the polynomial.
         let mut suspects = std::mem::take(&mut self.suspects);
         suspects.clear();
+        self.refresh_searched();
         self.searched_contacts(None, |j, kind| {
             let sign = direction(kind);
             let d = self.position_now(j) - self.position_now(j + 1);

@@ -60,6 +60,7 @@ impl Stepper<'_> {
             }
             self.contacts[j] = c;
         }
+        self.shape += 1;
         for g in 0..self.n {
             self.refresh(g);
         }
@@ -104,6 +105,7 @@ impl Stepper<'_> {
         self.inputs += 1;
         let j = self.front;
         self.contacts[j] = c;
+        self.shape += 1;
         if c == Contact::Closed {
             self.closed += 1;
         }
@@ -135,6 +137,7 @@ impl Stepper<'_> {
             return;
         }
         self.member[g] = want;
+        self.shape += 1;
         self.gen[g] += 1;
         if self.window {
             self.set_integrated(g, want);
@@ -152,6 +155,7 @@ impl Stepper<'_> {
     /// Inserts grain `g` into the integrated set (`true`) or removes it; the slots follow.
     pub(super) fn set_integrated(&mut self, g: usize, integrated: bool) {
         self.inputs += 1;
+        self.shape += 1;
         let at = self.act.partition_point(|&a| a < g);
         if integrated {
             self.x_ref[g] = self.position_now(g);
@@ -224,12 +228,14 @@ impl Stepper<'_> {
             self.closed += 1;
         }
         self.contacts[j] = after;
+        self.shape += 1;
         if after == Contact::Open {
             // A weak onset skipped earlier left a neighbouring contact open while it overlaps:
             // close it now, so that no grain goes into free flight while it touches another.
             for k in [j.wrapping_sub(1), j + 1] {
                 if k < self.contacts.len() && self.overlapping_open(k) {
                     self.contacts[k] = Contact::Closed;
+                    self.shape += 1;
                     self.closed += 1;
                     self.counters.events += 1;
                     // Both grains of the contact join the window (one of them may be neither

@@ -4,8 +4,8 @@
 //! ([`Segment`]) of each accepted step, in order. Nothing is read off a time grid: sign
 //! changes are bracketed on a few interior points of every step (theta = j/8, j = 0..8, see
 //! [`SAMPLES_PER_STEP`]) and at the step ends, then located by root finding on the dense output
-//! to [`time_tolerance`] = max(1e-12, 4 ulp(t)) in time (the Illinois variant of regula falsi,
-//! safeguarded by bisection; the frequency fit uses Brent's minimiser).
+//! to [`time_tolerance`] = max(1e-12, 4 ulp(t)) in time (Brent's method,
+//! [`crate::numerics::sign_change`]; the frequency fit uses Brent's minimiser).
 //!
 //! - [`Recorder`]: per granule `peak_velocity`, `peak_time`, `arrival_time`, `residence_time`,
 //!   `final_velocity`, collected as [`Granule`] rows.

@@ -268,14 +268,13 @@ pub(crate) fn horner7(c: &[f64], ncomp: usize, k: usize, th: f64) -> f64 {
 /// Bernstein basis of degree 7 and 0 (its value at `theta = 0`), since the polynomial lies in
 /// the convex hull of those. Exact up to the round-off of the sums.
 pub(crate) fn hull(f: &[f64; DENSE_ROWS]) -> (f64, f64) {
-    bernstein(f)
-        .into_iter()
-        .fold((0.0f64, 0.0f64), |(lo, hi), c| (lo.min(c), hi.max(c)))
+    coefficient_hull(&bernstein(f))
 }
 
-/// The upper end of [`hull`] from the Bernstein coefficients `c` (folded in the same order).
-fn upper_end(c: &[f64; DENSE_ROWS + 1]) -> f64 {
-    c.iter().fold(0.0f64, |hi, &c| hi.max(c))
+/// [`hull`] from the Bernstein coefficients `c` already computed.
+fn coefficient_hull(c: &[f64; DENSE_ROWS + 1]) -> (f64, f64) {
+    c.iter()
+        .fold((0.0f64, 0.0f64), |(lo, hi), &c| (lo.min(c), hi.max(c)))
 }
 
 /// The coefficients of `sum_r f_r m_r(theta)` (see [`hull`]) in the Bernstein basis of degree 7.
@@ -515,7 +514,7 @@ impl<'a> Segment<'a> {
             return Screen::Below;
         }
         let c = bernstein(&f);
-        if !exceeds(v0 + upper_end(&c) + widen) {
+        if !exceeds(v0 + coefficient_hull(&c).1 + widen) {
             return Screen::Below;
         }
         let rises = c.windows(2).all(|w| w[1] - w[0] > widen);

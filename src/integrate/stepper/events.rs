@@ -50,12 +50,13 @@ pub(super) fn find_crossing(
         let th = i as f64 / EVENT_SAMPLES as f64;
         let (gi, di) = (g(th), gd(th));
         if prev_g <= 0.0 && gi > 0.0 {
-            return Some(root(&g, prev_th, th, seg));
+            return Some(root(&g, (prev_th, prev_g), (th, gi), seg));
         }
         if prev_g <= 0.0 && gi <= 0.0 && prev_d > 0.0 && di < 0.0 {
-            let peak = root(&|x| -gd(x), prev_th, th, seg);
-            if g(peak) > 0.0 {
-                return Some(root(&g, prev_th, peak, seg));
+            let peak = root(&|x| -gd(x), (prev_th, -prev_d), (th, -di), seg);
+            let g_peak = g(peak);
+            if g_peak > 0.0 {
+                return Some(root(&g, (prev_th, prev_g), (peak, g_peak), seg));
             }
         }
         (prev_th, prev_g, prev_d) = (th, gi, di);
@@ -82,7 +83,7 @@ pub(super) fn reapproach(seg: &Segment<'_>, j: usize, bound: f64) -> Option<f64>
         let th = i as f64 / EVENT_SAMPLES as f64;
         let di = gd(th);
         if di > 0.0 {
-            return Some(root(&gd, prev.0, th, seg));
+            return Some(root(&gd, prev, (th, di), seg));
         }
         prev = (th, di);
     }
@@ -134,9 +135,9 @@ pub(super) fn direction(kind: EventKind) -> f64 {
     }
 }
 
-/// Root of `g` in [a, b] with g(a) <= 0 < g(b), to the time resolution
+/// Root of `g` in [a, b] with g(a) <= 0 < g(b), both values known, to the time resolution
 /// ([`Segment::theta_tolerance`]), by [`sign_change`]. Returns the end of the final bracket past
 /// the event.
-pub(super) fn root(g: &dyn Fn(f64) -> f64, a: f64, b: f64, seg: &Segment<'_>) -> f64 {
-    sign_change(g, (a, g(a)), (b, g(b)), seg.theta_tolerance()).after
+pub(super) fn root(g: &dyn Fn(f64) -> f64, a: (f64, f64), b: (f64, f64), seg: &Segment<'_>) -> f64 {
+    sign_change(g, a, b, seg.theta_tolerance()).after
 }

@@ -669,6 +669,12 @@ impl<'a> Stepper<'a> {
         }
     }
 
+    /// Where stage `s` of the current integrated set starts in `k` (stages lie
+    /// [`stage_stride`] apart).
+    fn stage_offset(&self, s: usize) -> usize {
+        s * stage_stride(2 * self.act.len() + 1)
+    }
+
     /// Gathers the integrated grains into `y0 = [x.., v.., t]`.
     fn gather(&mut self) {
         let m = self.act.len();
@@ -767,8 +773,8 @@ impl<'a> Stepper<'a> {
     /// interpolant, exact at theta = 0 and 1). No stage is evaluated.
     fn ends(&mut self, s0: f64, hs: f64) {
         let nc = 2 * self.act.len() + 1;
+        let last = self.stage_offset(tab::STAGES);
         let k = &self.k;
-        let last = tab::STAGES * stage_stride(nc);
         for i in 0..nc {
             let f0 = self.y1[i] - self.y0[i];
             let (k0, k12) = (k[i], k[last + i]);
@@ -919,7 +925,7 @@ impl<'a> Stepper<'a> {
     fn run_ends(&self) -> RunEnds<'_> {
         let m = self.act.len();
         let nc = 2 * m + 1;
-        let last = &self.k[tab::STAGES * stage_stride(nc)..][..nc];
+        let last = &self.k[self.stage_offset(tab::STAGES)..][..nc];
         let a = match self.mode {
             Mode::Time => [&self.k[m..2 * m], &last[m..2 * m]],
             _ => [&self.end_acc[..m], &self.end_acc[m..2 * m]],
@@ -983,7 +989,7 @@ impl<'a> Stepper<'a> {
     fn end_acceleration(&self, g: usize, end: usize) -> f64 {
         let m = self.act.len();
         let nc = 2 * m + 1;
-        let stage = &self.k[end * tab::STAGES * stage_stride(nc)..][..nc];
+        let stage = &self.k[self.stage_offset(end * tab::STAGES)..][..nc];
         let s = self.slot[g] as usize;
         if self.mode == Mode::Time {
             return stage[m + s];
@@ -1357,7 +1363,7 @@ impl<'a> Stepper<'a> {
             return;
         }
         let nc = 2 * self.act.len() + 1;
-        let last = tab::STAGES * stage_stride(nc);
+        let last = self.stage_offset(tab::STAGES);
         self.k.copy_within(last..last + nc, 0);
         self.first_stage = Some((inputs, Mode::Time));
     }

@@ -23,11 +23,14 @@ fn on_path(program: &str) -> bool {
 ///
 /// Under root, Open MPI's `mpirun` refuses to start without `--allow-run-as-root`; with more
 /// ranks than cores it needs `--oversubscribe`. Both are passed: they change nothing else.
+/// A single rank runs as an isolated MPI singleton (`ess_singleton_isolated`): without it,
+/// Open MPI forks a helper daemon inside `MPI_Init`, a launch that can fail on its own when
+/// two singletons start side by side, as the canonical study starts them.
 ///
 /// # Errors
 /// [`LammpsError::Read`] when `dir` has no `in.lammps`; [`LammpsError::Lammps`] when `lmp`
 /// (or `mpirun`) is missing, naming the install command, or
-/// when LAMMPS fails, with the last line of its output.
+/// when LAMMPS fails, with the lines of its output that say why.
 pub fn run_lammps(dir: &Path, ranks: usize) -> Result<f64, LammpsError> {
     let input = dir.join(INPUT_FILE);
     if !input.is_file() {
@@ -50,7 +53,9 @@ pub fn run_lammps(dir: &Path, ranks: usize) -> Result<f64, LammpsError> {
             .arg(LMP);
         c
     } else {
-        Command::new(LMP)
+        let mut c = Command::new(LMP);
+        c.env("OMPI_MCA_ess_singleton_isolated", "1");
+        c
     };
     command
         .args([
@@ -75,17 +80,58 @@ pub fn run_lammps(dir: &Path, ranks: usize) -> Result<f64, LammpsError> {
             String::from_utf8_lossy(&output.stdout),
             String::from_utf8_lossy(&output.stderr)
         );
-        let last = text
-            .lines()
-            .rev()
-            .find(|l| l.contains("ERROR"))
-            .or_else(|| text.lines().rev().find(|l| !l.trim().is_empty()))
-            .unwrap_or("no output");
         return Err(LammpsError::Lammps(format!(
-            "LAMMPS failed in {} ({}): {last}",
+            "LAMMPS failed in {} ({}): {}",
             dir.display(),
-            output.status
+            output.status,
+            why_failed(&text)
         )));
     }
     Ok(seconds)
+}
+
+/// The lines of a failed run's output that say why: LAMMPS's own `ERROR` line when it wrote
+/// one, else the first lines of an MPI launcher's message (its `***` block names the failed
+/// call on its first line, the reason before it), else the last line written.
+fn why_failed(text: &str) -> String {
+    /// At most this many lines of an MPI message: enough for the reason, short enough to read.
+    const MPI_LINES: usize = 12;
+    if let Some(line) = text.lines().rev().find(|l| l.starts_with("ERROR")) {
+        return line.to_string();
+    }
+    let lines: Vec<&str> = text
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect();
+    if let Some(first) = lines.iter().position(|l| l.starts_with("***")) {
+        let start = first.saturating_sub(MPI_LINES / 2);
+        return lines[start..(start + MPI_LINES).min(lines.len())].join(" | ");
+    }
+    lines
+        .last()
+        .map_or("no output".to_string(), |l| (*l).to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::why_failed;
+
+    #[test]
+    fn a_failure_is_told_by_lammps_error_line_or_the_mpi_message_around_its_stars() {
+        let lammps = "LAMMPS (2 Aug 2023)\nERROR: Unknown pair style gran/x (src/force.cpp:275)\n";
+        assert_eq!(
+            why_failed(lammps),
+            "ERROR: Unknown pair style gran/x (src/force.cpp:275)"
+        );
+        let mpi = "It looks like orte_init failed for some reason\n\
+                   opal_shmem_base_select failed\n\
+                   *** An error occurred in MPI_Init\n\
+                   *** MPI_ERRORS_ARE_FATAL (processes in this communicator will now abort,\n";
+        let why = why_failed(mpi);
+        assert!(why.contains("opal_shmem_base_select failed"), "{why}");
+        assert!(why.contains("An error occurred in MPI_Init"), "{why}");
+        assert_eq!(why_failed("\n  \n"), "no output");
+        assert_eq!(why_failed("step 10\nstep 20\n"), "step 20");
+    }
 }

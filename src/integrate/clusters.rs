@@ -37,7 +37,7 @@ use super::dense::{
     horner7, invert_monotone, ContactEvent, Cover, FreeFlight, Interpolant, NO_SLOT,
 };
 use super::dop853::DENSE_ROWS;
-use super::stepper::Stepper;
+use super::stepper::{Resume, Stepper};
 use super::{Counters, EventKind, Flow, Observer, Run, Segment, Settings};
 use super::{State, StopReason, System, Until};
 
@@ -310,6 +310,9 @@ pub(crate) struct Driver<'a> {
     t: f64,
     /// The step size last proposed for each grain's cluster (NaN: none yet).
     h_last: Vec<f64>,
+    /// What the last sub-run learned of the steps in sigma, for the next (the error model
+    /// holds for the whole chain: the clusters' steps teach it together).
+    carried: Resume,
     /// The first grain of the resting block ahead of the pulse (see `resting_from`), for the
     /// current interval.
     rest: usize,
@@ -335,6 +338,7 @@ impl<'a> Driver<'a> {
             t_ref: vec![initial.t; n],
             t: initial.t,
             h_last: vec![f64::NAN; n],
+            carried: Resume::default(),
             rest: 0,
             counters: Counters::default(),
             fx: initial.x.clone(),
@@ -522,9 +526,11 @@ impl<'a> Driver<'a> {
                 .iter()
                 .copied()
                 .fold(f64::NAN, f64::min);
-            let (run, h) = Stepper::new(&sub, &start, &settings)
-                .first_step(h0)
-                .run_with_step(&mut c.tape);
+            let (run, carried) = Stepper::new(&sub, &start, &settings)
+                .resume(self.carried.with_step(h0))
+                .run_resumable(&mut c.tape);
+            self.carried = carried;
+            let h = carried.step();
             self.counters += run.counters;
             if run.stop.is_failure() {
                 return Err(run.stop);

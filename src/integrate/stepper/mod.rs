@@ -99,6 +99,35 @@ impl Mode {
     }
 }
 
+/// What a run hands a later run of the same scene ([`Stepper::resume`]): the step size its
+/// controller proposed next (NaN: none) and its error model of the steps in sigma.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Resume {
+    h: f64,
+    sigma: SigmaModel,
+}
+
+impl Resume {
+    /// The step size proposed next (NaN: none).
+    pub(crate) fn step(&self) -> f64 {
+        self.h
+    }
+
+    /// The same error model with step size `h` to start from.
+    pub(crate) fn with_step(self, h: f64) -> Resume {
+        Resume { h, ..self }
+    }
+}
+
+impl Default for Resume {
+    fn default() -> Self {
+        Resume {
+            h: f64::NAN,
+            sigma: SigmaModel::default(),
+        }
+    }
+}
+
 /// What one call of [`Stepper::step`] did.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Outcome {
@@ -323,21 +352,28 @@ impl<'a> Stepper<'a> {
 
     /// Runs to the end and returns what was reached.
     pub fn run(self, observer: &mut dyn Observer) -> Run {
-        self.run_with_step(observer).0
+        self.run_resumable(observer).0
     }
 
-    /// Starts with step size `h` (in time) instead of the default first guess.
-    pub(crate) fn first_step(mut self, h: f64) -> Self {
-        if h.is_finite() && h > 0.0 {
-            self.h = h.min(self.settings.max_step);
+    /// Starts where an earlier run of the same scene left off: with its proposed step size
+    /// (in time) instead of the default first guess, and with its learned error model of the
+    /// steps in sigma (which holds for the whole scene, see [`SigmaModel`]).
+    pub(crate) fn resume(mut self, from: Resume) -> Self {
+        if from.h.is_finite() && from.h > 0.0 {
+            self.h = from.h.min(self.settings.max_step);
         }
+        self.sigma = from.sigma;
         self
     }
 
-    /// Runs to the end; also returns the step size the controller proposes next.
-    pub(crate) fn run_with_step(mut self, observer: &mut dyn Observer) -> (Run, f64) {
+    /// Runs to the end; also returns what a later run can resume from ([`Stepper::resume`]).
+    pub(crate) fn run_resumable(mut self, observer: &mut dyn Observer) -> (Run, Resume) {
         let stop = self.main_loop(observer);
-        (self.finish(stop), self.h)
+        let resume = Resume {
+            h: self.h,
+            sigma: self.sigma,
+        };
+        (self.finish(stop), resume)
     }
 
     fn finish(&self, stop: StopReason) -> Run {

@@ -8,7 +8,9 @@
 //! (free ends), with its own steps, events and onset treatment.
 //!
 //! The run advances in synchronisation intervals `[T, T + SYNC]`:
-//! 1. At `T` the grains are partitioned into clusters (runs of closed contacts). Grains outside
+//! 1. At `T` the grains are partitioned into clusters (runs of closed contacts, and of open
+//!    contacts that their grains' present velocities would close within the interval: joined
+//!    now, they need no merge and second integration later). Grains outside
 //!    every cluster are in exact free flight or at rest. The cluster at the front carries
 //!    `MARGIN` grains of the resting chain ahead (the stepper's exact window wakes them); the
 //!    observer may ask for every grain from some index on to be one cluster
@@ -42,10 +44,12 @@ use super::{Counters, EventKind, Flow, Observer, Run, Segment, Settings};
 use super::{State, StopReason, System, Until};
 
 /// Length of one synchronisation interval, in rescaled time. Measured on decorated N = 300,
-/// r = 0.3, to t = 400 at rtol 1e-12 (grain-stage updates): 24.7M for 0.25 and 0.5, 26.0M for
-/// 1, 29.4M for 2, 51.2M for 3 (longer intervals merge more clusters before they are checked);
-/// the step counts hardly change (they are set by the events).
-const SYNC: f64 = 0.5;
+/// r = 0.3, to t = 400 (right-hand-side evaluations, grain-stage updates): at rtol 1e-10,
+/// 2.73M and 11.0M for 0.25, 2.53M and 10.6M for 0.5, 2.26M and 10.3M for 1, 2.38M and 11.8M
+/// for 2, 2.43M and 106M for 4; at rtol 1e-12, 4.07M and 18.4M for 0.5, 3.97M and 18.8M for 1,
+/// 4.28M and 21.8M for 2. Shorter intervals restart every cluster's stepper more often; longer
+/// ones merge more clusters before they are checked.
+const SYNC: f64 = 1.0;
 /// Grains at rest ahead of the front carried by the front cluster (doubled while the pulse
 /// reaches the last of them within an interval).
 const MARGIN: usize = 16;
@@ -388,7 +392,7 @@ impl<'a> Driver<'a> {
             }
             let mut t_end = (self.t + SYNC).min(self.t_stop());
             self.rest = self.resting_from();
-            let mut clusters = self.partition(observer.coupled_from());
+            let mut clusters = self.partition(observer.coupled_from(), t_end);
             if let Err(stop) = self.settle(&mut clusters, t_end) {
                 return stop;
             }
@@ -442,12 +446,12 @@ impl<'a> Driver<'a> {
     }
 
     /// The clusters at the current time, in chain order.
-    fn partition(&self, coupled_from: usize) -> Vec<Cluster> {
+    fn partition(&self, coupled_from: usize, t_end: f64) -> Vec<Cluster> {
         let rest = self.rest;
         let mut clusters: Vec<Cluster> = Vec::new();
         let mut start = None;
         for j in 0..rest {
-            match (self.joined(j), start) {
+            match (self.joined(j) || self.free_closing(j, t_end), start) {
                 (true, None) => start = Some(j),
                 (false, Some(lo)) => {
                     clusters.push(Cluster::new(lo, j));
@@ -531,7 +535,12 @@ impl<'a> Driver<'a> {
                 .run_resumable(&mut c.tape);
             self.carried = carried;
             let h = carried.step();
-            self.counters += run.counters;
+            // The work of every sub-run counts, also of one a merge discards; its events count
+            // only once committed (`commit`): they are the run's events.
+            self.counters += Counters {
+                events: 0,
+                ..run.counters
+            };
             if run.stop.is_failure() {
                 return Err(run.stop);
             }
@@ -758,6 +767,7 @@ impl<'a> Driver<'a> {
     /// The state at the interval's end becomes the current one.
     fn commit(&mut self, clusters: &[Cluster], t_end: f64) {
         for c in clusters {
+            self.counters.events += c.tape.events.len() as u64;
             let (x, v) = c.end.as_ref().expect("every cluster is integrated");
             self.h_last[c.lo..=c.hi].fill(c.h);
             for g in c.lo..=c.hi {

@@ -314,6 +314,12 @@ pub(crate) struct Driver<'a> {
     t: f64,
     /// The step size last proposed for each grain's cluster (NaN: none yet).
     h_last: Vec<f64>,
+    /// Tapes of past intervals' clusters, kept with their buffers for the next ones (a tape
+    /// grows to its cluster's steps once, not in every interval).
+    spare: Vec<Tape>,
+    /// The replay's order of the recorded steps (start time, cluster, record), kept for its
+    /// buffer.
+    order: Vec<(f64, usize, usize)>,
     /// What the last sub-run learned of the steps in sigma, for the next (the error model
     /// holds for the whole chain: the clusters' steps teach it together).
     carried: Resume,
@@ -343,6 +349,8 @@ impl<'a> Driver<'a> {
             t: initial.t,
             h_last: vec![f64::NAN; n],
             carried: Resume::default(),
+            spare: Vec::new(),
+            order: Vec::new(),
             rest: 0,
             counters: Counters::default(),
             fx: initial.x.clone(),
@@ -407,6 +415,7 @@ impl<'a> Driver<'a> {
             }
             let flow = self.replay(&clusters, t_end, observer);
             self.commit(&clusters, t_end);
+            self.spare.extend(clusters.into_iter().map(|c| c.tape));
             if last_opened.is_some() {
                 return StopReason::LastContactOpened;
             }
@@ -524,6 +533,11 @@ impl<'a> Driver<'a> {
                 max_steps: self.settings.max_steps.saturating_sub(used).max(1),
                 ..self.settings.clone()
             };
+            if c.tape.comps.capacity() == 0 {
+                if let Some(tape) = self.spare.pop() {
+                    c.tape = tape;
+                }
+            }
             c.tape.clear(lo, hi);
             // The first step: the smallest step size the grains' clusters proposed last.
             let h0 = self.h_last[lo..=hi]
@@ -615,7 +629,7 @@ impl<'a> Driver<'a> {
 
     /// Merges the units on both sides of each conflicting contact; merged clusters are to be
     /// integrated again.
-    fn merge(&self, clusters: &mut Vec<Cluster>, conflicts: &[usize]) {
+    fn merge(&mut self, clusters: &mut Vec<Cluster>, conflicts: &[usize]) {
         let mut spans: Vec<(usize, usize, bool)> =
             clusters.iter().map(|c| (c.lo, c.hi, false)).collect();
         for &j in conflicts {
@@ -635,8 +649,8 @@ impl<'a> Driver<'a> {
         let mut old = std::mem::take(clusters).into_iter().peekable();
         for (lo, hi, changed) in merged {
             // Unchanged spans keep their integration.
-            while old.peek().is_some_and(|c| c.hi < lo) {
-                old.next();
+            while let Some(c) = old.next_if(|c| c.hi < lo) {
+                self.spare.push(c.tape);
             }
             match old.peek() {
                 Some(c) if !changed && c.lo == lo && c.hi == hi => {
@@ -645,13 +659,16 @@ impl<'a> Driver<'a> {
                 _ => clusters.push(Cluster::new(lo, self.with_margin(hi, MARGIN))),
             }
         }
+        self.spare.extend(old.map(|c| c.tape));
         // Margins may make neighbours overlap: join them.
         let mut i = 1;
         while i < clusters.len() {
             if clusters[i].lo <= clusters[i - 1].hi {
                 let c = clusters.remove(i);
                 let prev = &mut clusters[i - 1];
-                *prev = Cluster::new(prev.lo, prev.hi.max(c.hi));
+                let joined = Cluster::new(prev.lo, prev.hi.max(c.hi));
+                let old = std::mem::replace(prev, joined);
+                self.spare.extend([c.tape, old.tape]);
             } else {
                 i += 1;
             }
@@ -674,12 +691,15 @@ impl<'a> Driver<'a> {
 
     /// Hands the recorded steps to the observer, in order of their start times.
     fn replay(&mut self, clusters: &[Cluster], t_end: f64, observer: &mut dyn Observer) -> Flow {
-        let mut order: Vec<(f64, usize, usize)> = clusters
-            .iter()
-            .enumerate()
-            .flat_map(|(c, cl)| (0..cl.tape.records.len()).map(move |r| (c, r)))
-            .map(|(c, r)| (clusters[c].tape.records[r].t0, c, r))
-            .collect();
+        let mut order = std::mem::take(&mut self.order);
+        order.clear();
+        order.extend(
+            clusters
+                .iter()
+                .enumerate()
+                .flat_map(|(c, cl)| (0..cl.tape.records.len()).map(move |r| (c, r)))
+                .map(|(c, r)| (clusters[c].tape.records[r].t0, c, r)),
+        );
         order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
         for c in clusters {
             self.clustered[c.lo..=c.hi].fill(true);
@@ -688,7 +708,7 @@ impl<'a> Driver<'a> {
         if clusters.is_empty() {
             flow = self.coast(t_end, observer);
         }
-        for (_, c, r) in order {
+        for &(_, c, r) in &order {
             let (tape, rec) = (&clusters[c].tape, &clusters[c].tape.records[r]);
             for g in tape.lo..=tape.hi {
                 (self.fx[g], self.fv[g], self.ft[g]) = tape.free_triple(rec, g);
@@ -733,6 +753,7 @@ impl<'a> Driver<'a> {
         for c in clusters {
             self.clustered[c.lo..=c.hi].fill(false);
         }
+        self.order = order;
         flow
     }
 

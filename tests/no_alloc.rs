@@ -1,6 +1,6 @@
-//! The stepper allocates nothing per step: a counting global allocator (installed
-//! here for the whole test binary; it counts per thread), read by an observer between two
-//! accepted steps after warm-up.
+//! The stepper allocates nothing per step, nor a run with clusters per interval: a counting
+//! global allocator (installed here for the whole test binary; it counts per thread), read by
+//! an observer between two accepted steps after warm-up.
 
 use crate::common::canonical_system;
 use decochain::alloc_count::{allocations, Counting};
@@ -73,4 +73,48 @@ fn no_allocation_per_step_after_warm_up() {
         );
         assert_eq!(b - a, 0, "allocations between steps {from} and {to}");
     }
+}
+
+/// Requirement: with clusters, zero allocations per synchronisation interval after warm-up
+/// (partition, the clusters' integrations, the boundary checks and merges, the replay), on a
+/// decorated chain of 30 large granules to t = 400, which the pulse leaves while its wake
+/// keeps colliding: the observer reads the count at two replayed steps far apart (of about
+/// 6100). Warm-up lasts until the buffers have grown to the largest cluster and the most
+/// clusters at once: measured, 626 allocations between replayed steps 2000 and 6000 before the
+/// boundary checks and the replay's sort stopped allocating, 2 after, none from 2500 on.
+#[test]
+fn no_allocation_per_interval_with_clusters_after_warm_up() {
+    let chain = decochain::chain::Chain::decorated(30, 0.3, 2.5).unwrap();
+    let sys = decochain::integrate::System::of_chain(&chain).unwrap();
+    let init = decochain::integrate::State::impact(sys.len(), 1.0);
+    let settings = Settings {
+        clusters: true,
+        ..Settings::dop853(1e-10, Until::Time(400.0))
+    };
+    let (from, to) = (2_500, 6_000);
+    let mut w = Window {
+        from,
+        to,
+        seen: 0,
+        at_from: None,
+        at_to: None,
+    };
+    let run = integrate(&sys, &init, &settings, &mut w).unwrap();
+    assert_eq!(run.stop, StopReason::TimeReached);
+    let (a, b) = (
+        w.at_from.expect("warm-up reached"),
+        w.at_to.expect("end reached"),
+    );
+    println!(
+        "clusters, N = 30 to t = 400: {} replayed steps, {} events; allocations between \
+         replayed steps {from} and {to}: {}",
+        w.seen,
+        run.counters.events,
+        b - a
+    );
+    assert_eq!(
+        b - a,
+        0,
+        "allocations between replayed steps {from} and {to}"
+    );
 }

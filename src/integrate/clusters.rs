@@ -31,15 +31,18 @@
 //! Differences from one step for the whole chain, all documented in the run's semantics:
 //! `disintegrated` and `observable_known` are decided at the ends of intervals (the run stops
 //! at the end of the interval in which they became true); a segment describes only its
-//! cluster's grains and the grains outside every cluster ([`Segment::covers`]); the
-//! stepper's no-allocation guarantee holds per step of a cluster, not per interval (each
-//! interval builds its clusters' sub-chains).
+//! cluster's grains and the grains outside every cluster ([`Segment::covers`]).
+//!
+//! Nothing is allocated per interval once the buffers have grown to the largest cluster and
+//! the most clusters at once: the sub-chain, the start state and the stepper's buffers
+//! (`Buffers`) pass from one cluster's integration to the next, the tapes return to a pool,
+//! and the bookkeeping of partition, checks, merges and replay keeps its buffers.
 
 use super::dense::{
     horner7, invert_monotone, ContactEvent, Cover, FreeFlight, Interpolant, NO_SLOT,
 };
 use super::dop853::DENSE_ROWS;
-use super::stepper::{Resume, Stepper};
+use super::stepper::{Buffers, Resume, Stepper};
 use super::{Counters, EventKind, Flow, Observer, Run, Segment, Settings};
 use super::{State, StopReason, System, Until};
 
@@ -81,6 +84,9 @@ struct Tape {
     act: Vec<usize>,
     events: Vec<ContactEvent>,
     free: Vec<f64>,
+    /// Positions and velocities of `lo..=hi` at the interval's end, once integrated.
+    end_x: Vec<f64>,
+    end_v: Vec<f64>,
 }
 
 impl Observer for Tape {
@@ -212,30 +218,37 @@ struct Piece {
 }
 
 impl Track<'_> {
-    fn pieces(&self, t0: f64, t1: f64) -> Vec<Piece> {
+    /// How many pieces the track has over the interval: one in free flight, one per recorded
+    /// step.
+    fn len(&self) -> usize {
+        match *self {
+            Track::Free { .. } => 1,
+            Track::Tape(tape, _) => tape.records.len(),
+        }
+    }
+
+    /// Piece `k` of the track over `[t0, t1]`.
+    fn piece(&self, k: usize, t0: f64, t1: f64) -> Piece {
         match *self {
             Track::Free { x_ref, v, t_ref } => {
                 let (a, b) = (x_ref + v * (t0 - t_ref), x_ref + v * (t1 - t_ref));
-                vec![Piece {
+                Piece {
                     t0,
                     t1,
                     x: (a.min(b), a.max(b)),
                     speed: v.abs(),
-                }]
+                }
             }
-            Track::Tape(tape, g) => tape
-                .records
-                .iter()
-                .map(|r| {
-                    let (x, speed) = tape.bounds(r, g);
-                    Piece {
-                        t0: r.t0,
-                        t1: r.t1,
-                        x,
-                        speed,
-                    }
-                })
-                .collect(),
+            Track::Tape(tape, g) => {
+                let r = &tape.records[k];
+                let (x, speed) = tape.bounds(r, g);
+                Piece {
+                    t0: r.t0,
+                    t1: r.t1,
+                    x,
+                    speed,
+                }
+            }
         }
     }
 
@@ -251,12 +264,16 @@ impl Track<'_> {
 /// common span of their pieces, the hulls are compared first; where they meet, the overlap is
 /// sampled and bounded between samples by the sum of the speed bounds (a Lipschitz bound).
 fn may_touch(a: Track<'_>, b: Track<'_>, t0: f64, t1: f64) -> bool {
-    let (pa, pb) = (a.pieces(t0, t1), b.pieces(t0, t1));
+    let (na, nb) = (a.len(), b.len());
+    if na == 0 || nb == 0 {
+        return false;
+    }
     let (mut i, mut j) = (0, 0);
-    while i < pa.len() && j < pb.len() {
-        let (s, e) = (pa[i].t0.max(pb[j].t0), pa[i].t1.min(pb[j].t1));
-        if e >= s && pa[i].x.1 - pb[j].x.0 >= 0.0 {
-            let slack = 0.5 * (pa[i].speed + pb[j].speed) * (e - s) / CHECK_SAMPLES as f64;
+    let (mut pa, mut pb) = (a.piece(0, t0, t1), b.piece(0, t0, t1));
+    loop {
+        let (s, e) = (pa.t0.max(pb.t0), pa.t1.min(pb.t1));
+        if e >= s && pa.x.1 - pb.x.0 >= 0.0 {
+            let slack = 0.5 * (pa.speed + pb.speed) * (e - s) / CHECK_SAMPLES as f64;
             let worst = (0..=CHECK_SAMPLES)
                 .map(|k| {
                     let t = s + (e - s) * k as f64 / CHECK_SAMPLES as f64;
@@ -267,13 +284,20 @@ fn may_touch(a: Track<'_>, b: Track<'_>, t0: f64, t1: f64) -> bool {
                 return true;
             }
         }
-        if pa[i].t1 <= pb[j].t1 {
+        if pa.t1 <= pb.t1 {
             i += 1;
+            if i == na {
+                return false;
+            }
+            pa = a.piece(i, t0, t1);
         } else {
             j += 1;
+            if j == nb {
+                return false;
+            }
+            pb = b.piece(j, t0, t1);
         }
     }
-    false
 }
 
 /// A cluster of one interval: the grains `lo..=hi`, and the outcome of integrating it.
@@ -282,8 +306,9 @@ struct Cluster {
     lo: usize,
     hi: usize,
     tape: Tape,
-    /// Positions and velocities of `lo..=hi` at the interval's end, once integrated.
-    end: Option<(Vec<f64>, Vec<f64>)>,
+    /// Whether it is integrated over the interval (its tape then holds its steps and its state
+    /// at the end).
+    integrated: bool,
     /// The step size its stepper proposed next.
     h: f64,
 }
@@ -294,10 +319,27 @@ impl Cluster {
             lo,
             hi,
             tape: Tape::default(),
-            end: None,
+            integrated: false,
             h: f64::NAN,
         }
     }
+}
+
+/// The buffers of one interval's bookkeeping (each filled anew in every interval), kept so
+/// that an interval allocates nothing once they have grown.
+#[derive(Debug, Default)]
+struct Scratch {
+    /// The interval's clusters.
+    clusters: Vec<Cluster>,
+    /// The clusters before a merge.
+    before: Vec<Cluster>,
+    /// The contacts in conflict (`conflicts`).
+    conflicts: Vec<usize>,
+    /// A merge's spans `(lo, hi, changed)`, before and after joining.
+    spans: Vec<(usize, usize, bool)>,
+    merged: Vec<(usize, usize, bool)>,
+    /// The replay's order of the recorded steps (start time, cluster, record).
+    order: Vec<(f64, usize, usize)>,
 }
 
 /// The run with clusters. Construct with [`Driver::new`], run with [`Driver::run`].
@@ -314,12 +356,16 @@ pub(crate) struct Driver<'a> {
     t: f64,
     /// The step size last proposed for each grain's cluster (NaN: none yet).
     h_last: Vec<f64>,
+    /// The sub-chain, start state and stepper buffers of the cluster being integrated, kept
+    /// for the next cluster's.
+    sub: System,
+    start: State,
+    buffers: Buffers,
     /// Tapes of past intervals' clusters, kept with their buffers for the next ones (a tape
     /// grows to its cluster's steps once, not in every interval).
     spare: Vec<Tape>,
-    /// The replay's order of the recorded steps (start time, cluster, record), kept for its
-    /// buffer.
-    order: Vec<(f64, usize, usize)>,
+    /// The buffers of an interval's bookkeeping, kept for the next interval's.
+    scratch: Scratch,
     /// What the last sub-run learned of the steps in sigma, for the next (the error model
     /// holds for the whole chain: the clusters' steps teach it together).
     carried: Resume,
@@ -349,8 +395,11 @@ impl<'a> Driver<'a> {
             t: initial.t,
             h_last: vec![f64::NAN; n],
             carried: Resume::default(),
+            sub: sys.clone(),
+            start: initial.clone(),
+            buffers: Buffers::default(),
             spare: Vec::new(),
-            order: Vec::new(),
+            scratch: Scratch::default(),
             rest: 0,
             counters: Counters::default(),
             fx: initial.x.clone(),
@@ -400,7 +449,8 @@ impl<'a> Driver<'a> {
             }
             let mut t_end = (self.t + SYNC).min(self.t_stop());
             self.rest = self.resting_from();
-            let mut clusters = self.partition(observer.coupled_from(), t_end);
+            let mut clusters = std::mem::take(&mut self.scratch.clusters);
+            self.partition(observer.coupled_from(), t_end, &mut clusters);
             if let Err(stop) = self.settle(&mut clusters, t_end) {
                 return stop;
             }
@@ -408,14 +458,15 @@ impl<'a> Driver<'a> {
             if let Some(t_star) = last_opened {
                 // The run ends inside the interval: integrate every cluster to that time.
                 t_end = t_star;
-                clusters.iter_mut().for_each(|c| c.end = None);
+                clusters.iter_mut().for_each(|c| c.integrated = false);
                 if let Err(stop) = self.settle(&mut clusters, t_end) {
                     return stop;
                 }
             }
             let flow = self.replay(&clusters, t_end, observer);
             self.commit(&clusters, t_end);
-            self.spare.extend(clusters.into_iter().map(|c| c.tape));
+            self.spare.extend(clusters.drain(..).map(|c| c.tape));
+            self.scratch.clusters = clusters;
             if last_opened.is_some() {
                 return StopReason::LastContactOpened;
             }
@@ -455,9 +506,9 @@ impl<'a> Driver<'a> {
     }
 
     /// The clusters at the current time, in chain order.
-    fn partition(&self, coupled_from: usize, t_end: f64) -> Vec<Cluster> {
+    fn partition(&self, coupled_from: usize, t_end: f64, clusters: &mut Vec<Cluster>) {
         let rest = self.rest;
-        let mut clusters: Vec<Cluster> = Vec::new();
+        clusters.clear();
         let mut start = None;
         for j in 0..rest {
             match (self.joined(j) || self.free_closing(j, t_end), start) {
@@ -478,10 +529,9 @@ impl<'a> Driver<'a> {
             clusters.truncate(first);
             clusters.push(Cluster::new(lo, hi));
         }
-        for c in &mut clusters {
+        for c in clusters.iter_mut() {
             c.hi = self.with_margin(c.hi, MARGIN);
         }
-        clusters
     }
 
     /// A cluster reaching the resting block carries `margin` resting grains ahead.
@@ -499,14 +549,19 @@ impl<'a> Driver<'a> {
     /// close in the interval.
     fn settle(&mut self, clusters: &mut Vec<Cluster>, t_end: f64) -> Result<(), StopReason> {
         loop {
-            for c in clusters.iter_mut().filter(|c| c.end.is_none()) {
+            for c in clusters.iter_mut().filter(|c| !c.integrated) {
                 self.integrate(c, t_end)?;
             }
-            let conflicts = self.conflicts(clusters, t_end);
-            if conflicts.is_empty() {
+            let mut conflicts = std::mem::take(&mut self.scratch.conflicts);
+            self.conflicts(clusters, t_end, &mut conflicts);
+            let settled = conflicts.is_empty();
+            if !settled {
+                self.merge(clusters, &conflicts);
+            }
+            self.scratch.conflicts = conflicts;
+            if settled {
                 return Ok(());
             }
-            self.merge(clusters, &conflicts);
         }
     }
 
@@ -515,17 +570,14 @@ impl<'a> Driver<'a> {
     fn integrate(&mut self, c: &mut Cluster, t_end: f64) -> Result<(), StopReason> {
         loop {
             let (lo, hi) = (c.lo, c.hi);
-            let sub = System::new(
-                self.sys.masses()[lo..=hi].to_vec(),
-                self.sys.stiffnesses()[lo..hi].to_vec(),
-                self.sys.exponent(),
-            )
-            .expect("a sub-chain of a valid system is valid");
-            let start = State {
-                t: self.t,
-                x: (lo..=hi).map(|g| self.position(g, self.t)).collect(),
-                v: self.v[lo..=hi].to_vec(),
-            };
+            self.sys.sub_chain_into(lo, hi, &mut self.sub);
+            self.start.t = self.t;
+            let mut x = std::mem::take(&mut self.start.x);
+            x.clear();
+            x.extend((lo..=hi).map(|g| self.position(g, self.t)));
+            self.start.x = x;
+            self.start.v.clear();
+            self.start.v.extend_from_slice(&self.v[lo..=hi]);
             let used = self.counters.attempts();
             let settings = Settings {
                 until: Until::Time(t_end),
@@ -544,28 +596,31 @@ impl<'a> Driver<'a> {
                 .iter()
                 .copied()
                 .fold(f64::NAN, f64::min);
-            let (run, carried) = Stepper::new(&sub, &start, &settings)
-                .resume(self.carried.with_step(h0))
-                .run_resumable(&mut c.tape);
-            self.carried = carried;
-            let h = carried.step();
+            let buffers = std::mem::take(&mut self.buffers);
+            let mut stepper = Stepper::new_in(&self.sub, &self.start, &settings, buffers)
+                .resume(self.carried.with_step(h0));
+            let stop = stepper.run_in_place(&mut c.tape);
+            let counters = stepper.counters();
+            self.carried = stepper.resume_point();
+            stepper.state_into(&mut c.tape.end_x, &mut c.tape.end_v);
+            self.buffers = stepper.into_buffers();
             // The work of every sub-run counts, also of one a merge discards; its events count
             // only once committed (`commit`): they are the run's events.
             self.counters += Counters {
                 events: 0,
-                ..run.counters
+                ..counters
             };
-            if run.stop.is_failure() {
-                return Err(run.stop);
+            if stop.is_failure() {
+                return Err(stop);
             }
             let last = hi - lo;
-            let reached = run.state.v[last] != 0.0 || run.state.x[last] != start.x[last];
+            let reached = c.tape.end_v[last] != 0.0 || c.tape.end_x[last] != self.start.x[last];
             if hi + 1 < self.n && reached && hi >= self.rest {
                 c.hi = self.with_margin(hi, 2 * (hi - self.rest).max(MARGIN));
                 continue;
             }
-            c.end = Some((run.state.x, run.state.v));
-            c.h = h;
+            c.integrated = true;
+            c.h = self.carried.step();
             return Ok(());
         }
     }
@@ -584,10 +639,10 @@ impl<'a> Driver<'a> {
 
     /// The contacts between different clusters (or grains outside the clusters) that may
     /// close in the interval.
-    fn conflicts(&self, clusters: &[Cluster], t_end: f64) -> Vec<usize> {
-        let mut out = Vec::new();
+    fn conflicts(&self, clusters: &[Cluster], t_end: f64, out: &mut Vec<usize>) {
+        out.clear();
         let Some(first) = (0..self.n).find(|&g| self.v[g] != 0.0) else {
-            return out;
+            return;
         };
         let first = first.min(clusters.first().map_or(first, |c| c.lo));
         let last = clusters.last().map_or(first, |c| c.hi).max(self.rest);
@@ -616,7 +671,6 @@ impl<'a> Driver<'a> {
                 out.push(j);
             }
         }
-        out
     }
 
     /// Whether two grains in free flight close their gap by `t_end`.
@@ -630,14 +684,14 @@ impl<'a> Driver<'a> {
     /// Merges the units on both sides of each conflicting contact; merged clusters are to be
     /// integrated again.
     fn merge(&mut self, clusters: &mut Vec<Cluster>, conflicts: &[usize]) {
-        let mut spans: Vec<(usize, usize, bool)> =
-            clusters.iter().map(|c| (c.lo, c.hi, false)).collect();
-        for &j in conflicts {
-            spans.push((j, j + 1, true));
-        }
+        let mut spans = std::mem::take(&mut self.scratch.spans);
+        spans.clear();
+        spans.extend(clusters.iter().map(|c| (c.lo, c.hi, false)));
+        spans.extend(conflicts.iter().map(|&j| (j, j + 1, true)));
         spans.sort_unstable();
-        let mut merged: Vec<(usize, usize, bool)> = Vec::new();
-        for (lo, hi, new) in spans {
+        let mut merged = std::mem::take(&mut self.scratch.merged);
+        merged.clear();
+        for &(lo, hi, new) in &spans {
             match merged.last_mut() {
                 Some(last) if lo <= last.1 => {
                     last.1 = last.1.max(hi);
@@ -646,8 +700,10 @@ impl<'a> Driver<'a> {
                 _ => merged.push((lo, hi, new)),
             }
         }
-        let mut old = std::mem::take(clusters).into_iter().peekable();
-        for (lo, hi, changed) in merged {
+        let mut before = std::mem::take(&mut self.scratch.before);
+        std::mem::swap(clusters, &mut before);
+        let mut old = before.drain(..).peekable();
+        for &(lo, hi, changed) in &merged {
             // Unchanged spans keep their integration.
             while let Some(c) = old.next_if(|c| c.hi < lo) {
                 self.spare.push(c.tape);
@@ -660,6 +716,12 @@ impl<'a> Driver<'a> {
             }
         }
         self.spare.extend(old.map(|c| c.tape));
+        self.scratch = Scratch {
+            spans,
+            merged,
+            before,
+            ..std::mem::take(&mut self.scratch)
+        };
         // Margins may make neighbours overlap: join them.
         let mut i = 1;
         while i < clusters.len() {
@@ -691,7 +753,7 @@ impl<'a> Driver<'a> {
 
     /// Hands the recorded steps to the observer, in order of their start times.
     fn replay(&mut self, clusters: &[Cluster], t_end: f64, observer: &mut dyn Observer) -> Flow {
-        let mut order = std::mem::take(&mut self.order);
+        let mut order = std::mem::take(&mut self.scratch.order);
         order.clear();
         order.extend(
             clusters
@@ -700,7 +762,9 @@ impl<'a> Driver<'a> {
                 .flat_map(|(c, cl)| (0..cl.tape.records.len()).map(move |r| (c, r)))
                 .map(|(c, r)| (clusters[c].tape.records[r].t0, c, r)),
         );
-        order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+        // Unique keys (a cluster's records differ): the unstable sort orders as a stable one
+        // would, without its scratch buffer.
+        order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
         for c in clusters {
             self.clustered[c.lo..=c.hi].fill(true);
         }
@@ -753,7 +817,7 @@ impl<'a> Driver<'a> {
         for c in clusters {
             self.clustered[c.lo..=c.hi].fill(false);
         }
-        self.order = order;
+        self.scratch.order = order;
         flow
     }
 
@@ -789,7 +853,8 @@ impl<'a> Driver<'a> {
     fn commit(&mut self, clusters: &[Cluster], t_end: f64) {
         for c in clusters {
             self.counters.events += c.tape.events.len() as u64;
-            let (x, v) = c.end.as_ref().expect("every cluster is integrated");
+            debug_assert!(c.integrated, "every cluster is integrated");
+            let (x, v) = (&c.tape.end_x, &c.tape.end_v);
             self.h_last[c.lo..=c.hi].fill(c.h);
             for g in c.lo..=c.hi {
                 let (xg, vg) = (x[g - c.lo], v[g - c.lo]);

@@ -91,6 +91,20 @@ impl System {
     }
 
     /// The system of a chain (`m_k = R_k^3`, `c_k = r_k`).
+    /// Makes `into` the sub-chain of grains `lo..=hi` (valid, as a part of a valid system),
+    /// reusing its buffers.
+    pub(crate) fn sub_chain_into(&self, lo: usize, hi: usize, into: &mut System) {
+        let copy = |to: &mut Vec<f64>, from: &[f64]| {
+            to.clear();
+            to.extend_from_slice(from);
+        };
+        copy(&mut into.masses, &self.masses[lo..=hi]);
+        copy(&mut into.inv_masses, &self.inv_masses[lo..=hi]);
+        copy(&mut into.stiffnesses, &self.stiffnesses[lo..hi]);
+        into.exponent = self.exponent;
+        into.power = self.power;
+    }
+
     pub fn of_chain(chain: &crate::chain::Chain) -> Result<System, SystemError> {
         System::new(
             chain.masses().to_vec(),

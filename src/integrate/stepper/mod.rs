@@ -36,6 +36,7 @@
 //! flight `x = x_ref + v (t - t_ref)`, and the closing time of every gap between two free
 //! grains is computed exactly and scheduled. No grain is frozen or dropped by a threshold.
 
+mod buffers;
 mod controller;
 mod events;
 mod predict;
@@ -54,6 +55,8 @@ use super::dop853 as tab;
 use super::{Counters, Flow, Observer, Run, Settings, State, StopReason};
 use super::{System, Until};
 use crate::numerics::{time_tolerance, ulp};
+pub(crate) use buffers::Buffers;
+use buffers::{copied, emptied, filled};
 use controller::{SigmaModel, CONTROL_EXPONENT, SAFETY};
 use events::{direction, ends_rule_out, find_crossing, reapproach, weak_rate_bound, EVENT_SAMPLES};
 use rk::{rhs, row_sum, stage_stride, stages, Ctx, SlotPairs};
@@ -282,46 +285,65 @@ pub struct Stepper<'a> {
 impl<'a> Stepper<'a> {
     /// Prepares a run of `system` from `initial`.
     pub fn new(system: &'a System, initial: &State, settings: &'a Settings) -> Self {
+        Stepper::new_in(system, initial, settings, Buffers::default())
+    }
+
+    /// [`Stepper::new`] in the buffers an earlier run gave back ([`Stepper::into_buffers`]).
+    pub(crate) fn new_in(
+        system: &'a System,
+        initial: &State,
+        settings: &'a Settings,
+        b: Buffers,
+    ) -> Self {
         let n = system.len();
         let cap = stage_stride(2 * n + 1);
         let mut s = Stepper {
             sys: system,
             settings,
-            initial: initial.clone(),
+            initial: State {
+                t: initial.t,
+                x: copied(b.initial_x, &initial.x),
+                v: copied(b.initial_v, &initial.v),
+            },
             n,
             window: settings.active_window && settings.events,
             treat: settings.onset_treatment && settings.events,
-            x_ref: initial.x.clone(),
-            t_ref: vec![initial.t; n],
-            v: initial.v.clone(),
+            x_ref: copied(b.x_ref, &initial.x),
+            t_ref: filled(b.t_ref, n, initial.t),
+            v: copied(b.v, &initial.v),
             t: initial.t,
-            contacts: vec![Contact::Open; n.saturating_sub(1)],
+            contacts: filled(b.contacts, n.saturating_sub(1), Contact::Open),
             closed: 0,
             front: 0,
-            act: Vec::with_capacity(n),
-            slot: vec![NO_SLOT; n],
-            member: vec![false; n],
-            pairs: SlotPairs::with_capacity(n),
+            act: emptied(b.act, n),
+            slot: filled(b.slot, n, NO_SLOT),
+            member: filled(b.member, n, false),
+            pairs: b.pairs.emptied(n),
             pinned: None,
             treat_blocked: None,
-            gen: vec![0; n],
-            closings: BinaryHeap::with_capacity(n),
-            y0: vec![0.0; cap],
-            ys: vec![0.0; cap],
-            y1: vec![0.0; cap],
-            k: vec![0.0; tab::STAGES_DENSE * cap],
-            coeffs: vec![0.0; tab::DENSE_ROWS * cap],
+            gen: filled(b.gen, n, 0),
+            closings: {
+                let mut heap = b.closings;
+                heap.clear();
+                heap.reserve(n);
+                heap
+            },
+            y0: filled(b.y0, cap, 0.0),
+            ys: filled(b.ys, cap, 0.0),
+            y1: filled(b.y1, cap, 0.0),
+            k: filled(b.k, tab::STAGES_DENSE * cap, 0.0),
+            coeffs: filled(b.coeffs, tab::DENSE_ROWS * cap, 0.0),
             described: (0.0, 0.0, Mode::Time),
             interior: false,
             zero_rows: None,
             shape: 0,
-            searched: Vec::with_capacity(2 * n),
+            searched: emptied(b.searched, 2 * n),
             searched_shape: u64::MAX,
-            suspects: Vec::with_capacity(n),
-            end_signs: Vec::with_capacity(n),
-            ruled_out: Vec::with_capacity(n),
-            end_acc: Vec::with_capacity(2 * n),
-            events: Vec::with_capacity(4),
+            suspects: emptied(b.suspects, n),
+            end_signs: emptied(b.end_signs, n),
+            ruled_out: emptied(b.ruled_out, n),
+            end_acc: emptied(b.end_acc, 2 * n),
+            events: emptied(b.events, 4),
             counters: Counters::default(),
             h: (1e-2 * settings.rtol.powf(CONTROL_EXPONENT)).min(settings.max_step),
             hs_special: 0.0,
@@ -369,11 +391,34 @@ impl<'a> Stepper<'a> {
     /// Runs to the end; also returns what a later run can resume from ([`Stepper::resume`]).
     pub(crate) fn run_resumable(mut self, observer: &mut dyn Observer) -> (Run, Resume) {
         let stop = self.main_loop(observer);
-        let resume = Resume {
+        (self.finish(stop), self.resume_point())
+    }
+
+    /// Runs to the end in place: the stepper stays, for [`Stepper::counters`],
+    /// [`Stepper::resume_point`], [`Stepper::state_into`] and [`Stepper::into_buffers`].
+    pub(crate) fn run_in_place(&mut self, observer: &mut dyn Observer) -> StopReason {
+        self.main_loop(observer)
+    }
+
+    /// The work done so far.
+    pub(crate) fn counters(&self) -> Counters {
+        self.counters
+    }
+
+    /// What a later run can resume from ([`Stepper::resume`]).
+    pub(crate) fn resume_point(&self) -> Resume {
+        Resume {
             h: self.h,
             sigma: self.sigma,
-        };
-        (self.finish(stop), resume)
+        }
+    }
+
+    /// Writes every grain's position and velocity now into `x` and `v` (their buffers reused).
+    pub(crate) fn state_into(&self, x: &mut Vec<f64>, v: &mut Vec<f64>) {
+        x.clear();
+        x.extend((0..self.n).map(|g| self.position_now(g)));
+        v.clear();
+        v.extend_from_slice(&self.v);
     }
 
     fn finish(&self, stop: StopReason) -> Run {

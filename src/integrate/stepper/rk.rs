@@ -30,10 +30,11 @@ pub(super) struct SlotPairs {
 }
 
 impl SlotPairs {
-    pub fn with_capacity(n: usize) -> Self {
+    /// Empty, with room for `n` slots (the buffers reused).
+    pub fn emptied(self, n: usize) -> Self {
         SlotPairs {
-            c: Vec::with_capacity(n),
-            inv_m: Vec::with_capacity(n),
+            c: super::buffers::emptied(self.c, n),
+            inv_m: super::buffers::emptied(self.inv_m, n),
         }
     }
 

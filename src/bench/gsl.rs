@@ -174,32 +174,21 @@ pub(super) fn run(
     y0: Vec<f64>,
 ) -> RawRun {
     let mut y = y0;
-    let mut raw = RawRun {
-        t: t0,
-        y: Vec::new(),
-        steps: 0,
-        rhs_evals: 0,
-        error: None,
-    };
     // The callback reads and writes 2 components per grain: nothing else may reach GSL.
     if y.len() != 2 * system.len() {
-        raw.error = Some(format!(
-            "failed: a state of {} components for {} grains",
-            y.len(),
-            system.len()
-        ));
-        raw.y = y;
-        return raw;
+        let (n, grains) = (y.len(), system.len());
+        let error = format!("failed: a state of {n} components for {grains} grains");
+        return RawRun::new(t0, y, Err(error));
     }
     // GSL's default error handler aborts the process; with it off, errors come back as
     // null objects or status codes and end the run with a message instead.
     // SAFETY: sets a process-wide handler pointer; every caller sets the same value.
     unsafe { gsl_set_error_handler_off() };
     let Some(work) = Workspace::new(stepper, y.len(), tol) else {
-        raw.y = y;
-        raw.error = Some("failed: GSL rejected the tolerance or could not allocate".into());
-        return raw;
+        let error = "failed: GSL rejected the tolerance or could not allocate";
+        return RawRun::new(t0, y, Err(error.into()));
     };
+    let mut raw = RawRun::new(t0, Vec::new(), Ok((0, 0)));
     let mut callback = Callback { system, evals: 0 };
     let ode = OdeSystem {
         function: Some(rhs),

@@ -3,9 +3,11 @@
 //! chain N = 10^5 under a wall-time limit. This module times and tables; the check itself is
 //! the library's.
 
-use super::markdown::{sci, secs, VOLATILE};
+use super::markdown::{mark, sci, secs, table, VOLATILE};
+use super::precision::variant_key;
 use super::{timed, BenchError, BenchOptions, Row, Timing};
 use crate::hard_cases::{self, HardCase, HARD_RTOL, HARD_SCENES, LONG_CHAIN};
+use crate::work_precision::Variant;
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::time::Duration;
@@ -34,22 +36,17 @@ impl TimedCase {
     pub fn row(&self) -> Row {
         let c = &self.case;
         let key = c.scene.strip_prefix("hard/").unwrap_or(&c.scene);
-        let variant = crate::work_precision::Variant::Dop853;
-        let mut row = Row::timed(
-            &format!("hard-{key}"),
-            super::precision::variant_key(variant),
-            format!("rtol={:e}", c.rtol),
+        let v = Variant::Dop853;
+        let scene = format!("hard-{key}");
+        let row = Row::rung(
+            &scene,
+            (variant_key(v), v.name()),
+            c.rtol,
             c.grains,
             self.timing,
         );
+        let mut row = row.counted(&c.counters);
         row.energy_error = Some(c.energy_error);
-        row.rhs_evals = Some(c.counters.rhs_evals);
-        row.steps = Some(c.counters.steps);
-        row.extra.method_name = variant.name().to_string();
-        row.extra.parameter = Some(c.rtol);
-        row.extra.events = Some(c.counters.events);
-        row.extra.grain_stage_updates = Some(c.counters.grain_stage_updates);
-        row.extra.t_reached = Some(c.t_reached);
         row.extra.stopped = c.stopped.clone();
         row
     }
@@ -109,17 +106,17 @@ pub fn unmet_goals(cases: &[HardCase]) -> Vec<String> {
     let mut out = Vec::new();
     for c in cases {
         if c.scene != LONG_CHAIN && !within(c.energy_error, ENERGY_GOAL) {
+            let energy = sci(Some(c.energy_error));
             out.push(format!(
-                "{}: energy error {} > {ENERGY_GOAL:e}",
-                c.scene,
-                sci(Some(c.energy_error))
+                "{}: energy error {energy} > {ENERGY_GOAL:e}",
+                c.scene
             ));
         }
         if !within(c.momentum_error, MOMENTUM_GOAL) {
+            let momentum = sci(Some(c.momentum_error));
             out.push(format!(
-                "{}: momentum error {} > {MOMENTUM_GOAL:e}",
-                c.scene,
-                sci(Some(c.momentum_error))
+                "{}: momentum error {momentum} > {MOMENTUM_GOAL:e}",
+                c.scene
             ));
         }
         if let Err(e) = c.events.verdict() {
@@ -141,84 +138,82 @@ pub fn unmet_goals(cases: &[HardCase]) -> Vec<String> {
 
 /// The table of the runs.
 pub fn runs_table(cases: &[TimedCase]) -> String {
-    let mut out = String::from(
-        "| scene | stop reason | t reached | large granules moving | steps | rejected | events | wall (median) | min | max | reps | energy error | momentum error | no missed event |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
-    );
-    for TimedCase { case: c, timing: t } in cases {
-        let _ = writeln!(
-            out,
-            "| {} | {} | {:.1} | {}/{} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} {VOLATILE} |",
-            c.scene,
-            c.stopped.as_deref().unwrap_or(&c.stop),
-            c.t_reached,
-            c.front,
-            c.large,
-            c.counters.steps,
-            c.counters.rejected_steps,
-            c.counters.events,
-            secs(Some(t.median)),
-            secs(Some(t.min)),
-            secs(Some(t.max)),
-            t.repetitions,
-            sci(Some(c.energy_error)),
-            sci(Some(c.momentum_error)),
-            verdict(c),
-        );
-    }
-    out
+    table(
+        cases,
+        &[
+            ("scene", &|t| t.case.scene.clone()),
+            ("stop reason", &|t| {
+                t.case.stopped.clone().unwrap_or(t.case.stop.clone())
+            }),
+            ("t reached", &|t| format!("{:.1}", t.case.t_reached)),
+            ("large granules moving", &|t| {
+                format!("{}/{}", t.case.front, t.case.large)
+            }),
+            ("steps", &|t| t.case.counters.steps.to_string()),
+            ("rejected", &|t| t.case.counters.rejected_steps.to_string()),
+            ("events", &|t| t.case.counters.events.to_string()),
+            ("wall (median)", &|t| secs(Some(t.timing.median))),
+            ("min", &|t| secs(Some(t.timing.min))),
+            ("max", &|t| secs(Some(t.timing.max))),
+            ("reps", &|t| t.timing.repetitions.to_string()),
+            ("energy error", &|t| sci(Some(t.case.energy_error))),
+            ("momentum error", &|t| sci(Some(t.case.momentum_error))),
+            ("no missed event", &|t| verdict(&t.case)),
+        ],
+        |_| true,
+    )
 }
 
 /// The table of the no-missed-event checks.
 pub fn check_table(cases: &[TimedCase]) -> String {
-    let mut out = String::from(
-        "| scene | shortest contact | cap (max step) | longest step | capped run: stop, t reached, steps | events: run / capped run | one to one until | events matched |\n\
-         |---|---|---|---|---|---|---|---|\n",
-    );
-    for c in cases.iter().map(|t| &t.case) {
-        let e = &c.events;
-        let (capped, counts, until, matched) = match &e.capped {
-            None => (
-                "not needed (every step <= cap)".to_string(),
-                format!("{} (+{})", e.physical_events, e.round_off),
-                "whole run".to_string(),
-                e.physical_events,
-            ),
-            Some(k) => (
-                format!(
-                    "{}, {:.1}, {}",
-                    k.stopped.as_deref().unwrap_or(&k.stop),
-                    k.t_reached,
-                    k.steps
-                ),
-                format!(
-                    "{} (+{}) / {} (+{})",
-                    e.physical_events, e.round_off, k.physical_events, k.round_off
-                ),
-                k.agree_until
-                    .map_or("whole runs".to_string(), |t| format!("t = {t:.3}")),
-                k.matched,
-            ),
-        };
+    let checks = cases
+        .iter()
+        .map(|t| (&t.case, t.case.events.capped.as_ref()));
+    let events = |c: &HardCase| format!("{} (+{})", c.events.physical_events, c.events.round_off);
+    table(
+        checks,
+        &[
+            ("scene", &|(c, _)| c.scene.clone()),
+            ("shortest contact", &|(c, _)| {
+                sci(Some(c.events.shortest_contact))
+            }),
+            ("cap (max step)", &|(c, _)| sci(Some(c.events.cap))),
+            ("longest step", &|(c, _)| sci(Some(c.events.longest_step))),
+            ("capped run: stop, t reached, steps", &|(_, k)| {
+                k.map_or("not needed (every step <= cap)".into(), |k| {
+                    let stop = k.stopped.as_deref().unwrap_or(&k.stop);
+                    format!("{stop}, {:.1}, {}", k.t_reached, k.steps)
+                })
+            }),
+            ("events: run / capped run", &|(c, k)| {
+                k.map_or(events(c), |k| {
+                    format!("{} / {} (+{})", events(c), k.physical_events, k.round_off)
+                })
+            }),
+            ("one to one until", &|(_, k)| {
+                k.map_or("whole run".into(), |k| {
+                    k.agree_until
+                        .map_or("whole runs".into(), |t| format!("t = {t:.3}"))
+                })
+            }),
+            ("events matched", &|(c, k)| {
+                k.map_or(c.events.physical_events, |k| k.matched)
+                    .to_string()
+            }),
+        ],
         // A run stopped by its limit has counts that depend on the machine's speed.
-        let vol = if e.budget_stopped { VOLATILE } else { "" };
-        let _ = writeln!(
-            out,
-            "| {} | {} | {} | {} | {capped} | {counts} | {until} | {matched} {vol}|",
-            c.scene,
-            sci(Some(e.shortest_contact)),
-            sci(Some(e.cap)),
-            sci(Some(e.longest_step)),
-        );
-    }
-    out
+        |(c, _)| c.events.budget_stopped,
+    )
 }
 
 /// The long chain's energy line and the unmet goals.
 pub fn goals(cases: &[TimedCase]) -> String {
-    let cases: Vec<HardCase> = cases.iter().map(|t| t.case.clone()).collect();
     let mut out = String::new();
-    if let Some(long) = cases.iter().find(|c| c.scene == LONG_CHAIN) {
+    if let Some(long) = cases
+        .iter()
+        .map(|t| &t.case)
+        .find(|c| c.scene == LONG_CHAIN)
+    {
         let _ = writeln!(
             out,
             "N = 10^5: energy error {} after {} steps (to t = {:.1}, {}/{} large granules set \
@@ -233,26 +228,17 @@ pub fn goals(cases: &[TimedCase]) -> String {
     // A case stopped by its limit fails its goals by how far the machine got: volatile.
     let unmet: Vec<String> = cases
         .iter()
-        .flat_map(|c| {
-            let vol = if c.stopped.is_some() {
-                " <!-- volatile -->"
-            } else {
-                ""
-            };
-            unmet_goals(std::slice::from_ref(c))
-                .into_iter()
-                .map(move |u| format!("- {u}{vol}"))
+        .flat_map(|t| {
+            let vol = mark(t.case.stopped.is_some());
+            let unmet = unmet_goals(std::slice::from_ref(&t.case));
+            unmet.into_iter().map(move |u| format!("- {u}{vol}\n"))
         })
         .collect();
     if unmet.is_empty() {
-        out.push_str("Unmet: none, in this run.\n");
+        out + "Unmet: none, in this run.\n"
     } else {
-        out.push_str("Unmet (this run):\n\n");
-        for u in unmet {
-            let _ = writeln!(out, "{u}");
-        }
+        out + "Unmet (this run):\n\n" + &unmet.concat()
     }
-    out
 }
 
 /// The values of the section's template: the tolerance, the cap and the limits.

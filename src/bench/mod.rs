@@ -163,19 +163,26 @@ pub fn timed<T>(options: &BenchOptions, f: impl FnMut() -> T) -> (Timing, T) {
 }
 
 /// [`timed`] with its two limits given.
-pub fn timed_within<T>(repetitions: usize, seconds: f64, mut f: impl FnMut() -> T) -> (Timing, T) {
+pub fn timed_within<T>(repetitions: usize, seconds: f64, f: impl FnMut() -> T) -> (Timing, T) {
+    let (samples, out) = samples_within(repetitions, seconds, f);
+    let timing = Timing::of(&samples).unwrap_or(Timing::none(samples.len()));
+    (timing, out)
+}
+
+/// The wall times of the runs [`timed_within`] makes, and the last result.
+pub fn samples_within<T>(
+    repetitions: usize,
+    seconds: f64,
+    mut f: impl FnMut() -> T,
+) -> (Vec<f64>, T) {
     let mut samples = Vec::new();
     loop {
         let start = Instant::now();
         let out = f();
         samples.push(start.elapsed().as_secs_f64());
         let spent: f64 = samples.iter().sum();
-        let last = samples[samples.len() - 1];
-        if samples.len() >= repetitions || spent + last > seconds {
-            return (
-                Timing::of(&samples).unwrap_or(Timing::none(samples.len())),
-                out,
-            );
+        if samples.len() >= repetitions || spent + samples[samples.len() - 1] > seconds {
+            return (samples, out);
         }
     }
 }
@@ -221,18 +228,10 @@ pub struct Extra {
     pub method_name: String,
     /// The ladder parameter of the row (rtol, or dt for Verlet), where there is one.
     pub parameter: Option<f64>,
-    /// Contact events (ours only).
-    pub events: Option<u64>,
     /// Integrated grains summed over RHS evaluations (ours only).
     pub grain_stage_updates: Option<u64>,
-    /// The time reached.
-    pub t_reached: Option<f64>,
     /// Why a run did not reach its end (budget, crate error), if it did not.
     pub stopped: Option<String>,
-    /// Large granules set moving when the run ended (scaling).
-    pub front: Option<usize>,
-    /// Events per unit time against t: `(bin centre, rate)` (scaling, ours).
-    pub event_rate: Vec<(f64, f64)>,
 }
 
 impl Row {
@@ -255,6 +254,31 @@ impl Row {
             extra: Extra::default(),
         }
     }
+
+    /// The timed row of `method` (legend name `name`) at ladder parameter `p`: `rtol=p`, or
+    /// `dt=p` for Verlet.
+    pub fn rung(
+        scene: &str,
+        (method, name): (&str, &str),
+        p: f64,
+        grains: usize,
+        t: Timing,
+    ) -> Row {
+        let verlet = method == precision::variant_key(crate::work_precision::Variant::Verlet);
+        let setting = format!("{}={p:e}", if verlet { "dt" } else { "rtol" });
+        let mut row = Row::timed(scene, method, setting, grains, t);
+        row.extra.method_name = name.to_string();
+        row.extra.parameter = Some(p);
+        row
+    }
+
+    /// This row with the counters of one of our runs.
+    pub fn counted(mut self, c: &crate::integrate::Counters) -> Row {
+        self.rhs_evals = Some(c.rhs_evals);
+        self.steps = Some(c.steps);
+        self.extra.grain_stage_updates = Some(c.grain_stage_updates);
+        self
+    }
 }
 
 /// The rows as the `bench --json` text: `{ "rows": [...] }`.
@@ -266,12 +290,7 @@ pub fn json_text(rows: &[Row]) -> Result<String, crate::output::OutputError> {
     struct Doc<'a> {
         rows: &'a [Row],
     }
-    serde_json::to_string_pretty(&Doc { rows })
-        .map(|t| t + "\n")
-        .map_err(|source| crate::output::OutputError::Json {
-            what: "json",
-            source,
-        })
+    pretty(&Doc { rows })
 }
 
 /// Everything `bench --json` writes: `{ "rows": [...], "hard_cases": [...],
@@ -290,18 +309,22 @@ pub fn measured_json(m: &Measured) -> Result<String, crate::output::OutputError>
         effective_order: &'a [order::EffectiveOrder],
         sections: &'a [SectionTime],
     }
-    let rows = m.rows();
-    serde_json::to_string_pretty(&Doc {
-        rows: &rows,
+    pretty(&Doc {
+        rows: &m.rows(),
         hard_cases: &m.hard_cases,
         effective_order: &m.orders,
         sections: &m.sections,
     })
-    .map(|t| t + "\n")
-    .map_err(|source| crate::output::OutputError::Json {
-        what: "json",
-        source,
-    })
+}
+
+/// `doc` as pretty-printed JSON text ending with a newline.
+fn pretty(doc: &impl Serialize) -> Result<String, crate::output::OutputError> {
+    serde_json::to_string_pretty(doc)
+        .map(|t| t + "\n")
+        .map_err(|source| crate::output::OutputError::Json {
+            what: "json",
+            source,
+        })
 }
 
 /// Options of `decochain bench`.

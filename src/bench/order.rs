@@ -4,11 +4,11 @@
 //! [`crate::work_precision::ORDER_RTOLS`] ([`crate::work_precision::fit_order`], the same fit
 //! as the report's), with the goal >= [`ORDER_GOAL`] for the default.
 
+use super::markdown::{self, met};
 use super::precision::variant_key;
 use super::Row;
 use crate::work_precision::{fit_order, OrderSample, Variant, ORDER_RTOLS};
 use serde::Serialize;
-use std::fmt::Write as _;
 
 /// The goal of the effective order for the default on the canonical scene.
 pub const ORDER_GOAL: f64 = 6.0;
@@ -62,25 +62,16 @@ pub fn effective_order(rows: &[Row], method: &str, name: &str) -> EffectiveOrder
         .map(|s| s.rtol)
         .filter(|&r| r >= ORDER_RTOLS.0 * 0.999 && r <= ORDER_RTOLS.1 * 1.001)
         .collect();
-    match fit_order(&samples) {
-        Ok(fit) => EffectiveOrder {
-            method: method.to_string(),
-            name: name.to_string(),
-            slope: Some(fit.slope),
-            order: Some(-fit.slope),
-            max_residual: Some(fit.max_residual),
-            rtols,
-            reason: None,
-        },
-        Err(e) => EffectiveOrder {
-            method: method.to_string(),
-            name: name.to_string(),
-            slope: None,
-            order: None,
-            max_residual: None,
-            rtols,
-            reason: Some(e.to_string()),
-        },
+    let fit = fit_order(&samples);
+    let fitted = fit.as_ref().ok();
+    EffectiveOrder {
+        method: method.to_string(),
+        name: name.to_string(),
+        slope: fitted.map(|f| f.slope),
+        order: fitted.map(|f| -f.slope),
+        max_residual: fitted.map(|f| f.max_residual),
+        rtols,
+        reason: fit.err().map(|e| e.to_string()),
     }
 }
 
@@ -95,45 +86,42 @@ pub fn effective_orders(canonical_rows: &[Row]) -> Vec<EffectiveOrder> {
 /// The goal line: the default's order against [`ORDER_GOAL`].
 pub fn goal_line(orders: &[EffectiveOrder]) -> String {
     let ours = variant_key(Variant::Dop853);
-    match orders.iter().find(|o| o.method == ours) {
-        Some(EffectiveOrder { order: Some(p), .. }) => format!(
-            "Goal, effective order >= {ORDER_GOAL} for the default on the canonical \
-             scene: {p:.2}: {}",
-            if *p >= ORDER_GOAL { "met" } else { "NOT met" }
-        ),
-        Some(EffectiveOrder { reason, .. }) => format!(
-            "Goal, effective order >= {ORDER_GOAL} for the default on the canonical \
-             scene: not fitted ({}): NOT met",
-            reason.as_deref().unwrap_or("no fit")
-        ),
-        None => format!(
-            "Goal, effective order >= {ORDER_GOAL} for the default on the canonical \
-             scene: the default is not in the ladder: NOT met"
-        ),
-    }
+    let measured = match orders.iter().find(|o| o.method == ours) {
+        Some(EffectiveOrder { order: Some(p), .. }) => format!("{p:.2}: {}", met(*p >= ORDER_GOAL)),
+        Some(o) => format!("not fitted ({}): NOT met", reason(o)),
+        None => "the default is not in the ladder: NOT met".into(),
+    };
+    format!(
+        "Goal, effective order >= {ORDER_GOAL} for the default on the canonical scene: {measured}"
+    )
+}
+
+fn reason(o: &EffectiveOrder) -> &str {
+    o.reason.as_deref().unwrap_or("no fit")
 }
 
 /// The table of the fitted orders and the goal line.
 pub fn table(orders: &[EffectiveOrder]) -> String {
-    let mut out = String::from(
-        "| method | rungs (rtol) | slope | effective order | max residual (ln error) |\n\
-         |---|---|---|---|---|\n",
-    );
-    for o in orders {
+    let fixed = |x: Option<f64>, digits: usize| x.map_or("-".into(), |x| format!("{x:.digits$}"));
+    let rtols = |o: &EffectiveOrder| {
         let rtols: Vec<String> = o.rtols.iter().map(|r| format!("{r:.0e}")).collect();
-        let rtols = rtols.join(", ");
-        let _ = match (o.slope, o.order, o.max_residual) {
-            (Some(s), Some(p), Some(res)) => {
-                writeln!(out, "| {} | {rtols} | {s:.3} | {p:.2} | {res:.2} |", o.name)
-            }
-            _ => writeln!(
-                out,
-                "| {} | {rtols} | - | not fitted: {} | - |",
-                o.name,
-                o.reason.as_deref().unwrap_or("no fit")
-            ),
-        };
-    }
-    let _ = writeln!(out, "\n{}", goal_line(orders));
-    out
+        rtols.join(", ")
+    };
+    let text = markdown::table(
+        orders,
+        &[
+            ("method", &|o| o.name.clone()),
+            ("rungs (rtol)", &|o| rtols(o)),
+            ("slope", &|o| fixed(o.slope, 3)),
+            ("effective order", &|o| {
+                o.order.map_or_else(
+                    || format!("not fitted: {}", reason(o)),
+                    |p| format!("{p:.2}"),
+                )
+            }),
+            ("max residual (ln error)", &|o| fixed(o.max_residual, 2)),
+        ],
+        |_| false,
+    );
+    format!("{text}\n{}\n", goal_line(orders))
 }

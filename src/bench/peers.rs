@@ -215,6 +215,23 @@ pub(super) struct RawRun {
     pub(super) error: Option<String>,
 }
 
+impl RawRun {
+    /// The run that reached `(t, y)`, with its `(steps, RHS evaluations)` or the crate's error.
+    pub(super) fn new(t: f64, y: Vec<f64>, counts: Result<(u64, u64), String>) -> RawRun {
+        let ((steps, rhs_evals), error) = match counts {
+            Ok(c) => (c, None),
+            Err(e) => ((0, 0), Some(e)),
+        };
+        RawRun {
+            t,
+            y,
+            steps,
+            rhs_evals,
+            error,
+        }
+    }
+}
+
 fn ode_solvers_run(
     peer: Peer,
     rhs: PeerRhs<'_>,
@@ -228,34 +245,16 @@ fn ode_solvers_run(
     let fallback = y0.clone();
     let y0 = DVector::from_vec(y0);
     let h_max = t_end - t0;
-    // The crate's defaults (Dop853: safety 0.9, beta 0, fac_min 0.333, fac_max 6; Dopri5: 0.9,
-    // 0.04, 0.2, 10; stiffness test every 1000 steps), the step limit raised, Sparse output.
     let finish = |result: Result<Stats, IntegrationError>,
                   results: &SolverResult<f64, DVector<f64>>| {
         let (ts, ys) = results.get();
         let t = ts.last().copied().unwrap_or(t0);
-        let y = ys
-            .last()
-            .map(|v| v.as_slice().to_vec())
-            .unwrap_or_else(|| fallback.clone());
-        match result {
-            Ok(stats) => RawRun {
-                t,
-                y,
-                steps: u64::from(stats.accepted_steps),
-                rhs_evals: u64::from(stats.num_eval),
-                error: None,
-            },
-            Err(e) => RawRun {
-                t,
-                y,
-                steps: 0,
-                rhs_evals: 0,
-                error: Some(format!("failed: {e}")),
-            },
-        }
+        let y = ys.last().map_or(fallback, |v| v.as_slice().to_vec());
+        let counts = result.map(|s| (u64::from(s.accepted_steps), u64::from(s.num_eval)));
+        RawRun::new(t, y, counts.map_err(|e| format!("failed: {e}")))
     };
-    // The crate's controller defaults: safety, beta, smallest and largest step factor.
+    // The crate's defaults (Dop853: safety 0.9, beta 0, fac_min 0.333, fac_max 6; Dopri5: 0.9,
+    // 0.04, 0.2, 10; stiffness test every 1000 steps), the step limit raised, Sparse output.
     let (safety, beta, fac_min, fac_max) = match peer {
         Peer::OdeSolversDop853 => (0.9, 0.0, 0.333, 6.0),
         _ => (0.9, 0.04, 0.2, 10.0),
@@ -341,15 +340,6 @@ fn diffeq_run(
     };
     let result =
         differential_equations::ode::solve_ode(&mut method, &rhs, t0, t_end, &y0, &mut last);
-    let (steps, rhs_evals, error) = match result {
-        Ok(sol) => (sol.steps.accepted as u64, sol.evals.function as u64, None),
-        Err(e) => (0, 0, Some(format!("failed: {e:?}"))),
-    };
-    RawRun {
-        t: last.t,
-        y: last.y,
-        steps,
-        rhs_evals,
-        error,
-    }
+    let counts = result.map(|sol| (sol.steps.accepted as u64, sol.evals.function as u64));
+    RawRun::new(last.t, last.y, counts.map_err(|e| format!("failed: {e:?}")))
 }

@@ -77,12 +77,11 @@ pub struct SceneResult {
     pub rows: Vec<Row>,
 }
 
-/// One scene to measure: system, initial state, end time, reference velocities.
+/// One scene to measure (to [`CANONICAL_T_END`]): system, initial state, reference velocities.
 struct Scene {
     key: &'static str,
     system: System,
     state: State,
-    t_end: f64,
     reference: Vec<f64>,
 }
 
@@ -97,17 +96,13 @@ pub fn canonical(options: &BenchOptions) -> Result<SceneResult, BenchError> {
         key: "canonical",
         system,
         state,
-        t_end: CANONICAL_T_END,
         reference,
     };
-    let rungs = bench_ladder(options.quick);
-    let mut result = measure_scene(&scene, &rungs, options, None)?;
+    let mut result = measure_scene(&scene, &bench_ladder(options.quick), options, None)?;
     // After the bare integrator's rows, before Verlet's: the tables read ours first.
-    let at = result
-        .rows
-        .iter()
-        .position(|r| r.method == variant_key(Variant::Verlet))
-        .unwrap_or(result.rows.len());
+    let verlet = variant_key(Variant::Verlet);
+    let at = result.rows.iter().position(|r| r.method == verlet);
+    let at = at.unwrap_or(result.rows.len());
     let run_canonical = run_canonical_rows(&scene, options)?;
     result.rows.splice(at..at, run_canonical);
     Ok(result)
@@ -115,52 +110,30 @@ pub fn canonical(options: &BenchOptions) -> Result<SceneResult, BenchError> {
 
 /// `decochain run canonical --rtol X` over the default's rungs of the ladder, timed.
 fn run_canonical_rows(scene: &Scene, options: &BenchOptions) -> Result<Vec<Row>, BenchError> {
-    let mut rows = Vec::new();
-    for (_, rtol) in bench_ladder(options.quick)
-        .into_iter()
-        .filter(|&(v, _)| v == Variant::Dop853)
-    {
-        let mut flags = Overrides::default();
-        flags.integrator.rtol = Some(rtol);
-        let user = SceneFile::embedded("canonical")?
-            .overridden_by(&flags)
-            .resolve("canonical")?;
-        let (timing, outcome) = timed(options, || user.run());
-        let run = outcome?.run;
-        let row = row_of(
-            scene,
-            RUN_CANONICAL_KEY,
-            RUN_CANONICAL_NAME,
-            rtol,
-            &run,
-            timing,
-        );
-        rows.push(row);
-    }
-    Ok(rows)
+    let ladder = bench_ladder(options.quick);
+    let rungs = ladder.into_iter().filter(|&(v, _)| v == Variant::Dop853);
+    rungs
+        .map(|(_, rtol)| {
+            let mut flags = Overrides::default();
+            flags.integrator.rtol = Some(rtol);
+            let user = SceneFile::embedded("canonical")?
+                .overridden_by(&flags)
+                .resolve("canonical")?;
+            let (timing, outcome) = timed(options, || user.run());
+            let method = (RUN_CANONICAL_KEY, RUN_CANONICAL_NAME);
+            Ok(ours_row(scene, method, rtol, &outcome?.run, timing))
+        })
+        .collect()
 }
 
-/// The row of one of our runs at ladder parameter `p`.
-fn row_of(scene: &Scene, key: &str, name: &str, p: f64, run: &Run, timing: Timing) -> Row {
-    let setting = if key == variant_key(Variant::Verlet) {
-        format!("dt={p:e}")
-    } else {
-        format!("rtol={p:e}")
-    };
-    let mut row = Row::timed(scene.key, key, setting, scene.system.len(), timing);
+/// The row of one of our runs of `method` (key, name) at ladder parameter `p`.
+fn ours_row(scene: &Scene, method: (&str, &str), p: f64, run: &Run, timing: Timing) -> Row {
+    let mut row = Row::rung(scene.key, method, p, scene.system.len(), timing);
+    row = row.counted(&run.counters);
     row.error = Some(max_abs_error(&run.state.v, &scene.reference));
     row.energy_error = Some(run.energy_error);
-    row.rhs_evals = Some(run.counters.rhs_evals);
-    row.steps = Some(run.counters.steps);
-    row.extra.method_name = name.to_string();
-    row.extra.parameter = Some(p);
-    row.extra.events = Some(run.counters.events);
-    row.extra.grain_stage_updates = Some(run.counters.grain_stage_updates);
-    row.extra.t_reached = Some(run.state.t);
-    if run.stop.is_failure() {
-        row.extra.stopped = Some(run.stop.name().to_string());
-    }
-    progress(scene.key, &row, &timing);
+    row.extra.stopped = run.stop.is_failure().then(|| run.stop.name().to_string());
+    progress(scene.key, &row);
     row
 }
 
@@ -169,33 +142,28 @@ fn row_of(scene: &Scene, key: &str, name: &str, p: f64, run: &Run, timing: Timin
 /// # Errors
 /// [`BenchError`] when a reference run fails.
 pub fn hard_case(options: &BenchOptions) -> Result<SceneResult, BenchError> {
-    let quick = options.quick;
     let chain = Chain::decorated(50, HARD_SMALL_RADIUS, 2.5)?;
     let system = System::of_chain(&chain)?;
     let state = State::impact(system.len(), 1.0);
     let until = Until::Time(CANONICAL_T_END);
-    let velocities = |settings: &Settings, what: &str| -> Result<Vec<f64>, BenchError> {
-        let run = integrate(&system, &state, settings, &mut ())?;
+    let velocities = |settings: Settings, what: &str| -> Result<Vec<f64>, BenchError> {
+        let run = integrate(&system, &state, &settings, &mut ())?;
         if run.stop.is_failure() {
-            return Err(BenchError::RunFailed {
-                what: what.to_string(),
-                stop: run.stop.name(),
-            });
+            let (what, stop) = (what.to_string(), run.stop.name());
+            return Err(BenchError::RunFailed { what, stop });
         }
         Ok(run.state.v)
     };
-    let reference = velocities(
-        &Settings::dop853(HARD_REFERENCE_RTOL, until),
-        "hard-case reference",
-    )?;
-    let check = velocities(&Settings::dop853(HARD_CHECK_RTOL, until), "hard-case check")?;
-    let dt = if quick {
+    let reference = Settings::dop853(HARD_REFERENCE_RTOL, until);
+    let reference = velocities(reference, "hard-case reference")?;
+    let check = velocities(Settings::dop853(HARD_CHECK_RTOL, until), "hard-case check")?;
+    let dt = if options.quick {
         QUICK_RICHARDSON_DT
     } else {
         HARD_RICHARDSON_DT
     };
-    let coarse = velocities(&Settings::verlet(dt, until), "hard-case Verlet dt")?;
-    let fine = velocities(&Settings::verlet(dt / 2.0, until), "hard-case Verlet dt/2")?;
+    let coarse = velocities(Settings::verlet(dt, until), "hard-case Verlet dt")?;
+    let fine = velocities(Settings::verlet(dt / 2.0, until), "hard-case Verlet dt/2")?;
     let richardson: Vec<f64> = coarse
         .iter()
         .zip(&fine)
@@ -211,14 +179,11 @@ pub fn hard_case(options: &BenchOptions) -> Result<SceneResult, BenchError> {
         key: "hard-r0.05",
         system,
         state,
-        t_end: CANONICAL_T_END,
         reference,
     };
     // Our default at the reference's own tolerance would measure the reference against itself.
-    let rungs: Vec<(Variant, f64)> = bench_ladder(quick)
-        .into_iter()
-        .filter(|&(v, p)| !(v == Variant::Dop853 && p <= HARD_REFERENCE_RTOL))
-        .collect();
+    let mut rungs = bench_ladder(options.quick);
+    rungs.retain(|&(v, p)| !(v == Variant::Dop853 && p <= HARD_REFERENCE_RTOL));
     measure_scene(&scene, &rungs, options, Some(check))
 }
 
@@ -238,28 +203,24 @@ pub fn bench_ladder(quick: bool) -> Vec<(Variant, f64)> {
 /// The peers' tolerances: those of our default's ladder rungs, and (full runs) one decade
 /// tighter, [`PEER_EXTRA_RTOL`], to give them their best accuracy.
 pub fn peer_tolerances(quick: bool) -> Vec<f64> {
-    let mut tols: Vec<f64> = ladder(quick)
+    let ours = ladder(quick)
         .into_iter()
-        .filter(|&(v, _)| v == Variant::Dop853)
-        .map(|(_, p)| p)
-        .collect();
-    if !quick {
-        tols.push(PEER_EXTRA_RTOL);
-    }
-    tols
+        .filter(|&(v, _)| v == Variant::Dop853);
+    let extra = (!quick).then_some(PEER_EXTRA_RTOL);
+    ours.map(|(_, p)| p).chain(extra).collect()
 }
 
 /// The peers' extra rung of full runs.
 pub const PEER_EXTRA_RTOL: f64 = 1e-14;
 
 /// The progress line of one measured ladder point.
-fn progress(scene: &str, row: &Row, timing: &Timing) {
+fn progress(scene: &str, row: &Row) {
     eprintln!(
         "  {scene} {} {}: error {:.2e}, {:.4} s",
         row.method,
         row.setting,
         row.error.unwrap_or(f64::NAN),
-        timing.median
+        row.wall_seconds.unwrap_or(f64::NAN)
     );
 }
 
@@ -269,53 +230,29 @@ fn measure_scene(
     options: &BenchOptions,
     reference: Option<ReferenceCheck>,
 ) -> Result<SceneResult, BenchError> {
-    let grains = scene.system.len();
+    let (system, state, grains) = (&scene.system, &scene.state, scene.system.len());
     let mut rows = Vec::new();
     for &(variant, p) in rungs {
         let settings = variant.settings(p);
-        let (timing, run) = timed(options, || {
-            integrate(&scene.system, &scene.state, &settings, &mut ())
-        });
-        rows.push(row_of(
-            scene,
-            variant_key(variant),
-            variant.name(),
-            p,
-            &run?,
-            timing,
-        ));
+        let (timing, run) = timed(options, || integrate(system, state, &settings, &mut ()));
+        let method = (variant_key(variant), variant.name());
+        rows.push(ours_row(scene, method, p, &run?, timing));
     }
     for peer in Peer::ALL {
         for tol in peer_tolerances(options.quick) {
+            let budget = || Watchdog::new(PEER_LADDER_BUDGET, PEER_MEMORY_BUDGET);
             let (timing, run) = timed(options, || {
-                peers::run(
-                    peer,
-                    &scene.system,
-                    &scene.state,
-                    scene.t_end,
-                    tol,
-                    Watchdog::new(PEER_LADDER_BUDGET, PEER_MEMORY_BUDGET),
-                )
+                peers::run(peer, system, state, CANONICAL_T_END, tol, budget())
             });
-            let mut row = Row::timed(
-                scene.key,
-                peer.key(),
-                format!("rtol={tol:e}"),
-                grains,
-                timing,
-            );
+            let mut row = Row::rung(scene.key, (peer.key(), peer.name()), tol, grains, timing);
             row.energy_error = Some(run.energy_error);
             row.rhs_evals = (run.rhs_evals > 0).then_some(run.rhs_evals);
             row.steps = (run.steps > 0).then_some(run.steps);
-            row.extra.method_name = peer.name().to_string();
-            row.extra.parameter = Some(tol);
-            row.extra.t_reached = Some(run.state.t);
             // An error is only an error at the scene's end time.
-            if run.stopped.is_none() {
-                row.error = Some(max_abs_error(&run.state.v, &scene.reference));
-            }
+            let at_end = run.stopped.is_none();
+            row.error = at_end.then(|| max_abs_error(&run.state.v, &scene.reference));
             row.extra.stopped = run.stopped;
-            progress(scene.key, &row, &timing);
+            progress(scene.key, &row);
             rows.push(row);
         }
     }

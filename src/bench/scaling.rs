@@ -14,14 +14,14 @@
 //! right-hand-side evaluations (exact, from the integrator's public counters).
 
 use super::peers::{self, Peer};
-use super::{BenchError, BenchOptions, Extra, Row, Timing};
+use super::{BenchError, BenchOptions, Row, Timing};
 use crate::budget::{peak_resident_bytes, Watchdog};
 use crate::chain::Chain;
 use crate::integrate::{
     integrate, Counters, Flow, Observer, Segment, Settings, State, System, Until,
 };
 use serde::{Deserialize, Serialize};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// The tolerance of every scaling run.
 pub const SCALING_RTOL: f64 = 1e-10;
@@ -149,23 +149,14 @@ fn rate_curve(unit_bins: &[u64]) -> Vec<(f64, f64)> {
         .collect()
 }
 
-/// The chain of a scaling point.
-///
-/// # Errors
-/// [`BenchError`] for an impossible length.
-pub fn chain_of(large: usize) -> Result<(Chain, System, State), BenchError> {
-    let chain = Chain::decorated(large, SCALING_SMALL_RADIUS, 2.5)?;
-    let system = System::of_chain(&chain)?;
-    let state = State::impact(system.len(), 1.0);
-    Ok((chain, system, state))
-}
-
 /// The child: runs one point and returns its JSON line.
 ///
 /// # Errors
 /// [`BenchError`] for an unknown method or a chain that cannot be built.
 pub fn child(args: &ChildArgs) -> Result<String, BenchError> {
-    let (chain, system, state) = chain_of(args.large)?;
+    let chain = Chain::decorated(args.large, SCALING_SMALL_RADIUS, 2.5)?;
+    let system = System::of_chain(&chain)?;
+    let state = State::impact(system.len(), 1.0);
     let limit = || {
         Watchdog::new(
             Duration::from_secs_f64(args.budget_seconds.max(0.0)),
@@ -230,13 +221,7 @@ pub fn child(args: &ChildArgs) -> Result<String, BenchError> {
         })
     };
     // A stopped run takes its whole limit, longer than the repetition time: it is not repeated.
-    let mut wall = Vec::new();
-    let (_, point) = super::timed_within(args.repetitions, args.repeat_seconds, || {
-        let start = Instant::now();
-        let p = once();
-        wall.push(start.elapsed().as_secs_f64());
-        p
-    });
+    let (wall, point) = super::samples_within(args.repetitions, args.repeat_seconds, once);
     let mut point = point?;
     point.wall_seconds = wall;
     point.peak_rss_bytes = peak_resident_bytes();
@@ -268,19 +253,17 @@ fn spawn(args: &ChildArgs) -> Result<ScalePoint, BenchError> {
     };
     let exe = std::env::current_exe().map_err(|e| fail(format!("current executable: {e}")))?;
     let mut cmd = std::process::Command::new(exe);
-    cmd.arg("bench-scale-point")
-        .arg("--large")
-        .arg(args.large.to_string())
-        .arg("--method")
-        .arg(&args.method)
-        .arg("--repetitions")
-        .arg(args.repetitions.to_string())
-        .arg("--budget-seconds")
-        .arg(args.budget_seconds.to_string())
-        .arg("--repeat-seconds")
-        .arg(args.repeat_seconds.to_string());
-    if let Some(t) = args.t_end {
-        cmd.arg("--t-end").arg(format!("{t:e}"));
+    cmd.arg("bench-scale-point");
+    let flags = [
+        ("--large", args.large.to_string()),
+        ("--method", args.method.clone()),
+        ("--repetitions", args.repetitions.to_string()),
+        ("--budget-seconds", args.budget_seconds.to_string()),
+        ("--repeat-seconds", args.repeat_seconds.to_string()),
+    ];
+    let t_end = args.t_end.map(|t| ("--t-end", format!("{t:e}")));
+    for (flag, value) in flags.into_iter().chain(t_end) {
+        cmd.arg(flag).arg(value);
     }
     let out = cmd
         .stderr(std::process::Stdio::inherit())
@@ -297,27 +280,14 @@ fn spawn(args: &ChildArgs) -> Result<ScalePoint, BenchError> {
 /// The row of a point.
 pub fn row_of(p: &ScalePoint, name: &str) -> Row {
     let t = Timing::of(&p.wall_seconds).unwrap_or(Timing::none(0));
-    let mut row = Row::timed(
-        &format!("scaling-N{}", p.large),
-        &p.method,
-        format!("rtol={SCALING_RTOL:e}"),
-        p.grains,
-        t,
-    );
+    let scene = format!("scaling-N{}", p.large);
+    let mut row = Row::rung(&scene, (&p.method, name), SCALING_RTOL, p.grains, t);
     row.energy_error = Some(p.energy_error);
     row.rhs_evals = Some(p.rhs_evals);
     row.steps = Some(p.steps);
     row.peak_rss_bytes = p.peak_rss_bytes;
-    row.extra = Extra {
-        method_name: name.to_string(),
-        parameter: Some(SCALING_RTOL),
-        events: p.events,
-        grain_stage_updates: p.grain_stage_updates,
-        t_reached: Some(p.t_reached),
-        stopped: p.stopped.clone(),
-        front: Some(p.front),
-        event_rate: p.event_rate.clone(),
-    };
+    row.extra.grain_stage_updates = p.grain_stage_updates;
+    row.extra.stopped = p.stopped.clone();
     row
 }
 

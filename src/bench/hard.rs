@@ -54,11 +54,7 @@ impl TimedCase {
 
 /// The long chain's limit per run.
 pub fn long_budget(quick: bool) -> f64 {
-    if quick {
-        QUICK_LONG_BUDGET_SECONDS
-    } else {
-        LONG_BUDGET_SECONDS
-    }
+    super::pick(quick, LONG_BUDGET_SECONDS, QUICK_LONG_BUDGET_SECONDS)
 }
 
 /// Every hard case of [`HARD_SCENES`], timed (repetitions as [`timed`]), the long chain under

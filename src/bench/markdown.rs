@@ -347,11 +347,7 @@ pub fn goals(s: &SceneResult) -> String {
         "- error <= 1e-12 reached: best error {}: {}; stretch 1e-13: {}",
         sci(best),
         met(best.is_some_and(|b| b <= 1e-12)),
-        if best.is_some_and(|b| b <= 1e-13) {
-            "met"
-        } else {
-            "not met"
-        }
+        met(best.is_some_and(|b| b <= 1e-13)).to_lowercase()
     );
     out
 }
@@ -650,18 +646,13 @@ pub fn render(
         machine.cores.map_or("unknown".into(), |c| c.to_string()),
         machine.model.as_deref().unwrap_or("CPU model unknown")
     );
-    let gsl_keys = [GSL_RKF45_KEY, GSL_RK8PD_KEY];
-    let gsl = m
-        .canonical
-        .rows
-        .iter()
-        .any(|r| gsl_keys.contains(&r.method.as_str()));
+    let gsl = |r: &Row| r.method == GSL_RKF45_KEY || r.method == GSL_RK8PD_KEY;
     let check = m.hard.reference.as_ref();
     let check_sci = |f: fn(&super::precision::ReferenceCheck) -> f64| sci(check.map(f));
     let s = &m.scaling;
     let flags = [
         ("quick", options.quick),
-        ("gsl", gsl),
+        ("gsl", m.canonical.rows.iter().any(gsl)),
         ("hard_reference", check.is_some()),
     ];
     let mut values = vec![

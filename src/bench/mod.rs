@@ -341,19 +341,20 @@ pub struct BenchOptions {
 impl BenchOptions {
     /// Repetitions per point at most.
     pub fn repetitions(&self) -> usize {
-        if self.quick {
-            QUICK_REPETITIONS
-        } else {
-            REPETITIONS
-        }
+        pick(self.quick, REPETITIONS, QUICK_REPETITIONS)
     }
     /// The wall time the repetitions of one point may take together (s).
     pub fn repeat_seconds(&self) -> f64 {
-        if self.quick {
-            QUICK_REPEAT_SECONDS
-        } else {
-            REPEAT_SECONDS
-        }
+        pick(self.quick, REPEAT_SECONDS, QUICK_REPEAT_SECONDS)
+    }
+}
+
+/// `full`, or `quick` in a `--quick` run.
+pub fn pick<T>(quick_run: bool, full: T, quick: T) -> T {
+    if quick_run {
+        quick
+    } else {
+        full
     }
 }
 
@@ -416,7 +417,7 @@ pub fn run(options: &BenchOptions) -> Result<BenchSummary, BenchError> {
         let (name, full, quick) = SECTION_BUDGETS[i];
         sections.push(SectionTime {
             section: name.to_string(),
-            budget_seconds: if options.quick { quick } else { full },
+            budget_seconds: pick(options.quick, full, quick),
             wall_seconds: started.elapsed().as_secs_f64(),
         });
         eprintln!("bench: {name}: {:.1} s", started.elapsed().as_secs_f64());

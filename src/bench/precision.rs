@@ -157,11 +157,7 @@ pub fn hard_case(options: &BenchOptions) -> Result<SceneResult, BenchError> {
     let reference = Settings::dop853(HARD_REFERENCE_RTOL, until);
     let reference = velocities(reference, "hard-case reference")?;
     let check = velocities(Settings::dop853(HARD_CHECK_RTOL, until), "hard-case check")?;
-    let dt = if options.quick {
-        QUICK_RICHARDSON_DT
-    } else {
-        HARD_RICHARDSON_DT
-    };
+    let dt = super::pick(options.quick, HARD_RICHARDSON_DT, QUICK_RICHARDSON_DT);
     let coarse = velocities(Settings::verlet(dt, until), "hard-case Verlet dt")?;
     let fine = velocities(Settings::verlet(dt / 2.0, until), "hard-case Verlet dt/2")?;
     let richardson: Vec<f64> = coarse

@@ -14,7 +14,7 @@
 //! right-hand-side evaluations (exact, from the integrator's public counters).
 
 use super::peers::{self, Peer};
-use super::{BenchError, BenchOptions, Row, Timing};
+use super::{pick, BenchError, BenchOptions, Row, Timing};
 use crate::budget::{peak_resident_bytes, Watchdog};
 use crate::chain::Chain;
 use crate::integrate::{
@@ -157,12 +157,8 @@ pub fn child(args: &ChildArgs) -> Result<String, BenchError> {
     let chain = Chain::decorated(args.large, SCALING_SMALL_RADIUS, 2.5)?;
     let system = System::of_chain(&chain)?;
     let state = State::impact(system.len(), 1.0);
-    let limit = || {
-        Watchdog::new(
-            Duration::from_secs_f64(args.budget_seconds.max(0.0)),
-            MEMORY_BUDGET,
-        )
-    };
+    let wall = Duration::from_secs_f64(args.budget_seconds.max(0.0));
+    let limit = || Watchdog::new(wall, MEMORY_BUDGET);
     let peer = Peer::from_key(&args.method);
     if peer.is_none() && args.method != OURS {
         return Err(BenchError::Child {
@@ -296,24 +292,14 @@ pub fn row_of(p: &ScalePoint, name: &str) -> Row {
 /// # Errors
 /// [`BenchError::Child`] when a child fails.
 pub fn measure(options: &BenchOptions) -> Result<ScalingResult, BenchError> {
-    let lengths: &[usize] = if options.quick {
-        &QUICK_LENGTHS
-    } else {
-        &LENGTHS
-    };
-    let budgets = if options.quick {
-        (
-            QUICK_BUDGET_SECONDS,
-            QUICK_BUDGET_SECONDS,
-            QUICK_BUDGET_SECONDS,
-        )
-    } else {
-        (
-            OURS_BUDGET_SECONDS,
-            PEER_BUDGET_SECONDS,
-            LONG_BUDGET_SECONDS,
-        )
-    };
+    let lengths = pick(options.quick, &LENGTHS[..], &QUICK_LENGTHS[..]);
+    let full = (
+        OURS_BUDGET_SECONDS,
+        PEER_BUDGET_SECONDS,
+        LONG_BUDGET_SECONDS,
+    );
+    let quick = QUICK_BUDGET_SECONDS;
+    let budgets = pick(options.quick, full, (quick, quick, quick));
     let mut rows = Vec::new();
     let mut points = Vec::new();
     for &large in lengths {
@@ -327,7 +313,7 @@ pub fn measure(options: &BenchOptions) -> Result<ScalingResult, BenchError> {
             repeat_seconds: options.repeat_seconds(),
         };
         let ours = spawn(&args(OURS, None, budgets.0))?;
-        let t_end = ours.t_reached;
+        let t_end = Some(ours.t_reached);
         let mut point = |p: ScalePoint, name: &str| {
             eprintln!(
                 "  N = {large} {}: t = {:.1}, {:?} s {}",
@@ -341,10 +327,7 @@ pub fn measure(options: &BenchOptions) -> Result<ScalingResult, BenchError> {
         };
         point(ours, "ours (DOP853, clusters)");
         for peer in Peer::ALL {
-            point(
-                spawn(&args(peer.key(), Some(t_end), budgets.1))?,
-                peer.name(),
-            );
+            point(spawn(&args(peer.key(), t_end, budgets.1))?, peer.name());
         }
     }
     Ok(ScalingResult {

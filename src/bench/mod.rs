@@ -188,7 +188,7 @@ pub fn samples_within<T>(
 }
 
 /// One row of `bench --json` (DESIGN.md section 6); `None` is `null`.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize)]
 pub struct Row {
     /// The scene (`canonical`, `hard-r0.05`, `scaling-N1000`, ...).
     pub scene: String,
@@ -241,17 +241,12 @@ impl Row {
             scene: scene.to_string(),
             method: method.to_string(),
             setting,
-            error: None,
-            energy_error: None,
             wall_seconds: Some(t.median),
             wall_seconds_min: Some(t.min),
             wall_seconds_max: Some(t.max),
             repetitions: t.repetitions,
-            rhs_evals: None,
-            steps: None,
             grains,
-            peak_rss_bytes: None,
-            extra: Extra::default(),
+            ..Row::default()
         }
     }
 

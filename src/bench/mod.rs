@@ -163,25 +163,32 @@ pub fn timed<T>(options: &BenchOptions, f: impl FnMut() -> T) -> (Timing, T) {
 }
 
 /// [`timed`] with its two limits given.
-pub fn timed_within<T>(repetitions: usize, seconds: f64, mut f: impl FnMut() -> T) -> (Timing, T) {
+pub fn timed_within<T>(repetitions: usize, seconds: f64, f: impl FnMut() -> T) -> (Timing, T) {
+    let (samples, out) = samples_within(repetitions, seconds, f);
+    let timing = Timing::of(&samples).unwrap_or(Timing::none(samples.len()));
+    (timing, out)
+}
+
+/// The wall times of the runs [`timed_within`] makes, and the last result.
+pub fn samples_within<T>(
+    repetitions: usize,
+    seconds: f64,
+    mut f: impl FnMut() -> T,
+) -> (Vec<f64>, T) {
     let mut samples = Vec::new();
     loop {
         let start = Instant::now();
         let out = f();
         samples.push(start.elapsed().as_secs_f64());
         let spent: f64 = samples.iter().sum();
-        let last = samples[samples.len() - 1];
-        if samples.len() >= repetitions || spent + last > seconds {
-            return (
-                Timing::of(&samples).unwrap_or(Timing::none(samples.len())),
-                out,
-            );
+        if samples.len() >= repetitions || spent + samples[samples.len() - 1] > seconds {
+            return (samples, out);
         }
     }
 }
 
 /// One row of `bench --json` (DESIGN.md section 6); `None` is `null`.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize)]
 pub struct Row {
     /// The scene (`canonical`, `hard-r0.05`, `scaling-N1000`, ...).
     pub scene: String,
@@ -221,18 +228,10 @@ pub struct Extra {
     pub method_name: String,
     /// The ladder parameter of the row (rtol, or dt for Verlet), where there is one.
     pub parameter: Option<f64>,
-    /// Contact events (ours only).
-    pub events: Option<u64>,
     /// Integrated grains summed over RHS evaluations (ours only).
     pub grain_stage_updates: Option<u64>,
-    /// The time reached.
-    pub t_reached: Option<f64>,
     /// Why a run did not reach its end (budget, crate error), if it did not.
     pub stopped: Option<String>,
-    /// Large granules set moving when the run ended (scaling).
-    pub front: Option<usize>,
-    /// Events per unit time against t: `(bin centre, rate)` (scaling, ours).
-    pub event_rate: Vec<(f64, f64)>,
 }
 
 impl Row {
@@ -242,18 +241,38 @@ impl Row {
             scene: scene.to_string(),
             method: method.to_string(),
             setting,
-            error: None,
-            energy_error: None,
             wall_seconds: Some(t.median),
             wall_seconds_min: Some(t.min),
             wall_seconds_max: Some(t.max),
             repetitions: t.repetitions,
-            rhs_evals: None,
-            steps: None,
             grains,
-            peak_rss_bytes: None,
-            extra: Extra::default(),
+            ..Row::default()
         }
+    }
+
+    /// The timed row of `method` (legend name `name`) at ladder parameter `p`: `rtol=p`, or
+    /// `dt=p` for Verlet.
+    pub fn rung(
+        scene: &str,
+        (method, name): (&str, &str),
+        p: f64,
+        grains: usize,
+        t: Timing,
+    ) -> Row {
+        let verlet = method == precision::variant_key(crate::work_precision::Variant::Verlet);
+        let setting = format!("{}={p:e}", if verlet { "dt" } else { "rtol" });
+        let mut row = Row::timed(scene, method, setting, grains, t);
+        row.extra.method_name = name.to_string();
+        row.extra.parameter = Some(p);
+        row
+    }
+
+    /// This row with the counters of one of our runs.
+    pub fn counted(mut self, c: &crate::integrate::Counters) -> Row {
+        self.rhs_evals = Some(c.rhs_evals);
+        self.steps = Some(c.steps);
+        self.extra.grain_stage_updates = Some(c.grain_stage_updates);
+        self
     }
 }
 
@@ -266,12 +285,7 @@ pub fn json_text(rows: &[Row]) -> Result<String, crate::output::OutputError> {
     struct Doc<'a> {
         rows: &'a [Row],
     }
-    serde_json::to_string_pretty(&Doc { rows })
-        .map(|t| t + "\n")
-        .map_err(|source| crate::output::OutputError::Json {
-            what: "json",
-            source,
-        })
+    pretty(&Doc { rows })
 }
 
 /// Everything `bench --json` writes: `{ "rows": [...], "hard_cases": [...],
@@ -290,18 +304,22 @@ pub fn measured_json(m: &Measured) -> Result<String, crate::output::OutputError>
         effective_order: &'a [order::EffectiveOrder],
         sections: &'a [SectionTime],
     }
-    let rows = m.rows();
-    serde_json::to_string_pretty(&Doc {
-        rows: &rows,
+    pretty(&Doc {
+        rows: &m.rows(),
         hard_cases: &m.hard_cases,
         effective_order: &m.orders,
         sections: &m.sections,
     })
-    .map(|t| t + "\n")
-    .map_err(|source| crate::output::OutputError::Json {
-        what: "json",
-        source,
-    })
+}
+
+/// `doc` as pretty-printed JSON text ending with a newline.
+fn pretty(doc: &impl Serialize) -> Result<String, crate::output::OutputError> {
+    serde_json::to_string_pretty(doc)
+        .map(|t| t + "\n")
+        .map_err(|source| crate::output::OutputError::Json {
+            what: "json",
+            source,
+        })
 }
 
 /// Options of `decochain bench`.
@@ -318,19 +336,20 @@ pub struct BenchOptions {
 impl BenchOptions {
     /// Repetitions per point at most.
     pub fn repetitions(&self) -> usize {
-        if self.quick {
-            QUICK_REPETITIONS
-        } else {
-            REPETITIONS
-        }
+        pick(self.quick, REPETITIONS, QUICK_REPETITIONS)
     }
     /// The wall time the repetitions of one point may take together (s).
     pub fn repeat_seconds(&self) -> f64 {
-        if self.quick {
-            QUICK_REPEAT_SECONDS
-        } else {
-            REPEAT_SECONDS
-        }
+        pick(self.quick, REPEAT_SECONDS, QUICK_REPEAT_SECONDS)
+    }
+}
+
+/// `full`, or `quick` in a `--quick` run.
+pub fn pick<T>(quick_run: bool, full: T, quick: T) -> T {
+    if quick_run {
+        quick
+    } else {
+        full
     }
 }
 
@@ -393,7 +412,7 @@ pub fn run(options: &BenchOptions) -> Result<BenchSummary, BenchError> {
         let (name, full, quick) = SECTION_BUDGETS[i];
         sections.push(SectionTime {
             section: name.to_string(),
-            budget_seconds: if options.quick { quick } else { full },
+            budget_seconds: pick(options.quick, full, quick),
             wall_seconds: started.elapsed().as_secs_f64(),
         });
         eprintln!("bench: {name}: {:.1} s", started.elapsed().as_secs_f64());

@@ -14,14 +14,14 @@
 //! right-hand-side evaluations (exact, from the integrator's public counters).
 
 use super::peers::{self, Peer};
-use super::{BenchError, BenchOptions, Extra, Row, Timing};
+use super::{pick, BenchError, BenchOptions, Row, Timing};
 use crate::budget::{peak_resident_bytes, Watchdog};
 use crate::chain::Chain;
 use crate::integrate::{
     integrate, Counters, Flow, Observer, Segment, Settings, State, System, Until,
 };
 use serde::{Deserialize, Serialize};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// The tolerance of every scaling run.
 pub const SCALING_RTOL: f64 = 1e-10;
@@ -149,29 +149,16 @@ fn rate_curve(unit_bins: &[u64]) -> Vec<(f64, f64)> {
         .collect()
 }
 
-/// The chain of a scaling point.
-///
-/// # Errors
-/// [`BenchError`] for an impossible length.
-pub fn chain_of(large: usize) -> Result<(Chain, System, State), BenchError> {
-    let chain = Chain::decorated(large, SCALING_SMALL_RADIUS, 2.5)?;
-    let system = System::of_chain(&chain)?;
-    let state = State::impact(system.len(), 1.0);
-    Ok((chain, system, state))
-}
-
 /// The child: runs one point and returns its JSON line.
 ///
 /// # Errors
 /// [`BenchError`] for an unknown method or a chain that cannot be built.
 pub fn child(args: &ChildArgs) -> Result<String, BenchError> {
-    let (chain, system, state) = chain_of(args.large)?;
-    let limit = || {
-        Watchdog::new(
-            Duration::from_secs_f64(args.budget_seconds.max(0.0)),
-            MEMORY_BUDGET,
-        )
-    };
+    let chain = Chain::decorated(args.large, SCALING_SMALL_RADIUS, 2.5)?;
+    let system = System::of_chain(&chain)?;
+    let state = State::impact(system.len(), 1.0);
+    let wall = Duration::from_secs_f64(args.budget_seconds.max(0.0));
+    let limit = || Watchdog::new(wall, MEMORY_BUDGET);
     let peer = Peer::from_key(&args.method);
     if peer.is_none() && args.method != OURS {
         return Err(BenchError::Child {
@@ -230,13 +217,7 @@ pub fn child(args: &ChildArgs) -> Result<String, BenchError> {
         })
     };
     // A stopped run takes its whole limit, longer than the repetition time: it is not repeated.
-    let mut wall = Vec::new();
-    let (_, point) = super::timed_within(args.repetitions, args.repeat_seconds, || {
-        let start = Instant::now();
-        let p = once();
-        wall.push(start.elapsed().as_secs_f64());
-        p
-    });
+    let (wall, point) = super::samples_within(args.repetitions, args.repeat_seconds, once);
     let mut point = point?;
     point.wall_seconds = wall;
     point.peak_rss_bytes = peak_resident_bytes();
@@ -268,19 +249,17 @@ fn spawn(args: &ChildArgs) -> Result<ScalePoint, BenchError> {
     };
     let exe = std::env::current_exe().map_err(|e| fail(format!("current executable: {e}")))?;
     let mut cmd = std::process::Command::new(exe);
-    cmd.arg("bench-scale-point")
-        .arg("--large")
-        .arg(args.large.to_string())
-        .arg("--method")
-        .arg(&args.method)
-        .arg("--repetitions")
-        .arg(args.repetitions.to_string())
-        .arg("--budget-seconds")
-        .arg(args.budget_seconds.to_string())
-        .arg("--repeat-seconds")
-        .arg(args.repeat_seconds.to_string());
-    if let Some(t) = args.t_end {
-        cmd.arg("--t-end").arg(format!("{t:e}"));
+    cmd.arg("bench-scale-point");
+    let flags = [
+        ("--large", args.large.to_string()),
+        ("--method", args.method.clone()),
+        ("--repetitions", args.repetitions.to_string()),
+        ("--budget-seconds", args.budget_seconds.to_string()),
+        ("--repeat-seconds", args.repeat_seconds.to_string()),
+    ];
+    let t_end = args.t_end.map(|t| ("--t-end", format!("{t:e}")));
+    for (flag, value) in flags.into_iter().chain(t_end) {
+        cmd.arg(flag).arg(value);
     }
     let out = cmd
         .stderr(std::process::Stdio::inherit())
@@ -297,27 +276,14 @@ fn spawn(args: &ChildArgs) -> Result<ScalePoint, BenchError> {
 /// The row of a point.
 pub fn row_of(p: &ScalePoint, name: &str) -> Row {
     let t = Timing::of(&p.wall_seconds).unwrap_or(Timing::none(0));
-    let mut row = Row::timed(
-        &format!("scaling-N{}", p.large),
-        &p.method,
-        format!("rtol={SCALING_RTOL:e}"),
-        p.grains,
-        t,
-    );
+    let scene = format!("scaling-N{}", p.large);
+    let mut row = Row::rung(&scene, (&p.method, name), SCALING_RTOL, p.grains, t);
     row.energy_error = Some(p.energy_error);
     row.rhs_evals = Some(p.rhs_evals);
     row.steps = Some(p.steps);
     row.peak_rss_bytes = p.peak_rss_bytes;
-    row.extra = Extra {
-        method_name: name.to_string(),
-        parameter: Some(SCALING_RTOL),
-        events: p.events,
-        grain_stage_updates: p.grain_stage_updates,
-        t_reached: Some(p.t_reached),
-        stopped: p.stopped.clone(),
-        front: Some(p.front),
-        event_rate: p.event_rate.clone(),
-    };
+    row.extra.grain_stage_updates = p.grain_stage_updates;
+    row.extra.stopped = p.stopped.clone();
     row
 }
 
@@ -326,24 +292,14 @@ pub fn row_of(p: &ScalePoint, name: &str) -> Row {
 /// # Errors
 /// [`BenchError::Child`] when a child fails.
 pub fn measure(options: &BenchOptions) -> Result<ScalingResult, BenchError> {
-    let lengths: &[usize] = if options.quick {
-        &QUICK_LENGTHS
-    } else {
-        &LENGTHS
-    };
-    let budgets = if options.quick {
-        (
-            QUICK_BUDGET_SECONDS,
-            QUICK_BUDGET_SECONDS,
-            QUICK_BUDGET_SECONDS,
-        )
-    } else {
-        (
-            OURS_BUDGET_SECONDS,
-            PEER_BUDGET_SECONDS,
-            LONG_BUDGET_SECONDS,
-        )
-    };
+    let lengths = pick(options.quick, &LENGTHS[..], &QUICK_LENGTHS[..]);
+    let full = (
+        OURS_BUDGET_SECONDS,
+        PEER_BUDGET_SECONDS,
+        LONG_BUDGET_SECONDS,
+    );
+    let quick = QUICK_BUDGET_SECONDS;
+    let budgets = pick(options.quick, full, (quick, quick, quick));
     let mut rows = Vec::new();
     let mut points = Vec::new();
     for &large in lengths {
@@ -357,7 +313,7 @@ pub fn measure(options: &BenchOptions) -> Result<ScalingResult, BenchError> {
             repeat_seconds: options.repeat_seconds(),
         };
         let ours = spawn(&args(OURS, None, budgets.0))?;
-        let t_end = ours.t_reached;
+        let t_end = Some(ours.t_reached);
         let mut point = |p: ScalePoint, name: &str| {
             eprintln!(
                 "  N = {large} {}: t = {:.1}, {:?} s {}",
@@ -371,10 +327,7 @@ pub fn measure(options: &BenchOptions) -> Result<ScalingResult, BenchError> {
         };
         point(ours, "ours (DOP853, clusters)");
         for peer in Peer::ALL {
-            point(
-                spawn(&args(peer.key(), Some(t_end), budgets.1))?,
-                peer.name(),
-            );
+            point(spawn(&args(peer.key(), t_end, budgets.1))?, peer.name());
         }
     }
     Ok(ScalingResult {

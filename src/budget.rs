@@ -53,9 +53,11 @@ pub const SCENE_BYTES_PER_GRAIN: u64 = 17 + 16 + 17 + 16;
 pub const DOP853_BYTES_PER_GRAIN: u64 = 16 + 24 + 8 + 4 + 1 + 8 + 48 + 256 + 112;
 
 /// Bytes per grain the cluster driver allocates when it starts (`integrate::clusters`): its
-/// copy of the initial state (16), seven arrays of one `f64` per grain (56), slots (4) and
-/// membership (1). The clusters' own steppers allocate per cluster and are left out.
-pub const CLUSTERS_BYTES_PER_GRAIN: u64 = 16 + 56 + 4 + 1;
+/// copy of the initial state (16), seven arrays of one `f64` per grain (56), slots (4),
+/// membership (1), and the sub-chain's masses and inverse masses (16) and start state (16)
+/// that it hands each cluster's stepper, first sized for the whole chain. The steppers'
+/// buffers grow with the largest cluster and are left out.
+pub const CLUSTERS_BYTES_PER_GRAIN: u64 = 16 + 56 + 4 + 1 + 16 + 16;
 
 /// Bytes per grain velocity Verlet allocates when it starts (`integrate::verlet`): positions,
 /// velocities and accelerations at both ends of a step (48), slots (4), the zero free-flight

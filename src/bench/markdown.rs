@@ -690,6 +690,7 @@ pub fn render(
         ("hard_goals", super::hard::goals(&m.hard_cases)),
         ("scaling_r", SCALING_SMALL_RADIUS.to_string()),
         ("scaling_rtol", format!("{SCALING_RTOL:e}")),
+        ("sync", crate::integrate::clusters::SYNC.to_string()),
         ("ours_budget", s.budgets.0.to_string()),
         ("peer_budget", s.budgets.1.to_string()),
         ("long_scaling_budget", s.budgets.2.to_string()),

@@ -52,7 +52,7 @@ use super::{State, StopReason, System, Until};
 /// for 2, 2.43M and 106M for 4; at rtol 1e-12, 4.07M and 18.4M for 0.5, 3.97M and 18.8M for 1,
 /// 4.28M and 21.8M for 2. Shorter intervals restart every cluster's stepper more often; longer
 /// ones merge more clusters before they are checked.
-const SYNC: f64 = 1.0;
+pub const SYNC: f64 = 1.0;
 /// Grains at rest ahead of the front carried by the front cluster (doubled while the pulse
 /// reaches the last of them within an interval).
 const MARGIN: usize = 16;

@@ -352,10 +352,17 @@ pub struct Watchdog {
     start: std::time::Instant,
     wall: Option<std::time::Duration>,
     rss: Option<u64>,
-    checks: u64,
+    /// When the resident set was last read.
+    rss_read: std::time::Instant,
     /// Why the watchdog stopped the run, once it did.
     pub stopped: Option<StopCause>,
 }
+
+/// How often a [`Watchdog`] reads the resident set, at most: a run cannot grow by much in
+/// that time, and a run of millions of steps no longer spends a third of its time reading
+/// `/proc` (measured on the bench's clusters run of N = 1000: 4.1 s of system time in 14.8 s
+/// when it was read every 16th step).
+const RSS_READ_EVERY: std::time::Duration = std::time::Duration::from_millis(10);
 
 /// What stopped a run before its end.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -379,11 +386,12 @@ impl StopCause {
 impl Watchdog {
     /// No limit.
     pub fn unlimited() -> Watchdog {
+        let now = std::time::Instant::now();
         Watchdog {
-            start: std::time::Instant::now(),
+            start: now,
             wall: None,
             rss: None,
-            checks: 0,
+            rss_read: now,
             stopped: None,
         }
     }
@@ -400,12 +408,14 @@ impl Watchdog {
         if self.stopped.is_some() {
             return true;
         }
-        self.checks += 1;
-        if self.wall.is_some_and(|w| self.start.elapsed() > w) {
+        let now = std::time::Instant::now();
+        if self.wall.is_some_and(|w| now - self.start > w) {
             self.stopped = Some(StopCause::Wall);
         }
-        // Reading /proc costs a few microseconds: every 16th step.
-        if let (Some(limit), true) = (self.rss, self.checks % 16 == 0) {
+        // Reading /proc takes a few system calls, about 20 microseconds, as long as a hundred
+        // steps of a small cluster: at most once per `RSS_READ_EVERY`.
+        if let (Some(limit), true) = (self.rss, now - self.rss_read >= RSS_READ_EVERY) {
+            self.rss_read = now;
             if resident_bytes().is_some_and(|r| r > limit) {
                 self.stopped = Some(StopCause::Memory);
             }

@@ -716,12 +716,8 @@ impl<'a> Driver<'a> {
             }
         }
         self.spare.extend(old.map(|c| c.tape));
-        self.scratch = Scratch {
-            spans,
-            merged,
-            before,
-            ..std::mem::take(&mut self.scratch)
-        };
+        (self.scratch.spans, self.scratch.merged) = (spans, merged);
+        self.scratch.before = before;
         // Margins may make neighbours overlap: join them.
         let mut i = 1;
         while i < clusters.len() {

@@ -373,8 +373,9 @@ impl<'a> Stepper<'a> {
     }
 
     /// Runs to the end and returns what was reached.
-    pub fn run(self, observer: &mut dyn Observer) -> Run {
-        self.run_resumable(observer).0
+    pub fn run(mut self, observer: &mut dyn Observer) -> Run {
+        let stop = self.main_loop(observer);
+        self.finish(stop)
     }
 
     /// Starts where an earlier run of the same scene left off: with its proposed step size
@@ -386,12 +387,6 @@ impl<'a> Stepper<'a> {
         }
         self.sigma = from.sigma;
         self
-    }
-
-    /// Runs to the end; also returns what a later run can resume from ([`Stepper::resume`]).
-    pub(crate) fn run_resumable(mut self, observer: &mut dyn Observer) -> (Run, Resume) {
-        let stop = self.main_loop(observer);
-        (self.finish(stop), self.resume_point())
     }
 
     /// Runs to the end in place: the stepper stays, for [`Stepper::counters`],

@@ -19,6 +19,19 @@ struct Window {
     at_to: Option<u64>,
 }
 
+impl Window {
+    /// Reads the count at accepted steps `from` and `to`.
+    fn between(from: u64, to: u64) -> Window {
+        Window {
+            from,
+            to,
+            seen: 0,
+            at_from: None,
+            at_to: None,
+        }
+    }
+}
+
 impl Observer for Window {
     fn observe(&mut self, _: &Segment<'_>) -> Flow {
         self.seen += 1;
@@ -39,13 +52,7 @@ impl Observer for Window {
 fn no_allocation_per_step_after_warm_up() {
     let (sys, init) = canonical_system();
     for (t_end, from, to) in [(100.0, 200, 2000), (600.0, 2000, 25_000)] {
-        let mut w = Window {
-            from,
-            to,
-            seen: 0,
-            at_from: None,
-            at_to: None,
-        };
+        let mut w = Window::between(from, to);
         let before = allocations();
         let run = integrate(
             &sys,
@@ -92,13 +99,7 @@ fn no_allocation_per_interval_with_clusters_after_warm_up() {
         ..Settings::dop853(1e-10, Until::Time(400.0))
     };
     let (from, to) = (2_500, 6_000);
-    let mut w = Window {
-        from,
-        to,
-        seen: 0,
-        at_from: None,
-        at_to: None,
-    };
+    let mut w = Window::between(from, to);
     let run = integrate(&sys, &init, &settings, &mut w).unwrap();
     assert_eq!(run.stop, StopReason::TimeReached);
     let (a, b) = (

@@ -115,6 +115,103 @@ fn last_contact_opened_ends_a_run_with_clusters() {
     );
 }
 
+/// The large granules' peak velocities and arrival times, and the stop time, of two runs.
+fn large_differences(a: &[Granule], b: &[Granule], ta: f64, tb: f64) -> [(&'static str, f64); 3] {
+    let large = |g: &[Granule]| -> Vec<Granule> {
+        g.iter()
+            .filter(|g| g.large_index.is_some())
+            .cloned()
+            .collect()
+    };
+    let (a, b) = (large(a), large(b));
+    [
+        ("peak velocity", worst(&a, &b, |g| Some(g.peak_velocity))),
+        ("arrival time", worst(&a, &b, |g| g.arrival_time)),
+        ("stop time", (ta - tb).abs()),
+    ]
+}
+
+/// Clusters on against off, on a decorated chain of `large` granules from `settings`: the
+/// large granules' peak velocities and arrival times and the stop time agree to `bound`, or,
+/// where the round-off of a different step sequence makes that unreachable, to ten times the
+/// spread that a one-ulp change of the impact velocity makes in the run without clusters;
+/// energy and momentum errors stay within three times those of the run without clusters
+/// (1e-13 at least), and the runs stop for the same reason with the same events.
+fn clusters_agree_with_one_step(large: usize, settings: Settings, bound: f64) {
+    let chain = Chain::decorated(large, 0.3, 2.5).unwrap();
+    let sys = System::of_chain(&chain).unwrap();
+    let init = State::impact(sys.len(), 1.0);
+    let nudged = State::impact(sys.len(), 1.0 + f64::EPSILON);
+    let (run, with) = recorded(&sys, &init, &chain, &with_clusters(true, settings.clone()));
+    let (plain, without) = recorded(&sys, &init, &chain, &with_clusters(false, settings.clone()));
+    let (ulp_run, ulp) = recorded(&sys, &nudged, &chain, &with_clusters(false, settings));
+    let label = format!("decorated N = {large}, {:?}", run.stop);
+    let spread = large_differences(&without, &ulp, plain.state.t, ulp_run.state.t);
+    let diff = large_differences(&with, &without, run.state.t, plain.state.t);
+    let show = |d: &[(&str, f64); 3]| {
+        let parts: Vec<String> = d.iter().map(|(w, x)| format!("{w} {x:.2e}")).collect();
+        parts.join(", ")
+    };
+    println!(
+        "{label}: clusters on/off differ by {}; a one-ulp change of the impact velocity moves \
+         them by {}; energy errors {:.2e} / {:.2e}, momentum errors {:.2e} / {:.2e}",
+        show(&diff),
+        show(&spread),
+        run.energy_error,
+        plain.energy_error,
+        run.momentum_error,
+        plain.momentum_error
+    );
+    for ((what, d), (_, s)) in diff.into_iter().zip(spread) {
+        let allowed = bound.max(10.0 * s);
+        assert!(
+            d <= allowed,
+            "{label}: {what} differs by {d:e} (allowed {allowed:e})"
+        );
+    }
+    assert_eq!(run.stop, plain.stop, "{label}");
+    // Grazing contacts in a long wake make the count of events sensitive to round-off: it
+    // follows the same rule, with the one-ulp run's change of the count as the spread.
+    let events = run.counters.events.abs_diff(plain.counters.events);
+    let events_spread = plain.counters.events.abs_diff(ulp_run.counters.events);
+    println!(
+        "{label}: events {} with clusters, {} without, {} with the one-ulp change",
+        run.counters.events, plain.counters.events, ulp_run.counters.events
+    );
+    assert!(
+        events <= 10 * events_spread,
+        "{label}: events differ by {events} (a one-ulp change: {events_spread})"
+    );
+    let energy = 3.0 * plain.energy_error.max(1e-13);
+    let momentum = 3.0 * plain.momentum_error.max(1e-13);
+    assert!(
+        run.energy_error <= energy,
+        "{label}: energy error {:e}",
+        run.energy_error
+    );
+    assert!(
+        run.momentum_error <= momentum,
+        "{label}: momentum error {:e}",
+        run.momentum_error
+    );
+}
+
+/// A long wake (decorated N = 300 to t = 400, rtol 1e-12): clusters change no observable of
+/// the large granules beyond 1e-10.
+#[test]
+fn a_long_wake_with_clusters_agrees_with_one_step_for_the_chain() {
+    clusters_agree_with_one_step(300, Settings::dop853(1e-12, Until::Time(400.0)), 1e-10);
+}
+
+/// `disintegrated` ends a run with clusters at the event after which no collision can follow,
+/// as without clusters, not at the end of a synchronisation interval.
+#[test]
+fn disintegration_ends_a_run_with_clusters_at_its_event() {
+    for large in [5, 10] {
+        clusters_agree_with_one_step(large, Settings::dop853(1e-12, Until::Disintegrated), 1e-10);
+    }
+}
+
 #[test]
 fn clusters_need_dop853_with_events_and_the_window() {
     let (sys, init) = canonical_system();

@@ -28,10 +28,13 @@
 //!    observer in order of their start times (each grain's in time order), and the state at
 //!    the interval's end is committed.
 //!
-//! Differences from one step for the whole chain, all documented in the run's semantics:
-//! `disintegrated` and `observable_known` are decided at the ends of intervals (the run stops
-//! at the end of the interval in which they became true); a segment describes only its
-//! cluster's grains and the grains outside every cluster ([`Segment::covers`]).
+//! The physical stops are exact, as with one step for the whole chain: when the tapes of an
+//! interval hold the last contact's release, or the event after which the chain is
+//! disintegrated, every cluster is integrated again to that event's time and the run ends
+//! there. Differences from one step for the whole chain, all documented in the run's
+//! semantics: `observable_known` is decided at the ends of intervals (the run stops at the end
+//! of the interval in which the observer said it knows what it needs); a segment describes only
+//! its cluster's grains and the grains outside every cluster ([`Segment::covers`]).
 //!
 //! Nothing is allocated per interval once the buffers have grown to the largest cluster and
 //! the most clusters at once: the sub-chain, the start state and the stepper's buffers
@@ -454,21 +457,22 @@ impl<'a> Driver<'a> {
             if let Err(stop) = self.settle(&mut clusters, t_end) {
                 return stop;
             }
-            let last_opened = self.last_release(&clusters);
-            if let Some(t_star) = last_opened {
+            let inside = self.stop_inside(&clusters, t_end);
+            if let Some((event, _)) = inside {
                 // The run ends inside the interval: integrate every cluster to that time.
-                t_end = t_star;
+                t_end = event.t;
                 clusters.iter_mut().for_each(|c| c.integrated = false);
                 if let Err(stop) = self.settle(&mut clusters, t_end) {
                     return stop;
                 }
+                Self::end_with(&mut clusters, event);
             }
             let flow = self.replay(&clusters, t_end, observer);
             self.commit(&clusters, t_end);
             self.spare.extend(clusters.drain(..).map(|c| c.tape));
             self.scratch.clusters = clusters;
-            if last_opened.is_some() {
-                return StopReason::LastContactOpened;
+            if let Some((_, stop)) = inside {
+                return stop;
             }
             if flow == Flow::Stop {
                 return StopReason::ObservableKnown;
@@ -733,10 +737,37 @@ impl<'a> Driver<'a> {
         }
     }
 
-    /// With `until = last_contact_opened`: the time of the last contact's release in this
-    /// interval, if it happened.
-    fn last_release(&self, clusters: &[Cluster]) -> Option<f64> {
-        if self.settings.until != Until::LastContactOpened || self.n < 2 {
+    /// A physical stop inside the interval ending at `t_end`, found on the recorded tapes, and
+    /// the event that makes it, at its exact time: the last contact's release
+    /// (`last_contact_opened`), or the event after which the chain is disintegrated
+    /// (`disintegrated`).
+    fn stop_inside(&self, clusters: &[Cluster], t_end: f64) -> Option<(ContactEvent, StopReason)> {
+        match self.settings.until {
+            Until::LastContactOpened => self
+                .last_release(clusters)
+                .map(|e| (e, StopReason::LastContactOpened)),
+            Until::Disintegrated => self
+                .disintegration(clusters, t_end)
+                .map(|e| (e, StopReason::Disintegrated)),
+            Until::Time(_) => None,
+        }
+    }
+
+    /// When the chain is disintegrated at `t_end`: the event that made it so. Velocities change
+    /// only while a contact is closed, so from the interval's last event on (a release) every
+    /// grain is in free flight: the run ends at that event, as it does without clusters, where
+    /// the step cut there ends the run.
+    fn disintegration(&self, clusters: &[Cluster], t_end: f64) -> Option<ContactEvent> {
+        if !self.disintegrated_at(clusters, t_end) {
+            return None;
+        }
+        let events = clusters.iter().flat_map(|c| c.tape.events.iter().copied());
+        events.max_by(|a, b| a.t.total_cmp(&b.t))
+    }
+
+    /// The release of the last contact in this interval, if it happened.
+    fn last_release(&self, clusters: &[Cluster]) -> Option<ContactEvent> {
+        if self.n < 2 {
             return None;
         }
         let c = clusters.last().filter(|c| c.hi + 1 == self.n)?;
@@ -744,7 +775,30 @@ impl<'a> Driver<'a> {
             .events
             .iter()
             .find(|e| e.contact + 2 == self.n && e.kind == EventKind::Release)
-            .map(|e| e.t)
+            .copied()
+    }
+
+    /// After the clusters were integrated again to the time of the stop event `e`: the event
+    /// ends its cluster's last step, where the stepper, which reached that time as its end,
+    /// did not locate it.
+    fn end_with(clusters: &mut [Cluster], e: ContactEvent) {
+        let Some(c) = clusters
+            .iter_mut()
+            .find(|c| c.lo <= e.contact && e.contact < c.hi)
+        else {
+            return;
+        };
+        let tape = &mut c.tape;
+        let Some(last) = tape.records.last_mut() else {
+            return;
+        };
+        let seen = tape.events[last.events.0..last.events.1]
+            .iter()
+            .any(|x| x.contact == e.contact && x.kind == e.kind);
+        if !seen {
+            tape.events.push(e);
+            last.events.1 = tape.events.len();
+        }
     }
 
     /// Hands the recorded steps to the observer, in order of their start times.
@@ -863,12 +917,40 @@ impl<'a> Driver<'a> {
 
     /// All contacts open, none resting, and velocities non-decreasing along the chain.
     fn disintegrated(&self) -> bool {
-        let open = (0..self.n - 1).all(|j| {
-            let d = self.position(j, self.t) - self.position(j + 1, self.t);
-            d < 0.0 || (d == 0.0 && self.v[j] < self.v[j + 1])
-        });
-        open && self.v.windows(2).all(|w| w[0] <= w[1])
+        disintegrated((0..self.n).map(|g| (self.position(g, self.t), self.v[g])))
     }
+
+    /// [`Self::disintegrated`] at `t_end` of an interval integrated but not committed: the
+    /// clusters' grains at the ends of their tapes, the others in free flight.
+    fn disintegrated_at(&self, clusters: &[Cluster], t_end: f64) -> bool {
+        let mut next = clusters.iter().peekable();
+        disintegrated((0..self.n).map(|g| {
+            while next.peek().is_some_and(|c| c.hi < g) {
+                next.next();
+            }
+            match next.peek() {
+                Some(c) if c.lo <= g => (c.tape.end_x[g - c.lo], c.tape.end_v[g - c.lo]),
+                _ => (self.position(g, t_end), self.v[g]),
+            }
+        }))
+    }
+}
+
+/// Whether grains with these positions and velocities, in chain order, have every contact open
+/// and velocities non-decreasing along the chain.
+fn disintegrated(grains: impl Iterator<Item = (f64, f64)>) -> bool {
+    let mut previous: Option<(f64, f64)> = None;
+    for (x, v) in grains {
+        if let Some((xp, vp)) = previous {
+            let d = xp - x;
+            let open = d < 0.0 || (d == 0.0 && vp < v);
+            if !open || vp > v {
+                return false;
+            }
+        }
+        previous = Some((x, v));
+    }
+    true
 }
 
 #[cfg(test)]

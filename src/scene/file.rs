@@ -264,8 +264,8 @@ pub struct IntegratorSection {
     #[arg(long, value_name = "STEPS", allow_hyphen_values = true)]
     pub max_steps: Option<u64>,
     /// Clusters of grains that do not touch advance with their own step sizes, synchronised
-    /// every 0.5 units of time (see the library's `integrate::clusters`). Unit: none. Default:
-    /// false. Allowed: true, false; true only with dop853.
+    /// at fixed intervals of time (the library's `integrate::clusters::SYNC`). Unit: none.
+    /// Default: false. Allowed: true, false; true only with dop853.
     #[arg(long, value_name = "BOOL")]
     pub clusters: Option<bool>,
     /// Memory budget: a run whose allocation, at least grains x bytes per grain (README, 'When

@@ -5,8 +5,10 @@ use crate::common::{
     assert_conserved, canonical_reference, canonical_system, max_abs_diff, recorder,
 };
 use decochain::chain::Chain;
-use decochain::integrate::{integrate, IntegrateError, Run, Settings, State, System, Until};
-use decochain::observe::{Granule, Recorder};
+use decochain::integrate::{
+    integrate, IntegrateError, Run, Settings, State, StopReason, System, Until,
+};
+use decochain::observe::{Granule, ObserveSpec, Recorder};
 
 fn with_clusters(clusters: bool, settings: Settings) -> Settings {
     Settings {
@@ -209,6 +211,47 @@ fn a_long_wake_with_clusters_agrees_with_one_step_for_the_chain() {
 fn disintegration_ends_a_run_with_clusters_at_its_event() {
     for large in [5, 10] {
         clusters_agree_with_one_step(large, Settings::dop853(1e-12, Until::Disintegrated), 1e-10);
+    }
+}
+
+/// `observable_known` ends a run with clusters at the end of the step in which the last
+/// arrival became known, as without clusters, not at the end of a synchronisation interval.
+#[test]
+fn observable_known_ends_a_run_with_clusters_after_the_last_arrival() {
+    let chain = Chain::decorated(30, 0.3, 2.5).unwrap();
+    let sys = System::of_chain(&chain).unwrap();
+    let init = State::impact(sys.len(), 1.0);
+    let settings = |c| with_clusters(c, Settings::dop853(1e-12, Until::LastContactOpened));
+    let run = |c| {
+        let spec = ObserveSpec {
+            peaks: false,
+            stop_when_arrived: true,
+            ..ObserveSpec::default()
+        };
+        let mut rec = Recorder::new(chain.kinds(), spec).unwrap();
+        let run = integrate(&sys, &init, &settings(c), &mut rec).unwrap();
+        let last = rec
+            .granules(&run.state)
+            .iter()
+            .filter_map(|g| g.arrival_time)
+            .fold(0.0, f64::max);
+        (run, last)
+    };
+    let ((with, last_with), (without, last_without)) = (run(true), run(false));
+    println!(
+        "decorated N = 30: the last arrival at {last_with} with clusters, {last_without} \
+         without; stops at {} and {}",
+        with.state.t, without.state.t
+    );
+    assert_eq!(with.stop, StopReason::ObservableKnown);
+    assert_eq!(without.stop, StopReason::ObservableKnown);
+    assert!((last_with - last_without).abs() <= 1e-10);
+    // A step of the front at rtol 1e-12 is a few hundredths long; an interval is SYNC.
+    for (t, last) in [(with.state.t, last_with), (without.state.t, last_without)] {
+        assert!(
+            t >= last && t - last <= 0.05,
+            "stop at {t}, last arrival at {last}"
+        );
     }
 }
 

@@ -25,16 +25,17 @@
 //!    check is conservative (a bound, never a sample alone), so no onset between clusters is
 //!    missed; a false alarm only costs a merge.
 //! 4. When no contact between clusters can close, the recorded steps are handed to the
-//!    observer in order of their start times (each grain's in time order), and the state at
+//!    observer in order of their end times (each grain's in time order), and the state at
 //!    the interval's end is committed.
 //!
-//! The physical stops are exact, as with one step for the whole chain: when the tapes of an
-//! interval hold the last contact's release, or the event after which the chain is
-//! disintegrated, every cluster is integrated again to that event's time and the run ends
-//! there. Differences from one step for the whole chain, all documented in the run's
-//! semantics: `observable_known` is decided at the ends of intervals (the run stops at the end
-//! of the interval in which the observer said it knows what it needs); a segment describes only
-//! its cluster's grains and the grains outside every cluster ([`Segment::covers`]).
+//! The stops fall where they fall with one step for the whole chain: when the tapes of an
+//! interval hold the last contact's release or the event after which the chain is
+//! disintegrated, or when the observer says it knows what it needs at the end of a recorded
+//! step, every cluster is integrated again to that time and the run ends there. Differences
+//! from one step for the whole chain, all documented in the run's semantics: a segment
+//! describes only its cluster's grains and the grains outside every cluster
+//! ([`Segment::covers`]); an observer that says [`Flow::Stop`] has seen every step that ends
+//! by then, but not the part before the stop of a step of another cluster that ends after it.
 //!
 //! Nothing is allocated per interval once the buffers have grown to the largest cluster and
 //! the most clusters at once: the sub-chain, the start state and the stepper's buffers
@@ -467,15 +468,26 @@ impl<'a> Driver<'a> {
                 }
                 Self::end_with(&mut clusters, event);
             }
-            let flow = self.replay(&clusters, t_end, observer);
+            let known = self.replay(&clusters, t_end, observer);
+            if let Some(t_known) = known.filter(|&t| t < t_end) {
+                // The observer knows what it needs at the end of a step inside the interval:
+                // the run ends there, as it does without clusters at the end of that step.
+                t_end = t_known;
+                clusters.iter_mut().for_each(|c| c.integrated = false);
+                if let Err(stop) = self.settle(&mut clusters, t_end) {
+                    return stop;
+                }
+            }
             self.commit(&clusters, t_end);
             self.spare.extend(clusters.drain(..).map(|c| c.tape));
             self.scratch.clusters = clusters;
+            if known.is_some() {
+                // The observer asked to stop: that is the reason even when a physical stop
+                // falls in the same interval.
+                return StopReason::ObservableKnown;
+            }
             if let Some((_, stop)) = inside {
                 return stop;
-            }
-            if flow == Flow::Stop {
-                return StopReason::ObservableKnown;
             }
         }
     }
@@ -801,8 +813,15 @@ impl<'a> Driver<'a> {
         }
     }
 
-    /// Hands the recorded steps to the observer, in order of their start times.
-    fn replay(&mut self, clusters: &[Cluster], t_end: f64, observer: &mut dyn Observer) -> Flow {
+    /// Hands the recorded steps to the observer, in order of their end times, until it says
+    /// [`Flow::Stop`]; returns the end of the step at which it did. Each grain's steps come in
+    /// time order, and when the observer stops, every step it has seen ends by that time.
+    fn replay(
+        &mut self,
+        clusters: &[Cluster],
+        t_end: f64,
+        observer: &mut dyn Observer,
+    ) -> Option<f64> {
         let mut order = std::mem::take(&mut self.scratch.order);
         order.clear();
         order.extend(
@@ -810,7 +829,7 @@ impl<'a> Driver<'a> {
                 .iter()
                 .enumerate()
                 .flat_map(|(c, cl)| (0..cl.tape.records.len()).map(move |r| (c, r)))
-                .map(|(c, r)| (clusters[c].tape.records[r].t0, c, r)),
+                .map(|(c, r)| (clusters[c].tape.records[r].t1, c, r)),
         );
         // Unique keys (a cluster's records differ): the unstable sort orders as a stable one
         // would, without its scratch buffer.
@@ -818,9 +837,9 @@ impl<'a> Driver<'a> {
         for c in clusters {
             self.clustered[c.lo..=c.hi].fill(true);
         }
-        let mut flow = Flow::Continue;
-        if clusters.is_empty() {
-            flow = self.coast(t_end, observer);
+        let mut stop = None;
+        if clusters.is_empty() && self.coast(t_end, observer) == Flow::Stop {
+            stop = Some(t_end);
         }
         for &(_, c, r) in &order {
             let (tape, rec) = (&clusters[c].tape, &clusters[c].tape.records[r]);
@@ -857,18 +876,20 @@ impl<'a> Driver<'a> {
                 },
                 interior: true,
             };
-            if observer.observe(&segment) == Flow::Stop {
-                flow = Flow::Stop;
-            }
+            let flow = observer.observe(&segment);
             for &g in act {
                 self.slot[g] = NO_SLOT;
+            }
+            if flow == Flow::Stop {
+                stop = Some(rec.t1);
+                break;
             }
         }
         for c in clusters {
             self.clustered[c.lo..=c.hi].fill(false);
         }
         self.scratch.order = order;
-        flow
+        stop
     }
 
     /// No cluster: every grain is in free flight or at rest over the interval.

@@ -255,6 +255,33 @@ fn observable_known_ends_a_run_with_clusters_after_the_last_arrival() {
     }
 }
 
+/// Below n = 2 the precursor crosses the chain and opens its last contact within a small
+/// fraction of the first interval: the front cluster widens as soon as a step reaches its last
+/// grain, and the last grain's cluster stops at the release, so the run ends there without
+/// integrating the rest of the interval (before, it did not finish within 200,000 attempts).
+#[test]
+fn a_precursor_that_crosses_the_chain_ends_the_run_inside_the_first_interval() {
+    let chain = Chain::decorated(50, 0.05, 1.5).unwrap();
+    let sys = System::of_chain(&chain).unwrap();
+    let init = State::impact(sys.len(), 1.0);
+    let settings = |c| Settings {
+        max_steps: 20_000,
+        ..with_clusters(c, Settings::dop853(1e-10, Until::LastContactOpened))
+    };
+    let with = integrate(&sys, &init, &settings(true), &mut ()).unwrap();
+    let without = integrate(&sys, &init, &settings(false), &mut ()).unwrap();
+    println!(
+        "decorated N = 50, r = 0.05, n = 1.5: last contact opens at {} with clusters ({:?}), \
+         {} without ({:?})",
+        with.state.t, with.counters, without.state.t, without.counters
+    );
+    for run in [&with, &without] {
+        assert_eq!(run.stop, StopReason::LastContactOpened);
+        assert!(run.state.t < 1e-3, "stop at {}", run.state.t);
+    }
+    assert!(with.counters.attempts() <= 5 * without.counters.attempts());
+}
+
 #[test]
 fn clusters_need_dop853_with_events_and_the_window() {
     let (sys, init) = canonical_system();

@@ -91,6 +91,10 @@ struct Tape {
     /// Positions and velocities of `lo..=hi` at the interval's end, once integrated.
     end_x: Vec<f64>,
     end_v: Vec<f64>,
+    /// The cluster ends at a free end that the chain does not have (the front cluster's last
+    /// grain has a resting neighbour beyond it): the tape stops its sub-run as soon as a step
+    /// integrates that grain, since the cluster must then be widened.
+    stop_at_last: bool,
 }
 
 impl Observer for Tape {
@@ -124,6 +128,10 @@ impl Observer for Tape {
             events: (events, self.events.len()),
             free,
         });
+        let last = self.hi - self.lo;
+        if self.stop_at_last && seg.integrated.last() == Some(&last) {
+            return Flow::Stop;
+        }
         Flow::Continue
     }
 }
@@ -595,8 +603,16 @@ impl<'a> Driver<'a> {
             self.start.v.clear();
             self.start.v.extend_from_slice(&self.v[lo..=hi]);
             let used = self.counters.attempts();
+            // The cluster of the last grain stops at the last contact's release when the run
+            // does: the interval then ends there, and no time after it is integrated.
+            let last_opens = hi + 1 == self.n && self.settings.until == Until::LastContactOpened;
             let settings = Settings {
-                until: Until::Time(t_end),
+                until: if last_opens {
+                    Until::LastContactOpened
+                } else {
+                    Until::Time(t_end)
+                },
+                t_max: t_end,
                 clusters: false,
                 max_steps: self.settings.max_steps.saturating_sub(used).max(1),
                 ..self.settings.clone()
@@ -607,6 +623,8 @@ impl<'a> Driver<'a> {
                 }
             }
             c.tape.clear(lo, hi);
+            let widens = hi + 1 < self.n && hi >= self.rest;
+            c.tape.stop_at_last = widens;
             // The first step: the smallest step size the grains' clusters proposed last.
             let h0 = self.h_last[lo..=hi]
                 .iter()
@@ -630,8 +648,10 @@ impl<'a> Driver<'a> {
                 return Err(stop);
             }
             let last = hi - lo;
-            let reached = c.tape.end_v[last] != 0.0 || c.tape.end_x[last] != self.start.x[last];
-            if hi + 1 < self.n && reached && hi >= self.rest {
+            let reached = stop == StopReason::ObservableKnown
+                || c.tape.end_v[last] != 0.0
+                || c.tape.end_x[last] != self.start.x[last];
+            if widens && reached {
                 c.hi = self.with_margin(hi, 2 * (hi - self.rest).max(MARGIN));
                 continue;
             }

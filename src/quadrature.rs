@@ -190,7 +190,8 @@ pub fn tanh_sinh_unit<F: Fn(f64, f64) -> f64>(
 }
 
 /// $1/\sqrt{1-u^n}$ from $u$ and $c = 1-u$, accurate near both ends.
-fn inverse_rate(n: f64, u: f64, c: f64) -> f64 {
+#[doc(hidden)]
+pub fn inverse_rate(n: f64, u: f64, c: f64) -> f64 {
     let ln_u = if c < 0.5 { (-c).ln_1p() } else { u.ln() };
     1.0 / (-(n * ln_u).exp_m1()).sqrt()
 }
@@ -258,35 +259,4 @@ pub fn residence_time_quadrature_to(
         evaluations: unit.evaluations,
         level: unit.level,
     })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn integrates_inverse_sqrt_exactly() {
-        // int_0^1 du / sqrt(1 - u) = 2 (the n -> 1 limit), a pure endpoint singularity.
-        let r = tanh_sinh_unit(|_, c| 1.0 / c.sqrt(), 1e-14).unwrap();
-        assert!((r.value - 2.0).abs() < 1e-14, "{r:?}");
-        assert!(r.error_estimate >= (r.value - 2.0).abs());
-    }
-
-    #[test]
-    fn harmonic_case_is_a_quarter_circle() {
-        // n = 2: int_0^1 du / sqrt(1 - u^2) = pi / 2.
-        let r = tanh_sinh_unit(|u, c| inverse_rate(2.0, u, c), 1e-14).unwrap();
-        assert!(
-            (r.value - std::f64::consts::FRAC_PI_2).abs() < 1e-15,
-            "{r:?}"
-        );
-    }
-
-    #[test]
-    fn rejects_bad_tolerance() {
-        assert!(matches!(
-            tanh_sinh_unit(|_, _| 1.0, 0.0),
-            Err(QuadratureError::InvalidTolerance { .. })
-        ));
-    }
 }

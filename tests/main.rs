@@ -25,4 +25,5 @@ mod integrator;
 mod lammps;
 mod no_alloc;
 mod report;
+mod unit;
 mod units;

@@ -134,7 +134,7 @@ impl Observer for Watch {
 }
 
 /// Events per unit time in at most [`RATE_BINS`] bins: `(bin centre, rate)`.
-fn rate_curve(unit_bins: &[u64]) -> Vec<(f64, f64)> {
+pub fn rate_curve(unit_bins: &[u64]) -> Vec<(f64, f64)> {
     if unit_bins.is_empty() {
         return Vec::new();
     }
@@ -335,18 +335,4 @@ pub fn measure(options: &BenchOptions) -> Result<ScalingResult, BenchError> {
         points,
         budgets,
     })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_rate_curve_averages_unit_bins() {
-        let bins = vec![2u64; 120];
-        let c = rate_curve(&bins);
-        assert_eq!(c.len(), 60);
-        assert_eq!(c[0], (1.0, 2.0));
-        assert!(rate_curve(&[]).is_empty());
-    }
 }

@@ -23,7 +23,8 @@ pub const VERDICTS_TOML: &str = include_str!("../../verification/verdicts.toml")
 pub const VERDICTS_PATH: &str = "verification/verdicts.toml";
 
 /// The comment that opens the file; kept when the file is rewritten.
-const HEADER: &str = "\
+#[doc(hidden)]
+pub const HEADER: &str = "\
 # The verdict each claim measures with this version of the harness, and why it was recorded.
 # `decochain verify` exits 0 when every measured verdict is the one below, 1 when one differs.
 # The expectations written before measuring are verification/claims.toml, which this file
@@ -126,46 +127,4 @@ pub fn record(
     let body = toml::to_string(&RecordedFile { claim: claims })
         .map_err(|e| ClaimError::Recorded(e.to_string()))?;
     Ok(format!("{HEADER}\n{body}"))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::claims::registry;
-
-    #[test]
-    fn every_claim_has_one_recorded_verdict_with_a_reason() {
-        let recorded = embedded().unwrap();
-        assert_eq!(recorded.len(), registry().len());
-        for c in registry() {
-            assert!(
-                verdict_of(&recorded, c.id).is_some(),
-                "{} not recorded",
-                c.id
-            );
-        }
-    }
-
-    #[test]
-    fn bad_files_are_refused_with_the_id() {
-        let twice = "[[claim]]\nid = \"a\"\nverdict = \"holds\"\nreason = \"r\"\n".repeat(2);
-        assert!(parse(&twice)
-            .unwrap_err()
-            .to_string()
-            .contains("a repeated"));
-        let empty = "[[claim]]\nid = \"b\"\nverdict = \"holds\"\nreason = \" \"\n";
-        assert!(parse(empty).unwrap_err().to_string().contains("b: reason"));
-        let unknown = "[[claim]]\nid = \"c\"\nverdict = \"maybe\"\nreason = \"r\"\n";
-        assert!(parse(unknown).is_err());
-    }
-
-    #[test]
-    fn recording_round_trips_and_keeps_the_order() {
-        let recorded = embedded().unwrap();
-        let order: Vec<&str> = registry().iter().map(|c| c.id).collect();
-        let text = record(&recorded, &[], "unused", &order).unwrap();
-        assert!(text.starts_with(HEADER));
-        assert_eq!(parse(&text).unwrap().len(), recorded.len());
-        assert!(record(&recorded, &[], "  ", &order).is_err());
-    }
 }

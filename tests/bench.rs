@@ -9,13 +9,18 @@ use decochain::bench::order::{effective_order, effective_orders, goal_line, tabl
 use decochain::bench::peers::{derivatives, PeerRhs};
 use decochain::bench::precision::{at_error_table, cheapest_at, ReferenceCheck, SceneResult};
 use decochain::bench::scaling::{row_of, ScalePoint, ScalingResult, OURS};
-use decochain::bench::{json_text, timed_within, BenchOptions, Measured, Row, SectionTime, Timing};
+use decochain::bench::{timed_within, BenchOptions, Measured, Row, SectionTime, Timing};
 use decochain::hard_cases::{CappedRun, EventCheck, HardCase, LONG_CHAIN};
 use decochain::integrate::Counters;
 use decochain::work_precision::canonical_system;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::process::Command;
+
+/// The rows as `bench --json` writes them: `{ "rows": [...] }`.
+fn json_text(rows: &[Row]) -> serde_json::Result<String> {
+    serde_json::to_string_pretty(&serde_json::json!({ "rows": rows }))
+}
 
 /// A random compressed-and-moving state of the canonical chain: overlaps of both signs.
 fn random_state(n: usize) -> Vec<f64> {

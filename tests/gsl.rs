@@ -126,3 +126,77 @@ fn the_gsl_peers_are_registered_with_their_keys() {
         assert_eq!(Peer::from_key(key), Some(peer));
     }
 }
+
+/// The GSL loop itself (`bench::gsl::run`): budget, end time, bad input.
+mod raw {
+    use decochain::bench::gsl::*;
+    use decochain::budget::Watchdog;
+    use decochain::integrate::State;
+    use decochain::integrate::System;
+    use decochain::work_precision::canonical_system;
+    use std::cell::RefCell;
+    use std::time::Duration;
+
+    fn impact_state(system: &System) -> Vec<f64> {
+        let s = State::impact(system.len(), 1.0);
+        s.x.iter().chain(&s.v).copied().collect()
+    }
+
+    #[test]
+    fn a_spent_budget_stops_after_the_first_step() {
+        let (system, _) = canonical_system().unwrap();
+        let budget = RefCell::new(Watchdog::new(Duration::ZERO, u64::MAX));
+        let y0 = impact_state(&system);
+        let r = run(Stepper::Rk8pd, &system, &budget, 0.0, 100.0, 1e-10, y0);
+        assert_eq!(r.steps, 1);
+        // One evaluation to start, 13 per attempt (a rejected first attempt adds 13).
+        assert!(
+            r.rhs_evals >= 14 && (r.rhs_evals - 1) % 13 == 0,
+            "{}",
+            r.rhs_evals
+        );
+        assert!(r.t > 0.0 && r.t < 100.0 && r.error.is_none());
+        assert!(budget.borrow().stopped.is_some());
+    }
+
+    #[test]
+    fn each_stepper_reaches_the_end_time_exactly() {
+        let (system, _) = canonical_system().unwrap();
+        for stepper in [Stepper::Rkf45, Stepper::Rk8pd] {
+            let budget = RefCell::new(Watchdog::unlimited());
+            let y0 = impact_state(&system);
+            let r = run(stepper, &system, &budget, 0.0, 2.0, 1e-8, y0);
+            assert_eq!((r.t, r.error.as_deref()), (2.0, None), "{stepper:?}");
+            assert!(r.steps > 10 && r.rhs_evals >= 6 * r.steps, "{stepper:?}");
+            assert_eq!(r.y.len(), 2 * system.len());
+        }
+    }
+
+    #[test]
+    fn a_state_of_the_wrong_length_is_an_error_before_gsl_sees_it() {
+        let (system, _) = canonical_system().unwrap();
+        let budget = RefCell::new(Watchdog::unlimited());
+        let r = run(
+            Stepper::Rk8pd,
+            &system,
+            &budget,
+            0.0,
+            1.0,
+            1e-8,
+            vec![0.0; 3],
+        );
+        assert_eq!((r.steps, r.rhs_evals, r.t), (0, 0, 0.0));
+        assert!(r
+            .error
+            .is_some_and(|e| e.contains("3 components for 99 grains")));
+    }
+
+    #[test]
+    fn a_tolerance_gsl_rejects_is_an_error_not_an_abort() {
+        let (system, _) = canonical_system().unwrap();
+        let budget = RefCell::new(Watchdog::unlimited());
+        let y0 = impact_state(&system);
+        let r = run(Stepper::Rkf45, &system, &budget, 0.0, 1.0, -1.0, y0);
+        assert!(r.error.is_some_and(|e| e.starts_with("failed")));
+    }
+}

@@ -1,30 +1,16 @@
-//! GSL odeiv2 (the GNU Scientific Library's ODE solvers, in C) as a bench peer: `rkf45`
-//! (Runge-Kutta-Fehlberg 4(5)) and `rk8pd` (Prince-Dormand 8(7)) on the same right-hand side as
-//! the other peers ([`derivatives`], full state `y = (x, v)`, no events, no active window).
+//! GSL odeiv2 `rkf45` and `rk8pd` as a bench peer, on the peers' right-hand side
+//! ([`derivatives`]). GSL is GPL-3.0 and this crate MIT OR Apache-2.0, so this module exists
+//! only with the cargo feature `gsl`: the default build neither compiles it nor links `libgsl`.
 //!
-//! GSL is licensed GPL-3.0 and this crate MIT OR Apache-2.0, so this module exists only with
-//! the cargo feature `gsl`, off by default: the default build neither compiles it nor links
-//! `libgsl`. Enabling it (`apt-get install libgsl-dev`, then
-//! `cargo run --release --features gsl -- bench`) links `-lgsl -lgslcblas` into the binary,
-//! which is then covered by the GPL.
-//!
-//! The C interface is declared here directly (a handful of functions of `gsl_odeiv2.h`, every
-//! GSL object opaque except the system struct the caller fills in), so no C compiler, build
-//! script or wrapper crate is involved. The integration is GSL's low-level loop: one
-//! `gsl_odeiv2_evolve_apply` per accepted step (it retries a rejected step itself), with the
-//! standard control `gsl_odeiv2_control_y_new(tol, tol)` (the error of each component held to
-//! `tol + tol |y_i|`), up to `t_end` exactly (GSL shortens the last step). Driving the loop
-//! from Rust rather than through `gsl_odeiv2_driver_apply` lets the [`Watchdog`] be checked
-//! after every accepted step, as for the other peers. Right-hand-side evaluations are counted
-//! in the callback, so they include every evaluation GSL makes (rejected attempts too): one to
-//! start, then 6 per attempt for rkf45 and 13 for rk8pd (the derivative at the end of a step,
-//! which GSL computes, is the first stage of the next).
-//!
-//! GSL chooses no first step; [`GSL_INITIAL_STEP`] is fixed, not tuned. On the canonical scene
-//! the error at a given tolerance depends on it by up to about 7x (first steps 1e-9 to 0.1:
-//! rkf45 at 1e-10 gives 6.7e-9 to 4.6e-8) while the work changes by under 5 %: without event
-//! location the steps that straddle a contact change fall differently. Read the peers' error
-//! columns with that scatter in mind.
+//! The few functions of `gsl_odeiv2.h` it needs are declared here (every GSL object opaque but
+//! the system struct), so no C compiler, build script or wrapper crate is involved. The loop is
+//! GSL's low-level one, one `gsl_odeiv2_evolve_apply` per accepted step, rather than
+//! `gsl_odeiv2_driver_apply`, so that the [`Watchdog`] is checked after every step as for the
+//! other peers. RHS evaluations are counted in the callback, rejected attempts included: one to
+//! start, then 6 per attempt for rkf45 and 13 for rk8pd (the derivative at the end of a step is
+//! the first stage of the next). GSL picks no first step; [`GSL_INITIAL_STEP`] is fixed, and
+//! without event location the error at a tolerance depends on it (`tests/gsl.rs` gives the
+//! scatter measured).
 
 use super::peers::{derivatives, RawRun, GSL_INITIAL_STEP};
 use crate::budget::Watchdog;
@@ -164,7 +150,7 @@ fn message(status: c_int) -> String {
 
 /// Integrates `y0` (the full state `(x, v)` of `system`) from `t0` to `t_end` with `stepper` at
 /// `epsabs = epsrel = tol`, checking `budget` after every accepted step.
-pub(super) fn run(
+pub fn run(
     stepper: Stepper,
     system: &System,
     budget: &RefCell<Watchdog>,
@@ -225,75 +211,4 @@ pub(super) fn run(
     raw.rhs_evals = callback.evals;
     raw.y = y;
     raw
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::integrate::State;
-    use crate::work_precision::canonical_system;
-    use std::time::Duration;
-
-    fn impact_state(system: &System) -> Vec<f64> {
-        let s = State::impact(system.len(), 1.0);
-        s.x.iter().chain(&s.v).copied().collect()
-    }
-
-    #[test]
-    fn a_spent_budget_stops_after_the_first_step() {
-        let (system, _) = canonical_system().unwrap();
-        let budget = RefCell::new(Watchdog::new(Duration::ZERO, u64::MAX));
-        let y0 = impact_state(&system);
-        let r = run(Stepper::Rk8pd, &system, &budget, 0.0, 100.0, 1e-10, y0);
-        assert_eq!(r.steps, 1);
-        // One evaluation to start, 13 per attempt (a rejected first attempt adds 13).
-        assert!(
-            r.rhs_evals >= 14 && (r.rhs_evals - 1) % 13 == 0,
-            "{}",
-            r.rhs_evals
-        );
-        assert!(r.t > 0.0 && r.t < 100.0 && r.error.is_none());
-        assert!(budget.borrow().stopped.is_some());
-    }
-
-    #[test]
-    fn each_stepper_reaches_the_end_time_exactly() {
-        let (system, _) = canonical_system().unwrap();
-        for stepper in [Stepper::Rkf45, Stepper::Rk8pd] {
-            let budget = RefCell::new(Watchdog::unlimited());
-            let y0 = impact_state(&system);
-            let r = run(stepper, &system, &budget, 0.0, 2.0, 1e-8, y0);
-            assert_eq!((r.t, r.error.as_deref()), (2.0, None), "{stepper:?}");
-            assert!(r.steps > 10 && r.rhs_evals >= 6 * r.steps, "{stepper:?}");
-            assert_eq!(r.y.len(), 2 * system.len());
-        }
-    }
-
-    #[test]
-    fn a_state_of_the_wrong_length_is_an_error_before_gsl_sees_it() {
-        let (system, _) = canonical_system().unwrap();
-        let budget = RefCell::new(Watchdog::unlimited());
-        let r = run(
-            Stepper::Rk8pd,
-            &system,
-            &budget,
-            0.0,
-            1.0,
-            1e-8,
-            vec![0.0; 3],
-        );
-        assert_eq!((r.steps, r.rhs_evals, r.t), (0, 0, 0.0));
-        assert!(r
-            .error
-            .is_some_and(|e| e.contains("3 components for 99 grains")));
-    }
-
-    #[test]
-    fn a_tolerance_gsl_rejects_is_an_error_not_an_abort() {
-        let (system, _) = canonical_system().unwrap();
-        let budget = RefCell::new(Watchdog::unlimited());
-        let y0 = impact_state(&system);
-        let r = run(Stepper::Rkf45, &system, &budget, 0.0, 1.0, -1.0, y0);
-        assert!(r.error.is_some_and(|e| e.starts_with("failed")));
-    }
 }

@@ -27,7 +27,6 @@ pub struct TimedCase {
     /// The case as run and checked.
     #[serde(flatten)]
     pub case: HardCase,
-    /// Wall time of the repetitions.
     pub timing: Timing,
 }
 

@@ -228,13 +228,9 @@ pub fn at_error(s: &SceneResult) -> String {
 /// A speed goal: at error <= `level`, ours at least `factor` times faster than `peer`.
 #[derive(Debug, Clone, Copy)]
 pub struct SpeedGoal {
-    /// The peer's method key.
     pub peer: &'static str,
-    /// Its name in the goal line.
     pub label: &'static str,
-    /// The error level.
     pub level: f64,
-    /// The speed-up asked.
     pub factor: f64,
 }
 

@@ -1,28 +1,12 @@
 //! `decochain bench`: speed against error, measured in one run on one machine, written to
-//! `DIR/performance.md` with SVG figures (and the CSV of their data) in `DIR/figures/perf-*`.
-//! It measures and writes, nothing else: what the tests check lives in the library
-//! ([`crate::hard_cases`], [`crate::work_precision`]).
+//! `DIR/performance.md` (whose template, `performance.md` beside this file, says what each
+//! section measures) with SVG figures and their CSV in `DIR/figures/perf-*`. It measures and
+//! writes, nothing else: what the tests check lives in the library ([`crate::hard_cases`],
+//! [`crate::work_precision`]), and nothing is asserted about speed in tests.
 //!
-//! - Work-precision on the canonical scene ([`precision`]): ours (the
-//!   [`crate::work_precision`] variants, and `decochain run canonical` with its default
-//!   observers), velocity Verlet, and the peers of [`peers`] on the same right-hand side (GSL
-//!   odeiv2 among them only with the feature `gsl`, off by default: GSL is GPL-3.0, and the
-//!   default build must not link it); the same for the hard case r = 0.05, against our own
-//!   run at rtol 1e-13, whose agreement with rtol 1e-12 and with Richardson-extrapolated
-//!   Verlet is measured and stated.
-//! - The effective order of our DOP853 configurations ([`order`]), fitted on the canonical
-//!   ladder's rows.
-//! - The hard cases ([`hard`]), timed; N = 10^5 under a wall-time limit.
-//! - Scaling with chain length ([`scaling`]): each point in its own process (this executable,
-//!   re-invoked with the hidden command `bench-scale-point`), peak memory from `VmHWM`.
-//!
-//! Each section has a wall-time budget ([`SECTION_BUDGETS`]); performance.md prints it beside
-//! the time the section took. Every time is a median of at most [`REPETITIONS`] runs
-//! (`--quick`: [`QUICK_REPETITIONS`]): the repetitions of a point stop once the next would take
-//! them together past [`REPEAT_SECONDS`] (`--quick`: [`QUICK_REPEAT_SECONDS`]), so a long run
-//! is timed once and the table gives the repetitions done. The criterion benchmark
-//! (`benches/integrator.rs`) times the pieces of a step (right-hand side, the contact forces'
-//! floor, stage combinations). Nothing is asserted about speed in tests.
+//! Each section has a wall-time budget ([`SECTION_BUDGETS`]), met by repeating less, not by
+//! measuring less: a point is timed at most [`REPETITIONS`] times, and stops before its runs
+//! would take [`REPEAT_SECONDS`] together, so a long run is timed once.
 
 #[cfg(feature = "gsl")]
 pub mod gsl;
@@ -63,39 +47,28 @@ pub const SECTION_BUDGETS: [(&str, f64, f64); 4] = [
 /// The wall time a section took against its budget.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SectionTime {
-    /// The section.
     pub section: String,
-    /// Its budget (s).
     pub budget_seconds: f64,
-    /// What it took (s).
     pub wall_seconds: f64,
 }
 
 /// Errors of `bench`.
 #[derive(Debug, thiserror::Error)]
 pub enum BenchError {
-    /// A work-precision measurement failed.
     #[error(transparent)]
     WorkPrecision(#[from] crate::work_precision::WorkPrecisionError),
-    /// The integrator rejected its input.
     #[error(transparent)]
     Integrate(#[from] crate::integrate::IntegrateError),
-    /// A chain could not be built.
     #[error(transparent)]
     Chain(#[from] crate::chain::ChainError),
-    /// A system could not be built.
     #[error(transparent)]
     System(#[from] crate::integrate::SystemError),
-    /// A scene could not be loaded.
     #[error(transparent)]
     Scene(#[from] crate::scene::SceneError),
-    /// A hard case could not be run or checked.
     #[error(transparent)]
     HardCase(#[from] crate::hard_cases::HardCaseError),
-    /// A figure could not be drawn.
     #[error(transparent)]
     Plot(#[from] crate::report::plot::PlotError),
-    /// A file could not be written.
     #[error(transparent)]
     Output(#[from] crate::output::OutputError),
     /// A scaling child process failed.
@@ -122,11 +95,8 @@ pub enum BenchError {
 pub struct Timing {
     /// Median (the mean of the two middle values for an even count).
     pub median: f64,
-    /// Minimum.
     pub min: f64,
-    /// Maximum.
     pub max: f64,
-    /// How many.
     pub repetitions: usize,
 }
 
@@ -210,9 +180,7 @@ pub struct Row {
     pub repetitions: usize,
     /// Right-hand-side evaluations (as each method counts them).
     pub rhs_evals: Option<u64>,
-    /// Accepted steps.
     pub steps: Option<u64>,
-    /// Grains of the chain.
     pub grains: usize,
     /// Peak resident set of the process that ran it (scaling points only).
     pub peak_rss_bytes: Option<u64>,
@@ -274,18 +242,6 @@ impl Row {
         self.extra.grain_stage_updates = Some(c.grain_stage_updates);
         self
     }
-}
-
-/// The rows as the `bench --json` text: `{ "rows": [...] }`.
-///
-/// # Errors
-/// Not expected (every field serializes); a serde error otherwise.
-pub fn json_text(rows: &[Row]) -> Result<String, crate::output::OutputError> {
-    #[derive(Serialize)]
-    struct Doc<'a> {
-        rows: &'a [Row],
-    }
-    pretty(&Doc { rows })
 }
 
 /// Everything `bench --json` writes: `{ "rows": [...], "hard_cases": [...],
@@ -360,9 +316,7 @@ pub struct Measured {
     pub canonical: precision::SceneResult,
     /// Hard case r = 0.05.
     pub hard: precision::SceneResult,
-    /// Scaling rows.
     pub scaling: scaling::ScalingResult,
-    /// The hard cases.
     pub hard_cases: Vec<hard::TimedCase>,
     /// The effective orders on the canonical ladder.
     pub orders: Vec<order::EffectiveOrder>,

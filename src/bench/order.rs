@@ -1,8 +1,5 @@
-//! Effective order of our three DOP853 configurations, from the canonical work-precision
-//! ladder this bench measured ([`super::precision::canonical`]): minus the slope of ln(error)
-//! against ln(RHS evaluations) over the rungs with rtol in
-//! [`crate::work_precision::ORDER_RTOLS`] ([`crate::work_precision::fit_order`], the same fit
-//! as the report's), with the goal >= [`ORDER_GOAL`] for the default.
+//! Effective order of our three DOP853 configurations on the canonical ladder this bench
+//! measured ([`crate::work_precision::fit_order`], the same fit as the report's).
 
 use super::markdown::{self, met};
 use super::precision::variant_key;
@@ -25,7 +22,6 @@ pub const ORDER_VARIANTS: [Variant; 3] = [
 pub struct EffectiveOrder {
     /// The method key (`ours-dop853`, ...).
     pub method: String,
-    /// Its legend name.
     pub name: String,
     /// The slope of ln(error) against ln(RHS evaluations) (`None`: not fitted, see `reason`).
     pub slope: Option<f64>,

@@ -1,21 +1,9 @@
-//! The peers: general-purpose ODE solvers from crates.io integrating the same right-hand side
-//! as ours, on the full state (every grain, every step: they have no active window).
-//!
-//! - `ode_solvers` 0.6.2: `Dop853` and `Dopri5`, with `OutputType::Sparse` (its default `Dense`
-//!   output returns a wrong final state on this problem, see `../shared/data/README.md`).
-//!   Sparse output stores the state after every accepted step: that is the crate's behaviour
-//!   and it is what the peak memory of a long chain measures. Defaults of the crate otherwise
-//!   (controller, stiffness test every 1000 steps), with the step limit raised.
-//! - `differential-equations` 0.7: `ExplicitRungeKutta::dop853()`, no events: the crate's
-//!   events locate the zero crossings of one scalar function g(t, y) for output or termination;
-//!   they neither end a step at a crossing nor restart the integration there, so they cannot play
-//!   the role of contact events (one per contact, ~800 crossings to t = 100). Its output here is a
-//!   custom `Solout` keeping only the last state (the crate's default stores every step).
-//! - With the cargo feature `gsl` (off by default: GSL is GPL-3.0): GSL odeiv2 `rkf45` and
-//!   `rk8pd` through `bench::gsl` (a module that exists only with the feature).
-//!
-//! All see the state as `y = (x_0..x_{N-1}, v_0..v_{N-1})` and compute `dy = (v, a)` with
-//! [`System::acceleration`], the physics of our integrator ([`derivatives`]).
+//! The peers: general-purpose ODE solvers from crates.io (and GSL with the feature `gsl`)
+//! integrating the same right-hand side as ours ([`derivatives`]) on the full state
+//! `y = (x, v)`, every grain every step. How each is configured, and why (`ode_solvers`'
+//! `Sparse` output, `differential-equations` without events), is stated in performance.md.
+//! `Sparse` output stores the state after every accepted step: that is the crate's behaviour,
+//! and it is what the peak memory of a long chain measures.
 
 #[cfg(feature = "gsl")]
 use super::gsl::{run as gsl_run, Stepper};
@@ -36,7 +24,6 @@ pub fn derivatives(system: &System, y: &[f64], dy: &mut [f64]) {
 /// The right-hand side as the peers see it; `ode_solvers` checks the budget in its `solout`.
 #[derive(Debug, Clone, Copy)]
 pub struct PeerRhs<'a> {
-    /// The system.
     pub system: &'a System,
     budget: Option<&'a RefCell<Watchdog>>,
 }
@@ -146,9 +133,7 @@ impl Peer {
 /// The result of a peer run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PeerRun {
-    /// The state reached.
     pub state: State,
-    /// Accepted steps.
     pub steps: u64,
     /// Right-hand-side evaluations as the crate counts them.
     pub rhs_evals: u64,
@@ -207,17 +192,18 @@ pub fn run(
 
 /// What a crate returned: time and state reached, counters (0 when the crate returned an
 /// error without them), the crate's error.
-pub(super) struct RawRun {
-    pub(super) t: f64,
-    pub(super) y: Vec<f64>,
-    pub(super) steps: u64,
-    pub(super) rhs_evals: u64,
-    pub(super) error: Option<String>,
+#[doc(hidden)]
+pub struct RawRun {
+    pub t: f64,
+    pub y: Vec<f64>,
+    pub steps: u64,
+    pub rhs_evals: u64,
+    pub error: Option<String>,
 }
 
 impl RawRun {
     /// The run that reached `(t, y)`, with its `(steps, RHS evaluations)` or the crate's error.
-    pub(super) fn new(t: f64, y: Vec<f64>, counts: Result<(u64, u64), String>) -> RawRun {
+    pub fn new(t: f64, y: Vec<f64>, counts: Result<(u64, u64), String>) -> RawRun {
         let ((steps, rhs_evals), error) = match counts {
             Ok(c) => (c, None),
             Err(e) => ((0, 0), Some(e)),

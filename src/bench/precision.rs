@@ -1,10 +1,6 @@
-//! Work against precision, timed: the canonical scene (reference: the independent solution of
-//! `tests/data`) and the hard case r = 0.05 (reference: our own run at rtol 1e-13, checked
-//! against rtol 1e-12 and against Richardson-extrapolated Verlet). On the canonical scene also
-//! `decochain run canonical --rtol X` as a user runs it: the scene resolved from the embedded
-//! file with the flag applied ([`crate::scene::SceneFile::overridden_by`]) and run by
-//! [`crate::scene::Scene::run`], with the default observers of the scene (peak velocity and
-//! time, arrival, residence and final velocity of every granule).
+//! Work against precision, timed: the canonical scene (reference: `tests/data`), with
+//! `decochain run canonical --rtol X` as a user runs it, and the hard case r = 0.05 (reference:
+//! our own run at rtol 1e-13, checked against rtol 1e-12 and Richardson-extrapolated Verlet).
 
 use super::peers::{self, Peer};
 use super::{timed, BenchError, BenchOptions, Row, Timing};
@@ -69,11 +65,9 @@ pub struct ReferenceCheck {
 pub struct SceneResult {
     /// The scene key of the rows.
     pub scene: String,
-    /// Grains.
     pub grains: usize,
     /// The hard case's reference check (None for the canonical scene).
     pub reference: Option<ReferenceCheck>,
-    /// Every point.
     pub rows: Vec<Row>,
 }
 
@@ -287,11 +281,8 @@ pub fn cheapest_at<'a>(rows: &'a [Row], method: &str, level: f64) -> Option<&'a 
 /// One cell of the "at error <= E" table: the cheapest row and the ratio of its time to ours.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AtError<'a> {
-    /// The method key.
     pub method: String,
-    /// The level E.
     pub level: f64,
-    /// The cheapest row reaching it.
     pub row: Option<&'a Row>,
     /// Its median time over our default's at the same level (None if either never gets there).
     pub ratio: Option<f64>,

@@ -1,17 +1,7 @@
-//! Scaling with chain length: decorated chains (r = 0.3, n = 5/2) of N = 10^2..10^5 large
-//! granules, the pulse carried to the last granule (`Until::LastContactOpened`), ours against
-//! the peers integrating the full chain to the time our run reached.
-//!
-//! Each point (one N, one method) runs in its own process: this executable re-invoked with the
-//! hidden command `bench-scale-point`, which prints one JSON line ([`ScalePoint`]) and reads its
-//! peak memory from `VmHWM` in `/proc/self/status` (peak memory only grows, so a shared process
-//! would report the largest point's peak for every later one). Every run has a wall-time and a
-//! memory budget; a run that exhausts it is "stopped", and the table says how far it got (and,
-//! for ours, the wall time per event up to there). Repetitions stop before they would take a
-//! point's runs past the bench's repetition time (the table gives the count).
-//!
-//! Mean active grains is `grain_stage_updates / rhs_evals`: the integrated grains averaged over
-//! right-hand-side evaluations (exact, from the integrator's public counters).
+//! Scaling with chain length (performance.md, "Scaling with chain length"). Each point (one N,
+//! one method) runs in its own process, this executable re-invoked with the hidden command
+//! `bench-scale-point`, because its peak memory (`VmHWM`) only grows: a shared process would
+//! report the largest point's peak for every later one.
 
 use super::peers::{self, Peer};
 use super::{pick, BenchError, BenchOptions, Row, Timing};
@@ -56,19 +46,14 @@ pub const OURS: &str = "ours-dop853-clusters";
 /// What a child process reports.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ScalePoint {
-    /// Method key.
     pub method: String,
-    /// Large granules.
     pub large: usize,
-    /// Grains.
     pub grains: usize,
     /// Wall times of the repetitions (s).
     pub wall_seconds: Vec<f64>,
     /// Time reached by the last repetition.
     pub t_reached: f64,
-    /// Accepted steps.
     pub steps: u64,
-    /// RHS evaluations.
     pub rhs_evals: u64,
     /// Rejected step attempts (ours).
     pub rejected_steps: Option<u64>,
@@ -91,13 +76,11 @@ pub struct ScalePoint {
 /// Arguments of the hidden child command.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ChildArgs {
-    /// Large granules.
     pub large: usize,
     /// Method key (`ours-dop853` or a peer's key).
     pub method: String,
     /// End time (peers; ours runs until the last contact opens).
     pub t_end: Option<f64>,
-    /// Repetitions at most.
     pub repetitions: usize,
     /// Wall-time limit per run (s).
     pub budget_seconds: f64,

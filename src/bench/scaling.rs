@@ -116,7 +116,7 @@ impl Observer for Watch {
     }
 }
 
-/// Events per unit time in at most [`RATE_BINS`] bins: `(bin centre, rate)`.
+/// Events per unit time in at most `RATE_BINS` bins: `(bin centre, rate)`.
 pub fn rate_curve(unit_bins: &[u64]) -> Vec<(f64, f64)> {
     if unit_bins.is_empty() {
         return Vec::new();

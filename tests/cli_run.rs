@@ -334,27 +334,40 @@ fn json_is_replaced_atomically() {
     assert_eq!(dir_names(dir.path()), vec![json_path]);
 }
 
+/// A run out of step attempts writes the state it reached: with one step for the chain, the
+/// last step's end; with clusters (the default), the last synchronisation point, where every
+/// grain's state is known (here the start: the first interval needs more than 5 attempts).
 #[test]
 fn failed_run_writes_what_was_reached_and_exits_1() {
-    let dir = tempfile::tempdir().unwrap();
-    let json_path = dir.path().join("out.json");
-    let out = decochain(&[
-        "run",
-        &scene_path("three-grain"),
-        "--max-steps",
-        "5",
-        "--json",
-        path_str(&json_path),
-    ]);
-    assert_eq!(out.status.code(), Some(1));
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(stderr.lines().count(), 1, "{stderr}");
-    assert!(stderr.contains("step_budget"), "{stderr}");
-    let json = read_json(&json_path);
-    check_run_json(&json, "three-grain");
-    assert_eq!(json["completed"], false);
-    assert_eq!(json["stop_reason"], "step_budget");
-    assert!(json["t_end"].as_f64().unwrap() > 0.0);
+    for (clusters, reached_past_start) in [("false", true), ("true", false)] {
+        let dir = tempfile::tempdir().unwrap();
+        let json_path = dir.path().join("out.json");
+        let out = decochain(&[
+            "run",
+            &scene_path("three-grain"),
+            "--max-steps",
+            "5",
+            "--clusters",
+            clusters,
+            "--json",
+            path_str(&json_path),
+        ]);
+        assert_eq!(out.status.code(), Some(1));
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(stderr.lines().count(), 1, "{stderr}");
+        assert!(stderr.contains("step_budget"), "{stderr}");
+        let json = read_json(&json_path);
+        check_run_json(&json, "three-grain");
+        assert_eq!(json["completed"], false);
+        assert_eq!(json["stop_reason"], "step_budget");
+        assert_eq!(json["clusters"], clusters == "true");
+        let t_end = json["t_end"].as_f64().unwrap();
+        assert_eq!(
+            t_end > 0.0,
+            reached_past_start,
+            "clusters {clusters}: t_end {t_end}"
+        );
+    }
 }
 
 #[test]
@@ -512,4 +525,23 @@ fn the_effective_chain_at_the_crossing_radius_completes() {
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{text}");
     assert!(text.contains("(last_contact_opened)"), "{text}");
+}
+
+/// Clusters are the default wherever they are allowed (DOP853), and off without error where
+/// they are not (Verlet).
+#[test]
+fn clusters_are_on_by_default_with_dop853_and_off_with_verlet() {
+    for (method, clusters, step) in [
+        ("dop853", true, &[][..]),
+        ("verlet", false, &["--dt", "1e-3"]),
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        let json_path = dir.path().join("out.json");
+        let mut args = vec!["run", "canonical", "--method", method, "--t-end", "1"];
+        args.extend_from_slice(step);
+        args.extend_from_slice(&["--json", path_str(&json_path)]);
+        let out = decochain(&args);
+        assert_eq!(out.status.code(), Some(0), "{method}");
+        assert_eq!(read_json(&json_path)["clusters"], clusters, "{method}");
+    }
 }

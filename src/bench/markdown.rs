@@ -6,7 +6,7 @@
 use super::peers::{GSL_INITIAL_STEP, GSL_RK8PD_KEY, GSL_RKF45_KEY};
 use super::precision::{
     at_error_table, cheapest_at, methods, variant_key, AtError, SceneResult, ERROR_LEVELS,
-    RUN_CANONICAL_KEY, RUN_CANONICAL_NAME,
+    RUN_CANONICAL_KEY, RUN_CANONICAL_NAME, RUN_CANONICAL_ONE_STEP_KEY, RUN_CANONICAL_ONE_STEP_NAME,
 };
 use super::scaling::{
     ScalePoint, ScalingResult, MEMORY_BUDGET, OURS, SCALING_RTOL, SCALING_SMALL_RADIUS,
@@ -245,6 +245,23 @@ pub const SPEED_GOALS: [SpeedGoal; 4] = [
     SpeedGoal::new(GSL_RK8PD_KEY, "GSL rk8pd", 1e-11, 3.0),
 ];
 
+/// `run canonical` as the default runs it (with clusters) no slower than with one step for
+/// the whole chain, at the errors of the goals above.
+pub const CLUSTERS_GOALS: [SpeedGoal; 2] = [
+    SpeedGoal::new(
+        RUN_CANONICAL_ONE_STEP_KEY,
+        RUN_CANONICAL_ONE_STEP_NAME,
+        1e-8,
+        1.0,
+    ),
+    SpeedGoal::new(
+        RUN_CANONICAL_ONE_STEP_KEY,
+        RUN_CANONICAL_ONE_STEP_NAME,
+        1e-11,
+        1.0,
+    ),
+];
+
 /// Ours as the goal lines name it: the method key and its name.
 pub const OURS_IN_GOALS: [(&str, &str); 2] = [
     ("ours-dop853", "ours (bare integrator)"),
@@ -320,6 +337,10 @@ pub fn goals(s: &SceneResult) -> String {
             let (text, volatile) = goal.line(&s.rows, ours);
             let _ = writeln!(out, "- {text}{}", mark(volatile));
         }
+    }
+    for goal in &CLUSTERS_GOALS {
+        let (text, volatile) = goal.line(&s.rows, OURS_IN_GOALS[1]);
+        let _ = writeln!(out, "- {text}{}", mark(volatile));
     }
     let ours = variant_key(Variant::Dop853);
     let _ = match cheapest_at(&s.rows, ours, 1e-11).and_then(|r| r.wall_seconds) {
@@ -659,6 +680,10 @@ pub fn render(
         ("repeat_seconds", options.repeat_seconds().to_string()),
         ("budgets", budgets_table(m)),
         ("run_canonical", RUN_CANONICAL_NAME.to_string()),
+        (
+            "run_canonical_one_step",
+            RUN_CANONICAL_ONE_STEP_NAME.to_string(),
+        ),
         (
             "canonical_figure",
             figure_link(figures, "perf-work-precision"),

@@ -36,6 +36,10 @@ pub const PEER_MEMORY_BUDGET: u64 = 4 << 30;
 pub const RUN_CANONICAL_KEY: &str = "ours-run-canonical";
 /// Its legend name.
 pub const RUN_CANONICAL_NAME: &str = "ours, `run canonical` with its default observers";
+/// The method key of the same runs with one step for the whole chain (`--clusters false`).
+pub const RUN_CANONICAL_ONE_STEP_KEY: &str = "ours-run-canonical-one-step";
+/// Its legend name.
+pub const RUN_CANONICAL_ONE_STEP_NAME: &str = "ours, `run canonical --clusters false`";
 
 /// The method key of one of our variants.
 pub fn variant_key(v: Variant) -> &'static str {
@@ -102,22 +106,36 @@ pub fn canonical(options: &BenchOptions) -> Result<SceneResult, BenchError> {
     Ok(result)
 }
 
-/// `decochain run canonical --rtol X` over the default's rungs of the ladder, timed.
+/// `decochain run canonical --rtol X` over the default's rungs of the ladder, timed: as the
+/// default runs it (with clusters), then with `--clusters false`.
 fn run_canonical_rows(scene: &Scene, options: &BenchOptions) -> Result<Vec<Row>, BenchError> {
     let ladder = bench_ladder(options.quick);
-    let rungs = ladder.into_iter().filter(|&(v, _)| v == Variant::Dop853);
-    rungs
-        .map(|(_, rtol)| {
+    let rungs: Vec<f64> = ladder
+        .into_iter()
+        .filter(|&(v, _)| v == Variant::Dop853)
+        .map(|(_, rtol)| rtol)
+        .collect();
+    let series = [
+        (None, (RUN_CANONICAL_KEY, RUN_CANONICAL_NAME)),
+        (
+            Some(false),
+            (RUN_CANONICAL_ONE_STEP_KEY, RUN_CANONICAL_ONE_STEP_NAME),
+        ),
+    ];
+    let mut rows = Vec::new();
+    for (clusters, method) in series {
+        for &rtol in &rungs {
             let mut flags = Overrides::default();
             flags.integrator.rtol = Some(rtol);
+            flags.integrator.clusters = clusters;
             let user = SceneFile::embedded("canonical")?
                 .overridden_by(&flags)
                 .resolve("canonical")?;
             let (timing, outcome) = timed(options, || user.run());
-            let method = (RUN_CANONICAL_KEY, RUN_CANONICAL_NAME);
-            Ok(ours_row(scene, method, rtol, &outcome?.run, timing))
-        })
-        .collect()
+            rows.push(ours_row(scene, method, rtol, &outcome?.run, timing));
+        }
+    }
+    Ok(rows)
 }
 
 /// The row of one of our runs of `method` (key, name) at ladder parameter `p`.

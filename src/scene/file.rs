@@ -265,7 +265,8 @@ pub struct IntegratorSection {
     pub max_steps: Option<u64>,
     /// Clusters of grains that do not touch advance with their own step sizes, synchronised
     /// at fixed intervals of time (the library's `integrate::clusters::SYNC`). Unit: none.
-    /// Default: false. Allowed: true, false; true only with dop853.
+    /// Default: true with dop853, false with verlet. Allowed: true, false; true only with
+    /// dop853.
     #[arg(long, value_name = "BOOL")]
     pub clusters: Option<bool>,
     /// Memory budget: a run whose allocation, at least grains x bytes per grain (README, 'When

@@ -77,8 +77,17 @@ fn check_memory_before_building(
         Some(MethodName::Verlet) => Method::Verlet,
         Some(MethodName::Dop853) | None => Method::Dop853,
     };
-    let clusters = file.integrator.clusters.unwrap_or(false);
+    let clusters = file
+        .integrator
+        .clusters
+        .unwrap_or(clusters_by_default(method));
     Ok(budget::check_memory(grains, method, clusters, budgets)?)
+}
+
+/// Whether a scene that does not say runs with clusters ([`Settings::clusters`]): wherever they
+/// are allowed, which in a scene (events and the active window always on) is DOP853.
+fn clusters_by_default(method: Method) -> bool {
+    method == Method::Dop853
 }
 
 fn check_applicable(chain: &ChainSection, kind: ChainKind) -> Result<(), SceneError> {
@@ -252,7 +261,7 @@ fn settings(
             s
         }
     };
-    settings.clusters = i.clusters.unwrap_or(false);
+    settings.clusters = i.clusters.unwrap_or(clusters_by_default(settings.method));
     settings.max_steps = i.max_steps.unwrap_or(DEFAULT_MAX_STEPS);
     if settings.max_steps == 0 {
         return Err(SceneError::MaxSteps);

@@ -392,6 +392,10 @@ pub fn below_two(at: MapPoint, rtol: f64, budget: u64) -> Result<BelowTwo, Chain
         f.observe.until = Some(crate::scene::UntilName::Time);
         f.observe.t_end = Some(end_at_two);
         f.integrator.max_steps = Some(budget);
+        // How far a budget of step attempts goes: with clusters a run stopped inside a
+        // synchronisation interval keeps only the state at its start, which would hide the
+        // progress made in it.
+        f.integrator.clusters = Some(false);
     })?
     .run()?;
     Ok(BelowTwo {

@@ -351,6 +351,11 @@ impl Observer for () {
     fn reads_interior(&mut self, _: &Segment<'_>) -> bool {
         false
     }
+
+    /// It needs no grain in any segment.
+    fn coupled_from(&self) -> usize {
+        usize::MAX
+    }
 }
 
 /// The result of a run (also of a failed one: `stop` says which).

@@ -240,6 +240,9 @@ pub struct BenchScalePointArgs {
     /// End time (peers).
     #[arg(long)]
     pub t_end: Option<f64>,
+    /// Tolerance (rtol = atol).
+    #[arg(long, default_value_t = crate::bench::scaling::SCALING_RTOL)]
+    pub rtol: f64,
     /// Repetitions.
     #[arg(long, default_value_t = 1)]
     pub repetitions: usize,
@@ -424,6 +427,7 @@ fn bench_scale_point(args: &BenchScalePointArgs) -> Result<(), CliError> {
         large: args.large,
         method: args.method.clone(),
         t_end: args.t_end,
+        rtol: args.rtol,
         repetitions: args.repetitions,
         budget_seconds: args.budget_seconds,
         repeat_seconds: args.repeat_seconds,

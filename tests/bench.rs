@@ -8,7 +8,9 @@ use decochain::bench::markdown::{self, Machine};
 use decochain::bench::order::{effective_order, effective_orders, goal_line, table};
 use decochain::bench::peers::{derivatives, PeerRhs};
 use decochain::bench::precision::{at_error_table, cheapest_at, ReferenceCheck, SceneResult};
-use decochain::bench::scaling::{row_of, ScalePoint, ScalingResult, OURS};
+use decochain::bench::scaling::{
+    row_of, ScalePoint, ScalingResult, LOOSE_GSL_KEY, LOOSE_GSL_NAME, OURS, SCALING_RTOL,
+};
 use decochain::bench::{timed_within, BenchOptions, Measured, Row, SectionTime, Timing};
 use decochain::hard_cases::{CappedRun, EventCheck, HardCase, LONG_CHAIN};
 use decochain::integrate::Counters;
@@ -214,6 +216,7 @@ fn json_rows_have_exactly_the_contract_fields() {
     let mut scale = row_of(
         &ScalePoint {
             method: OURS.into(),
+            rtol: SCALING_RTOL,
             large: 100,
             grains: 199,
             wall_seconds: vec![1.0, 1.1, 0.9, 1.0, 1.2],
@@ -284,6 +287,7 @@ fn fake_measured() -> Measured {
         .collect();
     let point = |method: &str, large: usize, stopped: Option<&str>| ScalePoint {
         method: method.into(),
+        rtol: SCALING_RTOL,
         large,
         grains: 2 * large - 1,
         wall_seconds: vec![0.5; 5],
@@ -544,6 +548,7 @@ fn a_scale_point_child_carries_the_pulse_to_the_last_granule() {
     let line = child(&ChildArgs {
         large: 8,
         method: OURS.into(),
+        rtol: SCALING_RTOL,
         t_end: None,
         repetitions: 2,
         budget_seconds: 60.0,
@@ -560,6 +565,7 @@ fn a_scale_point_child_carries_the_pulse_to_the_last_granule() {
     let line = child(&ChildArgs {
         large: 8,
         method: "ode_solvers-dop853".into(),
+        rtol: SCALING_RTOL,
         t_end: Some(ours.t_reached),
         repetitions: 1,
         budget_seconds: 60.0,
@@ -573,6 +579,7 @@ fn a_scale_point_child_carries_the_pulse_to_the_last_granule() {
     assert!(child(&ChildArgs {
         large: 8,
         method: "no-such-method".into(),
+        rtol: SCALING_RTOL,
         t_end: Some(1.0),
         repetitions: 1,
         budget_seconds: 1.0,
@@ -617,6 +624,7 @@ fn the_per_event_goal_counts_stopped_runs_and_says_so() {
     let mut m = fake_measured();
     let point = |large: usize, wall: f64, events: u64, stopped: Option<&str>| ScalePoint {
         method: OURS.into(),
+        rtol: SCALING_RTOL,
         large,
         grains: 2 * large - 1,
         wall_seconds: vec![wall],
@@ -665,6 +673,60 @@ fn the_per_event_goal_counts_stopped_runs_and_says_so() {
     assert!(
         md.contains("budget: per event over the time they reached): NOT met"),
         "{md}"
+    );
+}
+
+/// The goals at N = 10^3 compare ours with GSL rkf45 at the looser tolerance and with
+/// ode_solvers Dop853 by median wall time; a peer stopped by its budget gives a lower bound of
+/// the ratio, and ours stopped measures nothing.
+#[test]
+fn the_long_chain_goals_compare_median_wall_times_at_n_1000() {
+    let point = |method: &str, wall: f64, stopped: Option<&str>| ScalePoint {
+        method: method.into(),
+        rtol: SCALING_RTOL,
+        large: 1000,
+        grains: 1999,
+        wall_seconds: vec![wall],
+        t_reached: 2000.0,
+        steps: 100,
+        rhs_evals: 1200,
+        rejected_steps: None,
+        events: Some(1000),
+        grain_stage_updates: None,
+        energy_error: 1e-13,
+        stopped: stopped.map(String::from),
+        front: 1000,
+        event_rate: vec![],
+        peak_rss_bytes: None,
+    };
+    let budget = Some("stopped (wall-time budget)");
+    let mut s = ScalingResult {
+        rows: vec![],
+        points: vec![
+            point(OURS, 2.0, None),
+            point(LOOSE_GSL_KEY, 5.0, None),
+            point("ode_solvers-dop853", 6.0, budget),
+        ],
+        budgets: (1.0, 1.0, 1.0),
+    };
+    let text = markdown::scaling_goal(&s);
+    assert!(
+        text.contains(&format!(
+            "Goal, N = 1000: ours >= 2x faster than {LOOSE_GSL_NAME}: ours 2.000 s vs 5.000 s \
+             (completed), ratio 2.50: met"
+        )),
+        "{text}"
+    );
+    assert!(
+        text.contains("ratio >= 3.00: NOT met"),
+        "a stopped peer bounds the ratio: {text}"
+    );
+    s.points[0].stopped = budget.map(String::from);
+    let text = markdown::scaling_goal(&s);
+    assert_eq!(
+        text.matches("NOT measured (ours stopped").count(),
+        2,
+        "{text}"
     );
 }
 
@@ -748,6 +810,7 @@ fn bad_rows_give_a_reason_not_a_panic() {
 fn a_point_round_trips_through_its_json_line() {
     let p = ScalePoint {
         method: OURS.into(),
+        rtol: SCALING_RTOL,
         large: 10,
         grains: 19,
         wall_seconds: vec![0.1, 0.2],

@@ -9,7 +9,8 @@ use super::precision::{
     RUN_CANONICAL_KEY, RUN_CANONICAL_NAME, RUN_CANONICAL_ONE_STEP_KEY, RUN_CANONICAL_ONE_STEP_NAME,
 };
 use super::scaling::{
-    ScalePoint, ScalingResult, MEMORY_BUDGET, OURS, SCALING_RTOL, SCALING_SMALL_RADIUS,
+    ScalePoint, ScalingResult, LOOSE_GSL_KEY, LOOSE_GSL_NAME, LOOSE_GSL_RTOL, MEMORY_BUDGET, OURS,
+    SCALING_RTOL, SCALING_SMALL_RADIUS,
 };
 use super::{BenchOptions, Measured, Row, SectionTime, Timing};
 use crate::report::plot::{Figure, Panel, Series, Style};
@@ -443,8 +444,18 @@ pub fn scaling_table(s: &ScalingResult) -> String {
     ) + "\n"
 }
 
-/// The per-event goal line of the scaling section.
+/// The goal lines of the scaling section: the wall time per event, and ours against the peers
+/// at N = 10^3.
 pub fn scaling_goal(s: &ScalingResult) -> String {
+    let mut out = per_event_goal(s);
+    for (peer, label, factor) in LONG_CHAIN_GOALS {
+        out.push_str(&long_chain_goal(s, peer, label, factor));
+    }
+    out
+}
+
+/// The goal line of the wall time per event.
+fn per_event_goal(s: &ScalingResult) -> String {
     // Goal: wall time per contact event flat within 1.5x from N = 10^3 to 10^5. A run stopped
     // by its budget counts with the events it did up to the time it reached (said in the line).
     let per_event: Vec<(usize, f64, bool)> = s
@@ -481,6 +492,45 @@ pub fn scaling_goal(s: &ScalingResult) -> String {
     format!(
         "{goal}: max/min = {:.2} over N = {lengths:?} ({runs}): {verdict} {VOLATILE}\n",
         max / min
+    )
+}
+
+/// The goals at N = 10^3 (ours at the scaling tolerance to the last release): peer key, its
+/// name, and how many times faster ours should be.
+const LONG_CHAIN_GOALS: [(&str, &str, f64); 2] = [
+    (LOOSE_GSL_KEY, LOOSE_GSL_NAME, 2.0),
+    (
+        "ode_solvers-dop853",
+        "ode_solvers Dop853 (same tolerance)",
+        4.0,
+    ),
+];
+
+/// One goal line at N = 10^3: ours against `peer`, by median wall time.
+fn long_chain_goal(s: &ScalingResult, peer: &str, label: &str, factor: f64) -> String {
+    let goal = format!("Goal, N = 1000: ours >= {factor}x faster than {label}");
+    let at = |method: &str| {
+        s.points
+            .iter()
+            .find(|p| p.method == method && p.large == 1000)
+    };
+    let (Some(o), Some(p)) = (at(OURS), at(peer)) else {
+        return format!("{goal}: NOT measured (no such run in this bench)\n");
+    };
+    if let Some(why) = &o.stopped {
+        return format!("{goal}: NOT measured (ours stopped: {why})\n");
+    }
+    let (Some(to), Some(tp)) = (median(&o.wall_seconds), median(&p.wall_seconds)) else {
+        return format!("{goal}: NOT measured (no wall time)\n");
+    };
+    let ratio = tp / to;
+    let bound = if p.stopped.is_some() { ">= " } else { "" };
+    format!(
+        "{goal}: ours {} vs {} ({}), ratio {bound}{ratio:.2}: {} {VOLATILE}\n",
+        secs(Some(to)),
+        secs(Some(tp)),
+        p.stopped.as_deref().unwrap_or("completed"),
+        met(ratio >= factor)
     )
 }
 
@@ -711,6 +761,7 @@ pub fn render(
         ("hard_goals", super::hard::goals(&m.hard_cases)),
         ("scaling_r", SCALING_SMALL_RADIUS.to_string()),
         ("scaling_rtol", format!("{SCALING_RTOL:e}")),
+        ("loose_gsl_rtol", format!("{LOOSE_GSL_RTOL:e}")),
         ("sync", crate::integrate::clusters::SYNC.to_string()),
         ("ours_budget", s.budgets.0.to_string()),
         ("peer_budget", s.budgets.1.to_string()),

@@ -3,7 +3,7 @@
 //! `bench-scale-point`, because its peak memory (`VmHWM`) only grows: a shared process would
 //! report the largest point's peak for every later one.
 
-use super::peers::{self, Peer};
+use super::peers::{self, Peer, GSL_RKF45_KEY};
 use super::{pick, BenchError, BenchOptions, Row, Timing};
 use crate::budget::{peak_resident_bytes, Watchdog};
 use crate::chain::Chain;
@@ -15,6 +15,9 @@ use std::time::Duration;
 
 /// The tolerance of every scaling run.
 pub const SCALING_RTOL: f64 = 1e-10;
+/// The looser tolerance at which GSL rkf45 also runs, up to N = 10^3: the comparison the
+/// long-chain goal names (ours at [`SCALING_RTOL`] against it).
+pub const LOOSE_GSL_RTOL: f64 = 1e-8;
 /// The small radius of the scaling chains.
 pub const SCALING_SMALL_RADIUS: f64 = 0.3;
 /// Chain lengths (large granules).
@@ -42,11 +45,17 @@ const RATE_BINS: usize = 60;
 /// own step sizes ([`crate::integrate::clusters`]), which is what long chains need (with one
 /// step for the whole chain every event of the wake ends every grain's step).
 pub const OURS: &str = "ours-dop853-clusters";
+/// The series key of GSL rkf45 at [`LOOSE_GSL_RTOL`].
+pub const LOOSE_GSL_KEY: &str = "gsl-rkf45-loose";
+/// Its name in the tables.
+pub const LOOSE_GSL_NAME: &str = "GSL odeiv2 rkf45 at tolerance 1e-8";
 
 /// What a child process reports.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ScalePoint {
     pub method: String,
+    /// The tolerance it ran at (rtol = atol).
+    pub rtol: f64,
     pub large: usize,
     pub grains: usize,
     /// Wall times of the repetitions (s).
@@ -81,6 +90,8 @@ pub struct ChildArgs {
     pub method: String,
     /// End time (peers; ours runs until the last contact opens).
     pub t_end: Option<f64>,
+    /// Tolerance (rtol = atol).
+    pub rtol: f64,
     pub repetitions: usize,
     /// Wall-time limit per run (s).
     pub budget_seconds: f64,
@@ -156,7 +167,7 @@ pub fn child(args: &ChildArgs) -> Result<String, BenchError> {
         let (end, c, energy_error, bins, stopped) = match peer {
             Some(peer) => {
                 let t_end = args.t_end.unwrap_or(1.0);
-                let r = peers::run(peer, &system, &state, t_end, SCALING_RTOL, limit());
+                let r = peers::run(peer, &system, &state, t_end, args.rtol, limit());
                 let c = Counters {
                     steps: r.steps,
                     rhs_evals: r.rhs_evals,
@@ -167,7 +178,7 @@ pub fn child(args: &ChildArgs) -> Result<String, BenchError> {
             None => {
                 let settings = Settings {
                     clusters: true,
-                    ..Settings::dop853(SCALING_RTOL, Until::LastContactOpened)
+                    ..Settings::dop853(args.rtol, Until::LastContactOpened)
                 };
                 let mut watch = Watch {
                     budget: limit(),
@@ -183,6 +194,7 @@ pub fn child(args: &ChildArgs) -> Result<String, BenchError> {
         let ours = bins.is_some();
         Ok(ScalePoint {
             method: args.method.clone(),
+            rtol: args.rtol,
             large: args.large,
             grains: system.len(),
             wall_seconds: Vec::new(),
@@ -236,6 +248,7 @@ fn spawn(args: &ChildArgs) -> Result<ScalePoint, BenchError> {
     let flags = [
         ("--large", args.large.to_string()),
         ("--method", args.method.clone()),
+        ("--rtol", format!("{:e}", args.rtol)),
         ("--repetitions", args.repetitions.to_string()),
         ("--budget-seconds", args.budget_seconds.to_string()),
         ("--repeat-seconds", args.repeat_seconds.to_string()),
@@ -260,7 +273,7 @@ fn spawn(args: &ChildArgs) -> Result<ScalePoint, BenchError> {
 pub fn row_of(p: &ScalePoint, name: &str) -> Row {
     let t = Timing::of(&p.wall_seconds).unwrap_or(Timing::none(0));
     let scene = format!("scaling-N{}", p.large);
-    let mut row = Row::rung(&scene, (&p.method, name), SCALING_RTOL, p.grains, t);
+    let mut row = Row::rung(&scene, (&p.method, name), p.rtol, p.grains, t);
     row.energy_error = Some(p.energy_error);
     row.rhs_evals = Some(p.rhs_evals);
     row.steps = Some(p.steps);
@@ -291,6 +304,7 @@ pub fn measure(options: &BenchOptions) -> Result<ScalingResult, BenchError> {
             large,
             method: method.to_string(),
             t_end,
+            rtol: SCALING_RTOL,
             repetitions: options.repetitions(),
             budget_seconds: if short { budget } else { budgets.2 },
             repeat_seconds: options.repeat_seconds(),
@@ -311,6 +325,17 @@ pub fn measure(options: &BenchOptions) -> Result<ScalingResult, BenchError> {
         point(ours, "ours (DOP853, clusters)");
         for peer in Peer::ALL {
             point(spawn(&args(peer.key(), t_end, budgets.1))?, peer.name());
+        }
+        if let (Some(gsl), true) = (Peer::from_key(GSL_RKF45_KEY), short) {
+            let loose = ChildArgs {
+                rtol: LOOSE_GSL_RTOL,
+                ..args(gsl.key(), t_end, budgets.1)
+            };
+            let p = ScalePoint {
+                method: LOOSE_GSL_KEY.to_string(),
+                ..spawn(&loose)?
+            };
+            point(p, LOOSE_GSL_NAME);
         }
     }
     Ok(ScalingResult {

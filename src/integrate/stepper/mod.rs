@@ -894,8 +894,11 @@ impl<'a> Stepper<'a> {
         self.counters.rhs_evals += extra as u64;
         self.counters.grain_stage_updates += (extra * m) as u64;
         self.zero_rows = None;
+        // Each row is summed over whole blocks (`ns` components, no scalar tail): its padding
+        // lanes spill into the start of the next row, which is written after it, and past the
+        // last row into room nobody reads (the buffer holds `DENSE_ROWS` padded rows).
         for (r, row) in tab::D.iter().enumerate() {
-            let out = &mut self.coeffs[(3 + r) * nc..(4 + r) * nc];
+            let out = &mut self.coeffs[(3 + r) * nc..(3 + r) * nc + ns];
             row_sum(None, hs, row, &self.k, ns, out);
         }
     }

@@ -17,6 +17,15 @@ fn with_clusters(clusters: bool, settings: Settings) -> Settings {
     }
 }
 
+/// A decorated chain of `large` granules, small radius `r`, exponent `n`, its system and the
+/// impact of the first granule at velocity 1.
+fn decorated(large: usize, r: f64, n: f64) -> (Chain, System, State) {
+    let chain = Chain::decorated(large, r, n).unwrap();
+    let sys = System::of_chain(&chain).unwrap();
+    let init = State::impact(sys.len(), 1.0);
+    (chain, sys, init)
+}
+
 /// Runs `sys` from `init` with a recorder of every granule (peaks and arrivals).
 fn recorded(sys: &System, init: &State, chain: &Chain, settings: &Settings) -> (Run, Vec<Granule>) {
     let mut rec: Recorder = recorder(chain.kinds(), true, true);
@@ -77,9 +86,7 @@ fn canonical_scene_with_clusters_matches_the_reference() {
 /// clusters do a fraction of the grain-stage updates, and the front observables agree.
 #[test]
 fn a_colliding_wake_costs_less_with_clusters() {
-    let chain = Chain::decorated(120, 0.3, 2.5).unwrap();
-    let sys = System::of_chain(&chain).unwrap();
-    let init = State::impact(sys.len(), 1.0);
+    let (chain, sys, init) = decorated(120, 0.3, 2.5);
     let settings = |c| with_clusters(c, Settings::dop853(1e-12, Until::Time(150.0)));
     let (run, with) = recorded(&sys, &init, &chain, &settings(true));
     let (plain, without) = recorded(&sys, &init, &chain, &settings(false));
@@ -97,9 +104,7 @@ fn a_colliding_wake_costs_less_with_clusters() {
 /// The last contact's release ends a run with clusters at that release, as without.
 #[test]
 fn last_contact_opened_ends_a_run_with_clusters() {
-    let chain = Chain::decorated(20, 0.3, 2.5).unwrap();
-    let sys = System::of_chain(&chain).unwrap();
-    let init = State::impact(sys.len(), 1.0);
+    let (chain, sys, init) = decorated(20, 0.3, 2.5);
     let settings = |c| with_clusters(c, Settings::dop853(1e-12, Until::LastContactOpened));
     let (run, with) = recorded(&sys, &init, &chain, &settings(true));
     let (plain, without) = recorded(&sys, &init, &chain, &settings(false));
@@ -140,9 +145,7 @@ fn large_differences(a: &[Granule], b: &[Granule], ta: f64, tb: f64) -> [(&'stat
 /// energy and momentum errors stay within three times those of the run without clusters
 /// (1e-13 at least), and the runs stop for the same reason with the same events.
 fn clusters_agree_with_one_step(large: usize, settings: Settings, bound: f64) {
-    let chain = Chain::decorated(large, 0.3, 2.5).unwrap();
-    let sys = System::of_chain(&chain).unwrap();
-    let init = State::impact(sys.len(), 1.0);
+    let (chain, sys, init) = decorated(large, 0.3, 2.5);
     let nudged = State::impact(sys.len(), 1.0 + f64::EPSILON);
     let (run, with) = recorded(&sys, &init, &chain, &with_clusters(true, settings.clone()));
     let (plain, without) = recorded(&sys, &init, &chain, &with_clusters(false, settings.clone()));
@@ -218,9 +221,7 @@ fn disintegration_ends_a_run_with_clusters_at_its_event() {
 /// arrival became known, as without clusters, not at the end of a synchronisation interval.
 #[test]
 fn observable_known_ends_a_run_with_clusters_after_the_last_arrival() {
-    let chain = Chain::decorated(30, 0.3, 2.5).unwrap();
-    let sys = System::of_chain(&chain).unwrap();
-    let init = State::impact(sys.len(), 1.0);
+    let (chain, sys, init) = decorated(30, 0.3, 2.5);
     let settings = |c| with_clusters(c, Settings::dop853(1e-12, Until::LastContactOpened));
     let run = |c| {
         let spec = ObserveSpec {
@@ -261,9 +262,7 @@ fn observable_known_ends_a_run_with_clusters_after_the_last_arrival() {
 /// integrating the rest of the interval (before, it did not finish within 200,000 attempts).
 #[test]
 fn a_precursor_that_crosses_the_chain_ends_the_run_inside_the_first_interval() {
-    let chain = Chain::decorated(50, 0.05, 1.5).unwrap();
-    let sys = System::of_chain(&chain).unwrap();
-    let init = State::impact(sys.len(), 1.0);
+    let (_, sys, init) = decorated(50, 0.05, 1.5);
     let settings = |c| Settings {
         max_steps: 20_000,
         ..with_clusters(c, Settings::dop853(1e-10, Until::LastContactOpened))

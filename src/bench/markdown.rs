@@ -411,6 +411,16 @@ pub fn scaling_table(s: &ScalingResult) -> String {
         _ => "-".into(),
     };
     let memory = |b: u64| format!("{:.1} MiB", b as f64 / (1u64 << 20) as f64);
+    // Per contact event and per attempt (ours: the peers count no events or rejections).
+    let attempts = |p: &ScalePoint| p.rejected_steps.map(|r| p.steps + r);
+    let per_event_of = |p: &ScalePoint, x: Option<u64>| match (x, p.events) {
+        (Some(x), Some(e)) if e > 0 => format!("{:.1}", x as f64 / e as f64),
+        _ => "-".into(),
+    };
+    let rejected_share = |p: &ScalePoint| match (p.rejected_steps, attempts(p)) {
+        (Some(r), Some(a)) if a > 0 => format!("{:.1}%", 100.0 * r as f64 / a as f64),
+        _ => "-".into(),
+    };
     table(
         s.rows.iter().zip(&s.points),
         &[
@@ -434,7 +444,10 @@ pub fn scaling_table(s: &ScalingResult) -> String {
             ("mean active grains", &|(_, p)| active(p)),
             ("steps", &|(_, p)| p.steps.to_string()),
             ("rejected", &|(_, p)| int(p.rejected_steps)),
+            ("rejected share", &|(_, p)| rejected_share(p)),
+            ("attempts / event", &|(_, p)| per_event_of(p, attempts(p))),
             ("RHS evals", &|(_, p)| p.rhs_evals.to_string()),
+            ("RHS / event", &|(_, p)| per_event_of(p, Some(p.rhs_evals))),
             ("energy error", &|(_, p)| sci(Some(p.energy_error))),
             ("peak memory", &|(_, p)| {
                 p.peak_rss_bytes.map_or("-".into(), memory)

@@ -20,8 +20,8 @@ pub const SCALING_RTOL: f64 = 1e-10;
 pub const LOOSE_GSL_RTOL: f64 = 1e-8;
 /// The small radius of the scaling chains.
 pub const SCALING_SMALL_RADIUS: f64 = 0.3;
-/// Chain lengths (large granules).
-pub const LENGTHS: [usize; 4] = [100, 1_000, 10_000, 100_000];
+/// Chain lengths (large granules); N = 300 and 10^3 are those of the long-chain counters.
+pub const LENGTHS: [usize; 5] = [100, 300, 1_000, 10_000, 100_000];
 /// Chain lengths with `--quick`.
 pub const QUICK_LENGTHS: [usize; 3] = [100, 1_000, 10_000];
 /// Wall-time limit of one of our runs up to N = 10^3 (s): they complete well within it.

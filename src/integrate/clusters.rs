@@ -470,8 +470,7 @@ impl<'a> Driver<'a> {
             if let Some((event, _)) = inside {
                 // The run ends inside the interval: integrate every cluster to that time.
                 t_end = event.t;
-                clusters.iter_mut().for_each(|c| c.integrated = false);
-                if let Err(stop) = self.settle(&mut clusters, t_end) {
+                if let Err(stop) = self.settle_again(&mut clusters, t_end) {
                     return stop;
                 }
                 Self::end_with(&mut clusters, event);
@@ -481,8 +480,7 @@ impl<'a> Driver<'a> {
                 // The observer knows what it needs at the end of a step inside the interval:
                 // the run ends there, as it does without clusters at the end of that step.
                 t_end = t_known;
-                clusters.iter_mut().for_each(|c| c.integrated = false);
-                if let Err(stop) = self.settle(&mut clusters, t_end) {
+                if let Err(stop) = self.settle_again(&mut clusters, t_end) {
                     return stop;
                 }
             }
@@ -587,6 +585,13 @@ impl<'a> Driver<'a> {
                 return Ok(());
             }
         }
+    }
+
+    /// Integrates every cluster of the interval again, from its start to `t_end` (a stop inside
+    /// it), and settles them as [`Self::settle`] does.
+    fn settle_again(&mut self, clusters: &mut Vec<Cluster>, t_end: f64) -> Result<(), StopReason> {
+        clusters.iter_mut().for_each(|c| c.integrated = false);
+        self.settle(clusters, t_end)
     }
 
     /// Integrates one cluster over the interval; the front cluster is widened and integrated

@@ -18,7 +18,7 @@ use crate::bca;
 use crate::chain::Kind;
 use crate::effective;
 use crate::integrate::{Method, Settings, Until};
-use crate::scene::{ChainKind, Scene, UntilName};
+use crate::scene::{ChainKind, MethodName, Scene, UntilName};
 use thiserror::Error;
 
 /// The smallest `rtol` and `atol` accepted. Measured on the canonical scene (decorated, N = 50,
@@ -144,10 +144,10 @@ impl Budgets {
 /// # Errors
 /// [`BudgetError::ToleranceFloor`] naming the field.
 pub fn check_tolerances(settings: &Settings) -> Result<(), BudgetError> {
-    if settings.method != Method::Dop853 {
+    let Method::Dop853 { rtol, atol } = settings.method else {
         return Ok(());
-    }
-    for (field, value) in [("rtol", settings.rtol), ("atol", settings.atol)] {
+    };
+    for (field, value) in [("rtol", rtol), ("atol", atol)] {
         if value > 0.0 && value < TOLERANCE_FLOOR {
             return Err(BudgetError::ToleranceFloor { field, value });
         }
@@ -170,13 +170,14 @@ pub fn grains_of(kind: ChainKind, large: usize, custom_radii: usize, effective: 
 }
 
 /// Bytes per grain a run of `method` allocates, at least (the scene's and the integrator's
-/// per-grain arrays above).
-pub fn bytes_per_grain(method: Method, clusters: bool) -> u64 {
+/// per-grain arrays above). The method's name is enough: the bound does not depend on its
+/// tolerances or step, and is checked before they are.
+pub fn bytes_per_grain(method: MethodName, clusters: bool) -> u64 {
     SCENE_BYTES_PER_GRAIN
         + match (method, clusters) {
-            (Method::Verlet, _) => VERLET_BYTES_PER_GRAIN,
-            (Method::Dop853, true) => CLUSTERS_BYTES_PER_GRAIN,
-            (Method::Dop853, false) => DOP853_BYTES_PER_GRAIN,
+            (MethodName::Verlet, _) => VERLET_BYTES_PER_GRAIN,
+            (MethodName::Dop853, true) => CLUSTERS_BYTES_PER_GRAIN,
+            (MethodName::Dop853, false) => DOP853_BYTES_PER_GRAIN,
         }
 }
 
@@ -187,7 +188,7 @@ pub fn bytes_per_grain(method: Method, clusters: bool) -> u64 {
 /// [`BudgetError::Memory`] with the numbers.
 pub fn check_memory(
     grains: u64,
-    method: Method,
+    method: MethodName,
     clusters: bool,
     budgets: &Budgets,
 ) -> Result<(), BudgetError> {
@@ -242,17 +243,18 @@ pub struct WorkBounds {
 pub fn work_bounds(scene: &Scene) -> WorkBounds {
     let settings = &scene.settings;
     let grains = scene.kinds().len() as u64;
-    let bytes = grains.saturating_mul(bytes_per_grain(settings.method, settings.clusters));
-    let (steps, why) = match (settings.method, settings.dt, settings.until) {
-        (Method::Verlet, Some(dt), Until::Time(t_end)) => {
+    let method = MethodName::of(settings.method);
+    let bytes = grains.saturating_mul(bytes_per_grain(method, settings.clusters));
+    let (steps, why) = match (settings.method, settings.until) {
+        (Method::Verlet { dt }, Until::Time(t_end)) => {
             let steps = (t_end / dt).floor();
             (
                 to_count(steps),
                 format!("t_end / dt = {t_end} / {dt} fixed steps"),
             )
         }
-        (Method::Verlet, _, _) => (0, "no bound before the stop".to_string()),
-        (Method::Dop853, _, _) => dop853_steps(scene),
+        (Method::Verlet { .. }, _) => (0, "no bound before the stop".to_string()),
+        (Method::Dop853 { .. }, _) => dop853_steps(scene),
     };
     WorkBounds { steps, why, bytes }
 }
@@ -328,8 +330,8 @@ pub fn check_steps(scene: &Scene) -> Result<(), BudgetError> {
         // Neither DOP853 bound depends on the tolerance: what moves them is the chain's length
         // and the small granules' size (and t_end, which caps the oscillation's time).
         let change = match scene.settings.method {
-            Method::Verlet => "a shorter --t-end or a larger --dt",
-            Method::Dop853 => {
+            Method::Verlet { .. } => "a shorter --t-end or a larger --dt",
+            Method::Dop853 { .. } => {
                 "fewer grains (--large), a larger --small-radius or a shorter --t-end"
             }
         };

@@ -722,7 +722,7 @@ fn lammps(command: LammpsCommand) -> Result<(), CliError> {
             let scene = scene_from(args.scene.as_deref(), &overrides)?;
             lammps::export::check_out_dir(&args.out)?;
             let sample_dt = scene.observation.sample_dt;
-            let export = lammps::export(&scene, dt.or(scene.settings.dt), sample_dt)?;
+            let export = lammps::export(&scene, dt.or(scene.settings.method.dt()), sample_dt)?;
             export.write(&args.out)?;
             println!(
                 "lammps export: scene {}, {} steps of dt = {}, a sample every {} steps (dump \

@@ -153,7 +153,6 @@ impl<'a> RunJson<'a> {
     /// The JSON of a run of `scene`.
     pub fn new(scene: &'a Scene, outcome: &'a Outcome) -> RunJson<'a> {
         let s = &scene.settings;
-        let dop = s.method == crate::integrate::Method::Dop853;
         let c = outcome.run.counters;
         RunJson {
             version: env!("CARGO_PKG_VERSION"),
@@ -161,9 +160,9 @@ impl<'a> RunJson<'a> {
             chain: chain_json(scene),
             effective: scene.effective.is_some(),
             method: s.method.name(),
-            rtol: dop.then_some(s.rtol),
-            atol: dop.then_some(s.atol),
-            dt: s.dt,
+            rtol: s.method.rtol(),
+            atol: s.method.atol(),
+            dt: s.method.dt(),
             clusters: s.clusters,
             until: until_name(scene),
             t_end: outcome.run.state.t,

@@ -241,6 +241,10 @@ pub enum SceneError {
     SampleDt { value: f64 },
     #[error("max-steps: 0, allowed: >= 1")]
     MaxSteps,
+    #[error("dt: --method verlet needs --dt (allowed: finite and > 0)")]
+    VerletWithoutDt,
+    #[error("dt: only --method verlet takes --dt (allowed: absent with dop853)")]
+    DtWithDop853,
     #[error(transparent)]
     Budget(#[from] BudgetError),
     #[error(transparent)]

@@ -12,7 +12,8 @@
 
 use crate::chain::Chain;
 use crate::integrate::{
-    integrate, Counters, IntegrateError, Observer, Settings, State, System, SystemError, Until,
+    integrate, Counters, IntegrateError, Observer, Settings, State, Switches, System, SystemError,
+    Until,
 };
 use rayon::prelude::*;
 use serde::Serialize;
@@ -105,12 +106,18 @@ impl Variant {
             Variant::Verlet => Settings::verlet(p, until),
             Variant::Dop853 => Settings::dop853(p, until),
             Variant::Dop853EventsOnly => Settings {
-                onset_treatment: false,
+                switches: Switches {
+                    onset_treatment: false,
+                    ..Switches::default()
+                },
                 ..Settings::dop853(p, until)
             },
             Variant::Dop853NoEvents => Settings {
-                events: false,
-                onset_treatment: false,
+                switches: Switches {
+                    events: false,
+                    onset_treatment: false,
+                    ..Switches::default()
+                },
                 ..Settings::dop853(p, until)
             },
         }

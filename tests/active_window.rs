@@ -9,7 +9,7 @@ use decochain::integrate::{integrate, Run, Settings, State, StopReason, System, 
 use decochain::observe::{ObserveSpec, Recorder, Selection};
 
 /// The canonical chain (decorated, N = 50, r = 0.3, n = 5/2) to `t_end` at rtol 1e-12, with the
-/// active window on or off (`Settings::active_window`, the debug switch: off, every grain is
+/// active window on or off (`Switches::active_window`, the debug switch: off, every grain is
 /// integrated in every step and none moves in exact free flight), and its contact events sorted
 /// by [`Watch`] (the hard cases' classification, `hard_cases::no_missed_event`): physical events, and round-off
 /// crossings, whose relative speed is not a normal double.
@@ -22,7 +22,7 @@ fn canonical_run_at(t_end: f64, window: bool, v0: f64) -> (Run, Watch) {
     let (sys, mut init) = canonical_system();
     init.v[0] = v0;
     let mut settings = Settings::dop853(1e-12, Until::Time(t_end));
-    settings.active_window = window;
+    settings.switches.active_window = window;
     let mut watch = Watch::new(sys.len(), Watchdog::unlimited());
     let run = integrate(&sys, &init, &settings, &mut watch).unwrap();
     assert_eq!(run.stop, StopReason::TimeReached);

@@ -285,10 +285,8 @@ fn a_precursor_that_crosses_the_chain_ends_the_run_inside_the_first_interval() {
 fn clusters_need_dop853_with_events_and_the_window() {
     let (sys, init) = canonical_system();
     let verlet = with_clusters(true, Settings::verlet(1e-3, Until::Time(1.0)));
-    let no_window = Settings {
-        active_window: false,
-        ..with_clusters(true, Settings::dop853(1e-10, Until::Time(1.0)))
-    };
+    let mut no_window = with_clusters(true, Settings::dop853(1e-10, Until::Time(1.0)));
+    no_window.switches.active_window = false;
     for settings in [verlet, no_window] {
         let err = integrate(&sys, &init, &settings, &mut ()).unwrap_err();
         assert_eq!(err, IntegrateError::Clusters);

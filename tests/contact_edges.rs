@@ -5,7 +5,8 @@
 use crate::common::{exact_compression_time, max_abs_diff, two_body, two_body_final_velocities};
 use decochain::chain::Chain;
 use decochain::integrate::{
-    integrate, EventKind, Flow, Observer, Run, Segment, Settings, State, StopReason, System, Until,
+    integrate, EventKind, Flow, Method, Observer, Run, Segment, Settings, State, StopReason,
+    System, Until,
 };
 
 /// The contact events at the ends of the accepted steps, in order.
@@ -158,7 +159,7 @@ fn tied_releases_are_both_seen() {
                 };
                 for treatment in [true, false] {
                     let mut settings = Settings::dop853(1e-12, Until::Disintegrated);
-                    settings.onset_treatment = treatment;
+                    settings.switches.onset_treatment = treatment;
                     settings.t_max = 1000.0;
                     let (run, events) = run(&sys, &init, &settings);
                     let label = format!("r {r} n {n} v {v} treatment {treatment}");
@@ -198,7 +199,7 @@ fn grazing_contact() {
     let z_max = decochain::bca::max_compression(1.0, mu, n, v).unwrap();
     for (atol, rel_t, abs_v) in [(1e-21, 1e-10, 1e-10 * v), (1e-12, 1e-12 / z_max, 1e-12)] {
         let mut settings = Settings::dop853(1e-12, Until::LastContactOpened);
-        settings.atol = atol;
+        settings.method = Method::Dop853 { rtol: 1e-12, atol };
         let (r, _) = run(&sys, &init, &settings);
         assert_eq!(r.stop, StopReason::LastContactOpened, "atol {atol:e}");
         assert_eq!(r.counters.events, 1, "atol {atol:e}: the release only");

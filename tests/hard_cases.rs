@@ -17,8 +17,8 @@ use decochain::scene::Scene;
 fn hard_case(name: &str, until: Option<Until>, stop: StopReason) {
     let scene = Scene::named(name).unwrap();
     assert_eq!(
-        (scene.settings.rtol, scene.settings.atol),
-        (HARD_RTOL, HARD_RTOL),
+        (scene.settings.method.rtol(), scene.settings.method.atol()),
+        (Some(HARD_RTOL), Some(HARD_RTOL)),
         "{name}: the scene file's tolerance"
     );
     let c = measure_case(name, until, None).unwrap_or_else(|e| panic!("{name}: {e}"));

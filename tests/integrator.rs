@@ -149,8 +149,8 @@ fn order(run_at: impl Fn(f64) -> (f64, u64)) -> f64 {
 
 fn configured(tol: f64, until: Until, config: u8) -> Settings {
     let mut s = Settings::dop853(tol, until);
-    s.events = config >= 1;
-    s.onset_treatment = config >= 2;
+    s.switches.events = config >= 1;
+    s.switches.onset_treatment = config >= 2;
     s
 }
 
@@ -338,7 +338,7 @@ fn grains_ahead_of_the_pulse_feel_every_force_for_every_exponent() {
         let init = State::impact(chain.len(), 1.0);
         for window in [true, false] {
             let mut settings = Settings::dop853(1e-12, Until::Time(20.0));
-            settings.active_window = window;
+            settings.switches.active_window = window;
             let run = integrate(&sys, &init, &settings, &mut ()).unwrap();
             assert_eq!(run.stop, StopReason::TimeReached);
             println!(

@@ -3,7 +3,7 @@
 //! collision against Hertz's classical contact time.
 
 use decochain::chain::Chain;
-use decochain::integrate::{integrate, Settings, State, Until};
+use decochain::integrate::{integrate, Method, Settings, State, Until};
 use decochain::scene::Scene;
 use decochain::units::{
     contact_modulus, hertz_contact_time, PhysicalUnits, HERTZ_CONTACT_TIME_CONSTANT,
@@ -25,7 +25,10 @@ const AGREEMENT: f64 = 1e-9;
 /// controlled more tightly).
 fn si_settings(until: Until, length: f64) -> Settings {
     let mut s = Settings::dop853(TOL, until);
-    s.atol = TOL * length;
+    s.method = Method::Dop853 {
+        rtol: TOL,
+        atol: TOL * length,
+    };
     s
 }
 

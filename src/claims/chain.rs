@@ -175,7 +175,7 @@ pub(crate) fn checked(scene: &Scene, outcome: Outcome) -> Result<Outcome, ChainC
                     ""
                 }
             ),
-            rtol: scene.settings.rtol,
+            rtol: scene.settings.method.rtol().unwrap_or(f64::NAN),
             stop: outcome.run.stop.name(),
             t: outcome.run.state.t,
         })

@@ -6,6 +6,7 @@ use super::figures::FIGURE6;
 use super::measure::{run, scene_at, worst};
 use super::{ClaimError, ClaimReport, Details, Kind, Mode, Outcome};
 use crate::identities::{self, Discrepancy, Variant};
+use crate::integrate::Method;
 use crate::prec::{self, erratum_verdict, Rule};
 use crate::scene::{Scene, DEFAULT_RTOL};
 use serde_json::json;
@@ -180,12 +181,15 @@ fn interior_eom_printed(_: &Mode) -> Result<Outcome, ClaimError> {
         file.chain.effective = Some(true);
         file.observe.sample_dt = None;
         let mut scene = file.resolve("figure4-effective")?;
-        scene.settings.rtol = rtol;
-        scene.settings.atol = rtol;
+        scene.settings.method = Method::dop853(rtol);
         let run = run(&scene)?.run;
         Ok((run.momentum_error, run.energy_error))
     };
-    let rtol = Scene::named("figure4")?.settings.rtol;
+    let rtol = Scene::named("figure4")?
+        .settings
+        .method
+        .rtol()
+        .unwrap_or(f64::NAN);
     let (momentum_error, energy_error) = exact_momentum(rtol)?;
     let (momentum_rerun, _) = exact_momentum(rtol / prec::STABILITY_RTOL_DIVISOR)?;
     let printed = check

@@ -7,7 +7,7 @@ use crate::bca;
 use crate::chain::Chain;
 use crate::effective::{self, EffectiveChain, EffectiveStart};
 use crate::identities;
-use crate::integrate::{integrate, Settings, State, System, Until};
+use crate::integrate::{integrate, Method, Settings, State, System, Until};
 use crate::prec::{Rule, Verdict, EXACT_AGREEMENT_RTOL};
 use crate::units::HERTZ_EXPONENT;
 use serde_json::json;
@@ -71,7 +71,8 @@ fn measure_rescaling(rtol: f64) -> Result<Numeric, ClaimError> {
     let rescaled = super::measure::run(&scene)?.run;
     let system = units.system(&scene.chain)?;
     let mut settings = Settings::dop853(rtol, Until::Time(scales.physical_time(rescaled.state.t)));
-    settings.atol = rtol * scales.physical_position(1.0).min(units.impact_velocity);
+    let atol = rtol * scales.physical_position(1.0).min(units.impact_velocity);
+    settings.method = Method::Dop853 { rtol, atol };
     let initial = State::impact(system.len(), units.impact_velocity);
     let si = integrate(&system, &initial, &settings, &mut ())?;
     if si.stop.is_failure() {
@@ -108,7 +109,7 @@ fn measure_rescaling(rtol: f64) -> Result<Numeric, ClaimError> {
             "position_deviation": dx,
             "si_energy_error": si.energy_error,
             "rescaled_energy_error": rescaled.energy_error,
-            "si_atol": settings.atol,
+            "si_atol": atol,
         }),
         text: format!(
             "SI run (EOM-1) vs rescaled run mapped back at t_end = {:.4}: velocities {dv:.2e}, positions {dx:.2e} (relative to the largest).",

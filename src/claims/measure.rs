@@ -2,7 +2,7 @@
 //! stability figure.
 
 use super::{ClaimError, Details, Outcome};
-use crate::integrate::{integrate, Settings, State, System, Until};
+use crate::integrate::{integrate, Method, Settings, State, System, Until};
 use crate::observe::{TrajectoryRow, TrajectorySampler};
 use crate::prec::{self, Rule, STABILITY_RTOL_DIVISOR};
 use crate::scene::{self, Scene};
@@ -64,8 +64,7 @@ pub fn numeric_outcome(
 /// [`ClaimError::Scene`] for an unknown scene.
 pub fn scene_at(name: &str, rtol: f64, sample_dt: Option<f64>) -> Result<Scene, ClaimError> {
     let mut scene = Scene::named(name)?;
-    scene.settings.rtol = rtol;
-    scene.settings.atol = rtol;
+    scene.settings.method = Method::dop853(rtol);
     if sample_dt.is_some() {
         scene.observation.sample_dt = sample_dt;
     }
@@ -88,8 +87,7 @@ pub fn scene_with_radius(
         file.chain.effective = Some(true);
     }
     let mut scene = file.resolve(&format!("{name}@r={small_radius}"))?;
-    scene.settings.rtol = rtol;
-    scene.settings.atol = rtol;
+    scene.settings.method = Method::dop853(rtol);
     Ok(scene)
 }
 

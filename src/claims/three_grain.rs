@@ -11,7 +11,7 @@ use super::{Claim, ClaimError, Kind, Mode, Outcome};
 use crate::bca;
 use crate::chain::Chain;
 use crate::effective;
-use crate::integrate::{integrate, Settings, State, System, Until};
+use crate::integrate::{integrate, Method, Settings, State, System, Until};
 use crate::observe::{FrequencyObserver, TrajectoryRow};
 use crate::prec::{word_bound, Rule, PERCENT_MARGIN};
 use crate::scene::StartName;
@@ -392,8 +392,7 @@ fn effective_pair_deviation(
     file.chain.effective = Some(true);
     file.chain.effective_start = Some(start);
     let mut eff = file.resolve("figure1-effective")?;
-    eff.settings.rtol = rtol;
-    eff.settings.atol = rtol;
+    eff.settings.method = Method::dop853(rtol);
     eff.settings.until = Until::Time(t_end);
     let (_, eff_rows) = trajectory(&eff)?;
     let mut separation = eff.clone();

@@ -9,7 +9,7 @@ pub use no_missed_event::{check_events, run_watched, CappedRun, EventCheck, Watc
 
 use crate::budget::Watchdog;
 use crate::chain::Kind;
-use crate::integrate::{Counters, Run, Settings, State, Until};
+use crate::integrate::{Counters, Method, Run, Settings, State, Until};
 use crate::scene::Scene;
 use serde::Serialize;
 use std::time::Duration;
@@ -105,8 +105,7 @@ pub fn large_moved(kinds: &[Kind], state: &State) -> usize {
 pub fn prepare(name: &str, until: Option<Until>) -> Result<(Scene, Settings), HardCaseError> {
     let scene = Scene::named(name)?;
     let mut settings = scene.settings.clone();
-    settings.rtol = HARD_RTOL;
-    settings.atol = HARD_RTOL;
+    settings.method = Method::dop853(HARD_RTOL);
     if let Some(u) = until {
         settings.until = u;
     }
@@ -138,8 +137,8 @@ pub fn assess(
         scene: name.to_string(),
         description: scene.description.clone(),
         grains: scene.system().len(),
-        rtol: settings.rtol,
-        atol: settings.atol,
+        rtol: settings.method.rtol().unwrap_or(f64::NAN),
+        atol: settings.method.atol().unwrap_or(f64::NAN),
         stop: run.stop.name().to_string(),
         stopped: watch.stopped().map(|c| c.name().to_string()),
         budget_seconds: limit.map(|b| b.as_secs_f64()),

@@ -74,22 +74,79 @@ impl State {
     }
 }
 
-/// The integration method.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "lowercase")]
+/// The integration method, with the parameters it takes.
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Method {
     /// Adaptive Dormand-Prince 8(5,3) with dense output.
-    Dop853,
-    /// Velocity Verlet with a fixed step `dt`.
-    Verlet,
+    Dop853 {
+        /// Relative tolerance, in (0, 1).
+        rtol: f64,
+        /// Absolute tolerance, in (0, 1); [`Method::dop853`] and a scene that gives none set it
+        /// to `rtol` (the module's tolerance convention).
+        atol: f64,
+    },
+    /// Velocity Verlet with a fixed step.
+    Verlet {
+        /// The fixed step, finite and > 0.
+        dt: f64,
+    },
 }
 
 impl Method {
+    /// DOP853 with `rtol = atol = tol`.
+    pub fn dop853(tol: f64) -> Method {
+        Method::Dop853 {
+            rtol: tol,
+            atol: tol,
+        }
+    }
+
     /// The name used on the command line and in JSON.
     pub fn name(self) -> &'static str {
         match self {
-            Method::Dop853 => "dop853",
-            Method::Verlet => "verlet",
+            Method::Dop853 { .. } => "dop853",
+            Method::Verlet { .. } => "verlet",
+        }
+    }
+
+    /// The relative tolerance of DOP853 (none for Verlet).
+    pub fn rtol(self) -> Option<f64> {
+        match self {
+            Method::Dop853 { rtol, .. } => Some(rtol),
+            Method::Verlet { .. } => None,
+        }
+    }
+
+    /// The absolute tolerance of DOP853 (none for Verlet).
+    pub fn atol(self) -> Option<f64> {
+        match self {
+            Method::Dop853 { atol, .. } => Some(atol),
+            Method::Verlet { .. } => None,
+        }
+    }
+
+    /// The fixed step of Verlet (none for DOP853).
+    pub fn dt(self) -> Option<f64> {
+        match self {
+            Method::Verlet { dt } => Some(dt),
+            Method::Dop853 { .. } => None,
+        }
+    }
+
+    /// Checks the parameters' ranges: `rtol`, then `atol`, or `dt`; the error names the field.
+    pub fn validate(self) -> Result<(), IntegrateError> {
+        let in_unit = |x: f64| x.is_finite() && x > 0.0 && x < 1.0;
+        match self {
+            Method::Dop853 { rtol, .. } if !in_unit(rtol) => {
+                Err(IntegrateError::Rtol { value: rtol })
+            }
+            Method::Dop853 { atol, .. } if !in_unit(atol) => {
+                Err(IntegrateError::Atol { value: atol })
+            }
+            Method::Verlet { dt } if !(dt.is_finite() && dt > 0.0) => {
+                Err(IntegrateError::Dt { value: dt })
+            }
+            Method::Dop853 { .. } | Method::Verlet { .. } => Ok(()),
         }
     }
 }
@@ -159,21 +216,11 @@ impl StopReason {
     }
 }
 
-/// What the integrator is asked to do.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Settings {
-    /// The method.
-    pub method: Method,
-    /// Relative tolerance (DOP853), in (0, 1).
-    pub rtol: f64,
-    /// Absolute tolerance (DOP853), in (0, 1); equal to `rtol` unless given.
-    pub atol: f64,
-    /// Fixed step (Verlet only), > 0.
-    pub dt: Option<f64>,
-    /// When to stop.
-    pub until: Until,
-    /// A safety horizon for `Until::LastContactOpened` and `Until::Disintegrated`.
-    pub t_max: f64,
+/// The parts of DOP853's stepper that can be turned off, one by one, to measure what each
+/// contributes: the bench's variants and the exactness tests do. Every run a scene describes
+/// has all of them on (the default); Verlet reads none.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Switches {
     /// Locate contact events on the dense output and end steps there (default true).
     pub events: bool,
     /// Change the independent variable at contact onset and release (default true; needs
@@ -181,16 +228,38 @@ pub struct Settings {
     pub onset_treatment: bool,
     /// Integrate only the grains of the active window, those that touch or are about to
     /// (default true); the others move in exact free flight, and grains ahead of the pulse
-    /// are exactly at rest. With `false` (a debug switch for the exactness test) every grain
-    /// the pulse has reached is integrated in every step (the grains ahead join as the front
-    /// reaches them) and no grain is in exact free flight, while every decision of the stepper
-    /// (which contact events are searched or treated as weak, which gap closings are
-    /// scheduled, the error norm that sets the step size) is still taken from the window
-    /// exactly as with `true`: the two runs then differ only by what the window leaves out.
-    /// (They still do not take identical steps: an ulp between a free grain's exact and
-    /// integrated position can change an error estimate, see `tests/active_window.rs`.)
-    /// Without `events` there is no window and every grain is integrated either way.
+    /// are exactly at rest. With `false` (for the exactness test) every grain the pulse has
+    /// reached is integrated in every step (the grains ahead join as the front reaches them)
+    /// and no grain is in exact free flight, while every decision of the stepper (which
+    /// contact events are searched or treated as weak, which gap closings are scheduled, the
+    /// error norm that sets the step size) is still taken from the window exactly as with
+    /// `true`: the two runs then differ only by what the window leaves out. (They still do not
+    /// take identical steps: an ulp between a free grain's exact and integrated position can
+    /// change an error estimate, see `tests/active_window.rs`.) Without `events` there is no
+    /// window and every grain is integrated either way.
     pub active_window: bool,
+}
+
+impl Default for Switches {
+    /// Everything on, as in every run users start.
+    fn default() -> Switches {
+        Switches {
+            events: true,
+            onset_treatment: true,
+            active_window: true,
+        }
+    }
+}
+
+/// What the integrator is asked to do.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Settings {
+    /// The method, with its tolerances or its step.
+    pub method: Method,
+    /// When to stop.
+    pub until: Until,
+    /// A safety horizon for `Until::LastContactOpened` and `Until::Disintegrated`.
+    pub t_max: f64,
     /// Maximum number of step attempts before `step_budget`.
     pub max_steps: u64,
     /// Maximum step size in time (default infinity), for every step: also a step in the
@@ -202,60 +271,50 @@ pub struct Settings {
     pub clusters: bool,
     /// Ends the run early on a deadline or an interruption (default: never).
     pub halt: Halt,
+    /// The stepper's debug switches (default: all on).
+    pub switches: Switches,
 }
 
 impl Settings {
-    /// DOP853 with `rtol = atol = tol`, to the given end.
-    pub fn dop853(tol: f64, until: Until) -> Settings {
+    /// `method` to the given end, every other field at its default.
+    pub fn new(method: Method, until: Until) -> Settings {
         Settings {
-            method: Method::Dop853,
-            rtol: tol,
-            atol: tol,
-            dt: None,
+            method,
             until,
             t_max: 1e7,
-            events: true,
-            onset_treatment: true,
-            active_window: true,
             max_steps: 50_000_000,
             max_step: f64::INFINITY,
             clusters: false,
             halt: Halt::default(),
+            switches: Switches::default(),
         }
+    }
+
+    /// DOP853 with `rtol = atol = tol`, to the given end.
+    pub fn dop853(tol: f64, until: Until) -> Settings {
+        Settings::new(Method::dop853(tol), until)
     }
 
     /// Velocity Verlet with step `dt`, to the given end.
     pub fn verlet(dt: f64, until: Until) -> Settings {
-        Settings {
-            method: Method::Verlet,
-            dt: Some(dt),
-            ..Settings::dop853(1e-10, until)
-        }
+        Settings::new(Method::Verlet { dt }, until)
     }
 
     /// Checks every field's range.
     pub fn validate(&self) -> Result<(), IntegrateError> {
-        let in_unit = |x: f64| x.is_finite() && x > 0.0 && x < 1.0;
-        if !in_unit(self.rtol) {
-            return Err(IntegrateError::Rtol { value: self.rtol });
-        }
-        if !in_unit(self.atol) {
-            return Err(IntegrateError::Atol { value: self.atol });
-        }
-        match (self.method, self.dt) {
-            (Method::Verlet, None) => return Err(IntegrateError::VerletWithoutDt),
-            (Method::Verlet, Some(dt)) if !(dt.is_finite() && dt > 0.0) => {
-                return Err(IntegrateError::Dt { value: dt })
-            }
-            (Method::Dop853, Some(_)) => return Err(IntegrateError::DtWithDop853),
-            _ => {}
-        }
+        self.method.validate()?;
         if let Until::Time(t) = self.until {
             if !(t.is_finite() && t > 0.0) {
                 return Err(IntegrateError::TEnd { value: t });
             }
         }
-        if self.clusters && !(self.method == Method::Dop853 && self.events && self.active_window) {
+        let Switches {
+            events,
+            active_window,
+            ..
+        } = self.switches;
+        let dop853 = matches!(self.method, Method::Dop853 { .. });
+        if self.clusters && !(dop853 && events && active_window) {
             return Err(IntegrateError::Clusters);
         }
         if self.max_step.is_nan() || self.max_step <= 0.0 {
@@ -402,10 +461,6 @@ pub enum IntegrateError {
     Atol { value: f64 },
     #[error("dt: {value}, allowed: finite and > 0")]
     Dt { value: f64 },
-    #[error("dt: --method verlet needs --dt (allowed: finite and > 0)")]
-    VerletWithoutDt,
-    #[error("dt: only --method verlet takes --dt (allowed: absent with dop853)")]
-    DtWithDop853,
     #[error("t-end: {value}, allowed: finite and > 0")]
     TEnd { value: f64 },
     #[error(
@@ -438,11 +493,11 @@ pub fn integrate(
     settings.validate()?;
     check_state(system, initial)?;
     let run = match settings.method {
-        Method::Dop853 if settings.clusters => {
+        Method::Dop853 { .. } if settings.clusters => {
             clusters::Driver::new(system, initial, settings).run(observer)
         }
-        Method::Dop853 => stepper::Stepper::new(system, initial, settings).run(observer),
-        Method::Verlet => verlet::run(system, initial, settings, observer),
+        Method::Dop853 { .. } => stepper::Stepper::new(system, initial, settings).run(observer),
+        Method::Verlet { dt } => verlet::run(system, initial, dt, settings, observer),
     };
     Ok(run)
 }

@@ -9,15 +9,16 @@ use super::dense::{Cover, FreeFlight, Interpolant, Segment, NO_SLOT};
 use super::{Counters, Flow, Observer, Run, Settings, State, StopReason};
 use super::{System, Until};
 
-/// Runs velocity Verlet as `settings` say (`dt` is validated by the caller).
+/// Runs velocity Verlet with the fixed step `dt` (that of `settings.method`) as `settings` say
+/// (both validated by the caller).
 pub fn run(
     system: &System,
     initial: &State,
+    dt: f64,
     settings: &Settings,
     observer: &mut dyn Observer,
 ) -> Run {
     let n = system.len();
-    let dt = settings.dt.unwrap_or(f64::NAN);
     let t_stop = match settings.until {
         Until::Time(t) => t,
         _ => settings.t_max,

@@ -83,7 +83,8 @@ impl LammpsRun {
         if n != HERTZ_EXPONENT {
             return Err(LammpsError::Exponent { value: n });
         }
-        let (Some(dt), Until::Time(t_end)) = (scene.settings.dt, scene.settings.until) else {
+        let (Some(dt), Until::Time(t_end)) = (scene.settings.method.dt(), scene.settings.until)
+        else {
             return Err(LammpsError::Read {
                 path,
                 reason: "no [integrator] dt or [observe] t_end".to_string(),

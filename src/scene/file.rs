@@ -5,6 +5,7 @@
 //! clap turns them into `decochain run --help`, and [`super::parameters`] lists them for the
 //! report's parameter tables.
 
+use crate::integrate::Method;
 use clap::{Args, ValueEnum};
 use serde::de::{self, Deserializer, SeqAccess, Visitor};
 use serde::Deserialize;
@@ -73,6 +74,16 @@ pub enum MethodName {
     Dop853,
     /// Velocity Verlet with the fixed step dt (the DEM baseline).
     Verlet,
+}
+
+impl MethodName {
+    /// The name of `method`, without its parameters.
+    pub fn of(method: Method) -> MethodName {
+        match method {
+            Method::Dop853 { .. } => MethodName::Dop853,
+            Method::Verlet { .. } => MethodName::Verlet,
+        }
+    }
 }
 
 /// When a run ends.

@@ -73,10 +73,7 @@ fn check_memory_before_building(
         c.radii.as_ref().map_or(0, Vec::len),
         c.effective.unwrap_or(false),
     );
-    let method = match file.integrator.method {
-        Some(MethodName::Verlet) => Method::Verlet,
-        Some(MethodName::Dop853) | None => Method::Dop853,
-    };
+    let method = file.integrator.method.unwrap_or(MethodName::Dop853);
     let clusters = file
         .integrator
         .clusters
@@ -86,8 +83,8 @@ fn check_memory_before_building(
 
 /// Whether a scene that does not say runs with clusters ([`Settings::clusters`]): wherever they
 /// are allowed, which in a scene (events and the active window always on) is DOP853.
-fn clusters_by_default(method: Method) -> bool {
-    method == Method::Dop853
+fn clusters_by_default(method: MethodName) -> bool {
+    method == MethodName::Dop853
 }
 
 fn check_applicable(chain: &ChainSection, kind: ChainKind) -> Result<(), SceneError> {
@@ -231,49 +228,70 @@ fn settings(
     o: &ObserveSection,
     until: UntilName,
 ) -> Result<Settings, SceneError> {
-    let method = i.method.unwrap_or(MethodName::Dop853);
+    let name = i.method.unwrap_or(MethodName::Dop853);
     let until = match (until, o.t_end) {
         (UntilName::Time, Some(t)) => Until::Time(t),
         (UntilName::Time, None) => return Err(SceneError::TimeWithoutTEnd),
         (UntilName::Disintegrated, _) => Until::Disintegrated,
         (UntilName::LastContactOpened | UntilName::ObservableKnown, _) => Until::LastContactOpened,
     };
-    let mut settings = match method {
-        MethodName::Dop853 => {
-            let rtol = i.rtol.unwrap_or(DEFAULT_RTOL);
-            let mut s = Settings::dop853(rtol, until);
-            s.atol = i.atol.unwrap_or(rtol);
-            s.dt = i.dt;
-            s
-        }
-        MethodName::Verlet => {
-            for (given, field) in [(i.rtol.is_some(), "rtol"), (i.atol.is_some(), "atol")] {
-                if given {
-                    return Err(SceneError::NotApplicable {
-                        field,
-                        to: "--method verlet".to_string(),
-                        allowed: "with dop853".to_string(),
-                    });
-                }
+    if name == MethodName::Verlet {
+        for (given, field) in [(i.rtol.is_some(), "rtol"), (i.atol.is_some(), "atol")] {
+            if given {
+                return Err(SceneError::NotApplicable {
+                    field,
+                    to: "--method verlet".to_string(),
+                    allowed: "with dop853".to_string(),
+                });
             }
-            let mut s = Settings::verlet(f64::NAN, until);
-            s.dt = i.dt;
-            s
         }
-    };
-    settings.clusters = i.clusters.unwrap_or(clusters_by_default(settings.method));
-    settings.max_steps = i.max_steps.unwrap_or(DEFAULT_MAX_STEPS);
-    if settings.max_steps == 0 {
+    }
+    let max_steps = i.max_steps.unwrap_or(DEFAULT_MAX_STEPS);
+    if max_steps == 0 {
         return Err(SceneError::MaxSteps);
     }
-    if !matches!(until, Until::Time(_)) {
-        let horizon = o.t_end.unwrap_or(DEFAULT_HORIZON);
-        if !(horizon.is_finite() && horizon > 0.0) {
-            return Err(IntegrateError::TEnd { value: horizon }.into());
+    // A run to a time stops there: the horizon is for the runs that end on an event.
+    let t_max = match until {
+        Until::Time(_) => DEFAULT_HORIZON,
+        Until::LastContactOpened | Until::Disintegrated => {
+            let horizon = o.t_end.unwrap_or(DEFAULT_HORIZON);
+            if !(horizon.is_finite() && horizon > 0.0) {
+                return Err(IntegrateError::TEnd { value: horizon }.into());
+            }
+            horizon
         }
-        settings.t_max = horizon;
-    }
+    };
+    let settings = Settings {
+        t_max,
+        max_steps,
+        clusters: i.clusters.unwrap_or(clusters_by_default(name)),
+        ..Settings::new(method(i, name)?, until)
+    };
     settings.validate()?;
     budget::check_tolerances(&settings)?;
     Ok(settings)
+}
+
+/// The method named `name`, with the tolerances or the step `i` gives: `dt` is required with
+/// verlet and refused with dop853, after dop853's tolerances are checked (an out-of-range
+/// tolerance is the error named first). Verlet's step is checked with the other settings.
+fn method(i: &IntegratorSection, name: MethodName) -> Result<Method, SceneError> {
+    match name {
+        MethodName::Dop853 => {
+            let rtol = i.rtol.unwrap_or(DEFAULT_RTOL);
+            let dop853 = Method::Dop853 {
+                rtol,
+                atol: i.atol.unwrap_or(rtol),
+            };
+            dop853.validate()?;
+            match i.dt {
+                Some(_) => Err(SceneError::DtWithDop853),
+                None => Ok(dop853),
+            }
+        }
+        MethodName::Verlet => {
+            i.dt.map(|dt| Method::Verlet { dt })
+                .ok_or(SceneError::VerletWithoutDt)
+        }
+    }
 }

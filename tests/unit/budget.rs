@@ -1,6 +1,6 @@
 use decochain::budget::*;
 use decochain::integrate::{Method, Settings, Until};
-use decochain::scene::ChainKind;
+use decochain::scene::{ChainKind, MethodName};
 
 #[test]
 fn grain_counts_match_the_builders() {
@@ -17,9 +17,9 @@ fn grain_counts_match_the_builders() {
 fn the_memory_bound_refuses_a_chain_of_10_8_large_granules_by_default() {
     let budgets = Budgets::new(None, None).unwrap();
     let grains = grains_of(ChainKind::Decorated, 100_000_000, 0, false);
-    let e = check_memory(grains, Method::Dop853, false, &budgets).unwrap_err();
+    let e = check_memory(grains, MethodName::Dop853, false, &budgets).unwrap_err();
     assert!(e.to_string().contains("--max-memory"), "{e}");
-    assert!(check_memory(199, Method::Dop853, false, &budgets).is_ok());
+    assert!(check_memory(199, MethodName::Dop853, false, &budgets).is_ok());
 }
 
 #[test]
@@ -32,8 +32,11 @@ fn tolerances_below_the_floor_are_refused_with_their_field() {
             value: 1e-20
         })
     );
-    s.rtol = TOLERANCE_FLOOR;
+    s.method = Method::Dop853 {
+        rtol: TOLERANCE_FLOOR,
+        atol: 1e-20,
+    };
     assert!(check_tolerances(&s).is_err(), "atol is still 1e-20");
-    s.atol = TOLERANCE_FLOOR;
+    s.method = Method::dop853(TOLERANCE_FLOOR);
     assert_eq!(check_tolerances(&s), Ok(()));
 }

@@ -52,7 +52,7 @@ use super::dense::{
     Segment, NO_SLOT,
 };
 use super::dop853 as tab;
-use super::{Counters, Flow, Observer, Run, Settings, State, StopReason};
+use super::{Counters, Flow, Method, Observer, Run, Settings, State, StopReason};
 use super::{System, Until};
 use crate::numerics::{time_tolerance, ulp};
 pub(crate) use buffers::Buffers;
@@ -195,9 +195,12 @@ pub struct Stepper<'a> {
     initial: State,
     n: usize,
     /// Grains outside the window are left out of the integration (free flight, exact); false
-    /// with the debug switch `Settings::active_window = false`.
+    /// with the debug switch `Switches::active_window = false`.
     window: bool,
     treat: bool,
+    /// The tolerances of the error norm, from `settings.method`.
+    rtol: f64,
+    atol: f64,
     // Grain state: integrated grains have t_ref = t.
     x_ref: Vec<f64>,
     t_ref: Vec<f64>,
@@ -283,7 +286,9 @@ pub struct Stepper<'a> {
 }
 
 impl<'a> Stepper<'a> {
-    /// Prepares a run of `system` from `initial`.
+    /// Prepares a run of `system` from `initial`, at the tolerances of `settings.method`, which
+    /// is DOP853 ([`crate::integrate::integrate`] gives the stepper no other). Verlet has no
+    /// tolerances: with it they are NaN, and every step the stepper integrates is rejected.
     pub fn new(system: &'a System, initial: &State, settings: &'a Settings) -> Self {
         Stepper::new_in(system, initial, settings, Buffers::default())
     }
@@ -297,6 +302,10 @@ impl<'a> Stepper<'a> {
     ) -> Self {
         let n = system.len();
         let cap = stage_stride(2 * n + 1);
+        let (rtol, atol) = match settings.method {
+            Method::Dop853 { rtol, atol } => (rtol, atol),
+            Method::Verlet { .. } => (f64::NAN, f64::NAN),
+        };
         let mut s = Stepper {
             sys: system,
             settings,
@@ -306,8 +315,10 @@ impl<'a> Stepper<'a> {
                 v: copied(b.initial_v, &initial.v),
             },
             n,
-            window: settings.active_window && settings.events,
-            treat: settings.onset_treatment && settings.events,
+            window: settings.switches.active_window && settings.switches.events,
+            treat: settings.switches.onset_treatment && settings.switches.events,
+            rtol,
+            atol,
             x_ref: copied(b.x_ref, &initial.x),
             t_ref: filled(b.t_ref, n, initial.t),
             v: copied(b.v, &initial.v),
@@ -345,7 +356,7 @@ impl<'a> Stepper<'a> {
             end_acc: emptied(b.end_acc, 2 * n),
             events: emptied(b.events, 4),
             counters: Counters::default(),
-            h: (1e-2 * settings.rtol.powf(CONTROL_EXPONENT)).min(settings.max_step),
+            h: (1e-2 * rtol.powf(CONTROL_EXPONENT)).min(settings.max_step),
             hs_special: 0.0,
             sigma: SigmaModel::default(),
             h_resume: None,
@@ -361,7 +372,11 @@ impl<'a> Stepper<'a> {
         if !s.window {
             // Without the window every grain the pulse has reached is integrated (without
             // events: every grain); the grains ahead join as the front passes them.
-            let reached = if settings.events { s.front + 1 } else { n };
+            let reached = if settings.switches.events {
+                s.front + 1
+            } else {
+                n
+            };
             for g in 0..reached.min(n) {
                 s.set_integrated(g, true);
             }
@@ -588,7 +603,7 @@ impl<'a> Stepper<'a> {
             // grains outside the window did not feel past it), not the step the smooth
             // motion before the event allows: step to the event first, and let that
             // attempt's own error decide.
-            if self.mode == Mode::Time && err.is_finite() && self.settings.events {
+            if self.mode == Mode::Time && err.is_finite() && self.settings.switches.events {
                 self.ends(s0, hs);
                 let t1 = self.y1[2 * m];
                 if let Some(f) = self.earliest_event(None, t1, limit) {
@@ -800,7 +815,7 @@ impl<'a> Stepper<'a> {
     /// Max norm of the plain 5th-order estimate (in `ys`, see `attempt`) over positions and
     /// velocities of the window's grains (and time, when time is integrated).
     fn error_norm(&self, nc: usize) -> f64 {
-        let (rtol, atol) = (self.settings.rtol, self.settings.atol);
+        let (rtol, atol) = (self.rtol, self.atol);
         let last = if self.mode == Mode::Time { nc - 1 } else { nc };
         let m = self.act.len();
         let ratio =
@@ -1102,7 +1117,7 @@ impl<'a> Stepper<'a> {
         t1: f64,
         limit: (f64, Option<usize>),
     ) -> Option<Found> {
-        if !self.settings.events {
+        if !self.settings.switches.events {
             return None;
         }
         let h = t1 - self.t;
@@ -1259,7 +1274,7 @@ impl<'a> Stepper<'a> {
     fn is_weak(&self, j: usize, dv: f64, h: f64) -> bool {
         let d = dv.abs() * h;
         let m = self.sys.masses()[j].min(self.sys.masses()[j + 1]);
-        self.sys.contact_force(j, d) * h / m < WEAK_FRACTION * self.settings.atol
+        self.sys.contact_force(j, d) * h / m < WEAK_FRACTION * self.atol
     }
 
     fn enter_root_after_onset(&mut self, j: usize) {

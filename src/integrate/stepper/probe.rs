@@ -53,13 +53,11 @@ impl Grains {
 
 impl<'a> RhsProbe<'a> {
     /// The probe at `state`; `all_reached` integrates every grain the pulse has reached (the
-    /// debug switch `Settings::active_window = false`), otherwise the active window's grains.
+    /// debug switch `Switches::active_window = false`), otherwise the active window's grains.
     /// `h` is the step size of the attempt that fills the stage derivatives.
     pub fn new(system: &'a System, state: &State, all_reached: bool, h: f64) -> RhsProbe<'a> {
-        let settings = Settings {
-            active_window: !all_reached,
-            ..Settings::dop853(1e-10, Until::Time(state.t + 1.0))
-        };
+        let mut settings = Settings::dop853(1e-10, Until::Time(state.t + 1.0));
+        settings.switches.active_window = !all_reached;
         let mut st = Stepper::new(system, state, &settings);
         st.mode = Mode::Time;
         st.gather();

@@ -121,7 +121,7 @@ impl Stepper<'_> {
     /// Whether grain `g` belongs to the window: one of its contacts is closed, or it takes part
     /// in a change of variable. Without event location there is no window: every grain belongs.
     fn wants_active(&self, g: usize) -> bool {
-        if !self.settings.events {
+        if !self.settings.switches.events {
             return true;
         }
         let closed = |j: usize| self.contacts.get(j) == Some(&Contact::Closed);
@@ -130,7 +130,7 @@ impl Stepper<'_> {
     }
 
     /// Puts grain `g` into or out of the window as its contacts require; with
-    /// [`crate::integrate::Settings::active_window`] also into or out of the integrated set.
+    /// [`crate::integrate::Switches::active_window`] also into or out of the integrated set.
     pub(super) fn refresh(&mut self, g: usize) {
         let want = self.wants_active(g);
         if want == self.member[g] {
@@ -174,7 +174,7 @@ impl Stepper<'_> {
     /// Schedules the exact closing time of the gap of contact `j` if both grains are outside the
     /// window (in free flight) and approach each other.
     pub(super) fn schedule(&mut self, j: usize) {
-        if !self.settings.events || self.contacts[j] != Contact::Open {
+        if !self.settings.switches.events || self.contacts[j] != Contact::Open {
             return;
         }
         let (a, b) = (j, j + 1);

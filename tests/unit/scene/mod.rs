@@ -32,7 +32,7 @@ fn every_scene_file_is_embedded_and_resolves() {
 fn canonical_scene_is_the_reference_scene() {
     let s = Scene::named("canonical").unwrap();
     assert_eq!(s.chain.len(), 99);
-    assert_eq!(s.settings.rtol, 1e-10);
+    assert_eq!(s.settings.method.rtol(), Some(1e-10));
     assert_eq!(s.settings.until, decochain::integrate::Until::Time(100.0));
 }
 
@@ -73,6 +73,25 @@ fn observable_known_needs_early_quantities() {
         .resolve("t")
         .unwrap_err();
     assert_eq!(e, SceneError::ObservableNeverKnown);
+}
+
+#[test]
+fn dt_is_checked_against_the_method_after_the_tolerances() {
+    let resolve = |integrator: &str| {
+        let text = format!("[integrator]\n{integrator}\n");
+        SceneFile::parse("t", &text).unwrap().resolve("t")
+    };
+    let e = resolve("dt = 1e-3").unwrap_err();
+    assert_eq!(e, SceneError::DtWithDop853);
+    let e = resolve("rtol = 2.0\ndt = 1e-3").unwrap_err();
+    assert_eq!(e.to_string(), "rtol: 2, allowed: 0 < rtol < 1");
+    let e = resolve("method = \"verlet\"").unwrap_err();
+    assert_eq!(e, SceneError::VerletWithoutDt);
+    let s = resolve("method = \"verlet\"\ndt = 1e-3").unwrap();
+    assert_eq!(
+        s.settings.method,
+        decochain::integrate::Method::Verlet { dt: 1e-3 }
+    );
 }
 
 #[test]

@@ -179,9 +179,9 @@ const WEAK_FRACTION: f64 = 1e-3;
 const MIN_SPECIAL_FRACTION: f64 = 1e-3;
 /// After an onset, sigma steps continue while their error norm stays below this.
 const ROOT_LEAVE_ERROR: f64 = 0.1;
-/// The step resumed after a release, and the first step of a resumed run, end at most this
-/// fraction of the way to the next contact event as the present relative velocities predict
-/// it, so that the prediction after that step, rather than a retake, finds the event.
+/// The step resumed after a release ends at most this fraction of the way to the next
+/// contact event as the present relative velocities predict it, so that the prediction after
+/// that step, rather than a retake, finds the event.
 const RESUME_REACH: f64 = 0.9;
 /// Zero-length event applications in a row before `event_stall`.
 const STALL_LIMIT: u32 = 64;
@@ -381,24 +381,11 @@ impl<'a> Stepper<'a> {
     /// Starts where an earlier run of the same scene left off: with its proposed step size
     /// (in time) instead of the default first guess, and with its learned error model of the
     /// steps in sigma (which holds for the whole scene, see [`SigmaModel`]).
-    ///
-    /// The proposed size knows nothing of the contact events ahead of this run's grains, and
-    /// the run has no step of its own yet whose interpolant would predict them: the first step
-    /// ends at most [`RESUME_REACH`] of the way to the next event as the present relative
-    /// velocities predict it, so that the prediction after that step, rather than a rejected
-    /// attempt across the event, finds it. It shrinks by at most the controller's own bound on
-    /// one rejection, [`controller::FAC_MIN`]: an event predicted at once (a contact at the
-    /// edge of its overlap) is left to the event search. Measured on clusters (whose sub-runs
-    /// resume at every synchronisation point): canonical scene at rtol 1e-8, 89,951 right-hand
-    /// sides and 816 rejected attempts without the bound, 85,020 and 563 with it; decorated
-    /// N = 300 to t = 400 at rtol 1e-10, 2.26M and 20,381 against 2.21M and 17,669.
     pub(crate) fn resume(mut self, from: Resume) -> Self {
         if from.h.is_finite() && from.h > 0.0 {
             self.h = from.h.min(self.settings.max_step);
         }
         self.sigma = from.sigma;
-        let reach = RESUME_REACH * self.next_crossing_linear();
-        self.h = self.h.min(reach.max(controller::FAC_MIN * self.h));
         self
     }
 

@@ -88,6 +88,14 @@ pub enum Variant {
 }
 
 impl Variant {
+    /// Every configuration, the default first.
+    pub const ALL: [Variant; 4] = [
+        Variant::Dop853,
+        Variant::Dop853EventsOnly,
+        Variant::Dop853NoEvents,
+        Variant::Verlet,
+    ];
+
     /// A short name for tables and legends.
     pub fn name(self) -> &'static str {
         match self {

@@ -3,6 +3,7 @@
 //! row contract, the markdown renderer on fake rows, and bad input on the command line. No
 //! timing is asserted anywhere.
 
+use decochain::bench::duel::Duel;
 use decochain::bench::hard::TimedCase;
 use decochain::bench::markdown::{self, Machine};
 use decochain::bench::order::{effective_order, effective_orders, goal_line, table};
@@ -322,6 +323,7 @@ fn fake_measured() -> Measured {
             grains: 99,
             reference: None,
             rows,
+            duels: vec![],
         },
         hard: SceneResult {
             scene: "hard-r0.05".into(),
@@ -333,6 +335,7 @@ fn fake_measured() -> Measured {
                 dt: 1e-4,
             }),
             rows: hard_rows,
+            duels: vec![],
         },
         scaling: ScalingResult {
             rows: points.iter().map(|p| row_of(p, &p.method)).collect(),
@@ -440,7 +443,8 @@ fn the_markdown_renders_fake_rows_honestly() {
     assert!(
         md.contains(
             "- error <= 1e-8, ours (bare integrator) >= 5x faster than ode_solvers Dop853: ours \
-             10.000 ms vs 25.000 ms (rtol=1e-10), ratio 2.50: NOT met <!-- volatile -->"
+             10.000 ms vs 25.000 ms (rtol=1e-10), ratio 2.50 (ladder medians): NOT met \
+             <!-- volatile -->"
         ),
         "{md}"
     );
@@ -848,6 +852,39 @@ fn repetitions_stop_at_the_count_or_before_the_time_runs_out() {
         std::thread::sleep(std::time::Duration::from_millis(1))
     });
     assert_eq!(t.repetitions, 1);
+}
+
+/// A goal whose two compared rows were timed again in interleaved pairs takes its ratio from
+/// the pairs, not from the ladder's medians, and says so.
+#[test]
+fn a_goal_takes_its_ratio_from_the_interleaved_pairs() {
+    let mut s = fake_measured().canonical;
+    let ladder = markdown::goals(&s);
+    assert!(
+        ladder.contains("ratio 2.50 (ladder medians): NOT met"),
+        "{ladder}"
+    );
+    s.duels.push(Duel {
+        ours: "ours-dop853".into(),
+        ours_setting: "rtol=1e-8".into(),
+        peer: "ode_solvers-dop853".into(),
+        peer_setting: "rtol=1e-10".into(),
+        pairs: 7,
+        ours_seconds: 0.004,
+        peer_seconds: 0.024,
+        ratio: 6.0,
+    });
+    let text = markdown::goals(&s);
+    assert!(
+        text.contains(
+            "ours 4.000 ms vs 24.000 ms (rtol=1e-10), ratio 6.00 (median of 7 interleaved \
+             pairs): met"
+        ),
+        "{text}"
+    );
+    // A duel of other rows leaves the line to the ladder.
+    s.duels[0].ours_setting = "rtol=1e-12".into();
+    assert_eq!(markdown::goals(&s), ladder);
 }
 
 /// Each unmet goal of the hard cases carries its number; a case stopped by its limit is listed

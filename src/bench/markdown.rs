@@ -3,6 +3,7 @@
 //! columns for [`table`]. Lines that vary between runs (anything holding a wall time, the
 //! machine) carry `<!-- volatile -->`.
 
+use super::duel::{PAIRS, QUICK_PAIRS};
 use super::peers::{GSL_INITIAL_STEP, GSL_RK8PD_KEY, GSL_RKF45_KEY};
 use super::precision::{
     at_error_table, cheapest_at, methods, variant_key, AtError, SceneResult, ERROR_LEVELS,
@@ -269,6 +270,17 @@ pub const OURS_IN_GOALS: [(&str, &str); 2] = [
     (RUN_CANONICAL_KEY, RUN_CANONICAL_NAME),
 ];
 
+/// Every goal line of the canonical scene, in order: each speed goal for both of ours, then the
+/// clusters goals for `run canonical`.
+pub fn goal_pairs() -> Vec<(SpeedGoal, (&'static str, &'static str))> {
+    let mut out: Vec<_> = SPEED_GOALS
+        .iter()
+        .flat_map(|g| OURS_IN_GOALS.map(|ours| (*g, ours)))
+        .collect();
+    out.extend(CLUSTERS_GOALS.iter().map(|g| (*g, OURS_IN_GOALS[1])));
+    out
+}
+
 impl SpeedGoal {
     /// The goal of `factor` times `peer`'s speed at error <= `level`.
     pub const fn new(peer: &'static str, label: &'static str, level: f64, factor: f64) -> Self {
@@ -280,11 +292,12 @@ impl SpeedGoal {
         }
     }
 
-    /// The goal as measured in `rows` for ours `(key, name)`, and whether the line holds a
-    /// wall time (a volatile line). The rows carry no GSL method when the bench was built
-    /// without the feature `gsl`.
-    pub fn line(&self, rows: &[Row], (ours, name): (&str, &str)) -> (String, bool) {
-        let (level, label) = (self.level, self.label);
+    /// The goal as measured in `s` for ours `(key, name)`, and whether the line holds a wall
+    /// time (a volatile line). The ratio is the one of the interleaved pairs
+    /// ([`super::duel::Duel`]) where they were timed, else the one of the ladder's medians. The
+    /// rows carry no GSL method when the bench was built without the feature `gsl`.
+    pub fn line(&self, s: &SceneResult, (ours, name): (&str, &str)) -> (String, bool) {
+        let (rows, level, label) = (&s.rows, self.level, self.label);
         let what = format!(
             "error <= {level:.0e}, {name} >= {}x faster than {label}",
             self.factor
@@ -297,27 +310,42 @@ impl SpeedGoal {
             };
             return (format!("{what}: {why}"), false);
         }
-        let Some(o) = cheapest_at(rows, ours, level).and_then(|r| r.wall_seconds) else {
+        let Some(o) = cheapest_at(rows, ours, level).filter(|r| r.wall_seconds.is_some()) else {
             return (
                 format!("{what}: ours never reached {level:.0e}: NOT met"),
                 false,
             );
         };
-        let peer = cheapest_at(rows, self.peer, level).and_then(|r| Some((r, r.wall_seconds?)));
-        let text = match peer {
-            Some((r, t)) => format!(
-                "{what}: ours {} vs {} ({}), ratio {:.2}: {}",
-                secs(Some(o)),
-                secs(Some(t)),
-                r.setting,
-                t / o,
-                met(t / o >= self.factor)
-            ),
-            None => format!(
-                "{what}: ours {}, {label} never reached {level:.0e}: met",
-                secs(Some(o))
-            ),
+        let Some(p) = cheapest_at(rows, self.peer, level) else {
+            let t = secs(o.wall_seconds);
+            return (
+                format!("{what}: ours {t}, {label} never reached {level:.0e}: met"),
+                true,
+            );
         };
+        let duel = s.duels.iter().find(|d| d.compares(o, p));
+        let (to, tp, ratio, how) = match duel {
+            Some(d) => (
+                d.ours_seconds,
+                d.peer_seconds,
+                d.ratio,
+                format!("median of {} interleaved pairs", d.pairs),
+            ),
+            None => {
+                let (to, tp) = (
+                    o.wall_seconds.unwrap_or(f64::NAN),
+                    p.wall_seconds.unwrap_or(f64::NAN),
+                );
+                (to, tp, tp / to, "ladder medians".to_string())
+            }
+        };
+        let text = format!(
+            "{what}: ours {} vs {} ({}), ratio {ratio:.2} ({how}): {}",
+            secs(Some(to)),
+            secs(Some(tp)),
+            p.setting,
+            met(ratio >= self.factor)
+        );
         (text, true)
     }
 }
@@ -333,14 +361,8 @@ fn best_error(rows: &[Row], method: &str) -> Option<f64> {
 /// The goal lines of the canonical scene.
 pub fn goals(s: &SceneResult) -> String {
     let mut out = String::new();
-    for goal in &SPEED_GOALS {
-        for ours in OURS_IN_GOALS {
-            let (text, volatile) = goal.line(&s.rows, ours);
-            let _ = writeln!(out, "- {text}{}", mark(volatile));
-        }
-    }
-    for goal in &CLUSTERS_GOALS {
-        let (text, volatile) = goal.line(&s.rows, OURS_IN_GOALS[1]);
+    for (goal, ours) in goal_pairs() {
+        let (text, volatile) = goal.line(s, ours);
         let _ = writeln!(out, "- {text}{}", mark(volatile));
     }
     let ours = variant_key(Variant::Dop853);
@@ -697,7 +719,7 @@ pub fn headline(m: &Measured) -> Vec<String> {
     let mut out = Vec::new();
     for s in [&m.canonical, &m.hard] {
         for goal in &SPEED_GOALS[1..] {
-            out.push(format!("{}: {}", s.scene, goal.line(&s.rows, ours).0));
+            out.push(format!("{}: {}", s.scene, goal.line(s, ours).0));
         }
         let best = sci(best_error(&s.rows, ours.0));
         out.push(format!("{}: best error of ours {best}", s.scene));
@@ -754,6 +776,10 @@ pub fn render(
         ("canonical_table", precision_table(&m.canonical)),
         ("canonical_at_error", at_error(&m.canonical)),
         ("canonical_goals", goals(&m.canonical)),
+        (
+            "duel_pairs",
+            super::pick(options.quick, PAIRS, QUICK_PAIRS).to_string(),
+        ),
         (
             "order_rtols",
             format!("{:e}, {:e}", ORDER_RTOLS.0, ORDER_RTOLS.1),

@@ -8,6 +8,7 @@
 //! measuring less: a point is timed at most [`REPETITIONS`] times, and stops before its runs
 //! would take [`REPEAT_SECONDS`] together, so a long run is timed once.
 
+pub mod duel;
 #[cfg(feature = "gsl")]
 pub mod gsl;
 pub mod hard;
@@ -245,10 +246,10 @@ impl Row {
 }
 
 /// Everything `bench --json` writes: `{ "rows": [...], "hard_cases": [...],
-/// "effective_order": [...], "sections": [...] }`. The rows keep the contract of DESIGN.md
-/// section 6 (the hard cases among them as scenes `hard-<name>`); the other keys hold what the
-/// rows cannot (momentum errors, the no-missed-event check, the fitted orders, each section's
-/// wall time against its budget).
+/// "effective_order": [...], "sections": [...], "duels": [...] }`. The rows keep the contract
+/// of DESIGN.md section 6 (the hard cases among them as scenes `hard-<name>`); the other keys
+/// hold what the rows cannot (momentum errors, the no-missed-event check, the fitted orders,
+/// each section's wall time against its budget, the goals' interleaved timings).
 ///
 /// # Errors
 /// Not expected (every field serializes); a serde error otherwise.
@@ -259,12 +260,14 @@ pub fn measured_json(m: &Measured) -> Result<String, crate::output::OutputError>
         hard_cases: &'a [hard::TimedCase],
         effective_order: &'a [order::EffectiveOrder],
         sections: &'a [SectionTime],
+        duels: &'a [duel::Duel],
     }
     pretty(&Doc {
         rows: &m.rows(),
         hard_cases: &m.hard_cases,
         effective_order: &m.orders,
         sections: &m.sections,
+        duels: &m.canonical.duels,
     })
 }
 

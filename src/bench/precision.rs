@@ -2,12 +2,13 @@
 //! `decochain run canonical --rtol X` as a user runs it, and the hard case r = 0.05 (reference:
 //! our own run at rtol 1e-13, checked against rtol 1e-12 and Richardson-extrapolated Verlet).
 
+use super::duel::{self, Duel};
 use super::peers::{self, Peer};
 use super::{timed, BenchError, BenchOptions, Row, Timing};
 use crate::budget::Watchdog;
 use crate::chain::Chain;
 use crate::integrate::{integrate, Run, Settings, State, System, Until};
-use crate::scene::{Overrides, SceneFile};
+use crate::scene::{Overrides, Scene as UserScene, SceneFile};
 use crate::work_precision::{
     canonical_reference, canonical_system, ladder, max_abs_error, Variant, CANONICAL_T_END,
 };
@@ -73,6 +74,8 @@ pub struct SceneResult {
     /// The hard case's reference check (None for the canonical scene).
     pub reference: Option<ReferenceCheck>,
     pub rows: Vec<Row>,
+    /// The goals' compared rows timed again in interleaved pairs (canonical scene only).
+    pub duels: Vec<Duel>,
 }
 
 /// One scene to measure (to [`CANONICAL_T_END`]): system, initial state, reference velocities.
@@ -103,6 +106,7 @@ pub fn canonical(options: &BenchOptions) -> Result<SceneResult, BenchError> {
     let at = at.unwrap_or(result.rows.len());
     let run_canonical = run_canonical_rows(&scene, options)?;
     result.rows.splice(at..at, run_canonical);
+    result.duels = duel::canonical(&scene.system, &scene.state, &result.rows, options)?;
     Ok(result)
 }
 
@@ -125,17 +129,24 @@ fn run_canonical_rows(scene: &Scene, options: &BenchOptions) -> Result<Vec<Row>,
     let mut rows = Vec::new();
     for (clusters, method) in series {
         for &rtol in &rungs {
-            let mut flags = Overrides::default();
-            flags.integrator.rtol = Some(rtol);
-            flags.integrator.clusters = clusters;
-            let user = SceneFile::embedded("canonical")?
-                .overridden_by(&flags)
-                .resolve("canonical")?;
+            let user = run_canonical(rtol, clusters)?;
             let (timing, outcome) = timed(options, || user.run());
             rows.push(ours_row(scene, method, rtol, &outcome?.run, timing));
         }
     }
     Ok(rows)
+}
+
+/// The scene of `decochain run canonical --rtol rtol` (with `--clusters false` where
+/// `clusters` says so).
+pub fn run_canonical(rtol: f64, clusters: Option<bool>) -> Result<UserScene, BenchError> {
+    let mut flags = Overrides::default();
+    flags.integrator.rtol = Some(rtol);
+    flags.integrator.clusters = clusters;
+    let scene = SceneFile::embedded("canonical")?
+        .overridden_by(&flags)
+        .resolve("canonical")?;
+    Ok(scene)
 }
 
 /// The row of one of our runs of `method` (key, name) at ladder parameter `p`.
@@ -269,6 +280,7 @@ fn measure_scene(
         grains,
         reference,
         rows,
+        duels: Vec::new(),
     })
 }
 

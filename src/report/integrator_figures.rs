@@ -20,13 +20,6 @@ pub struct IntegratorEvidence {
     pub energy: Figure,
 }
 
-const VARIANTS: [Variant; 4] = [
-    Variant::Dop853,
-    Variant::Dop853EventsOnly,
-    Variant::Dop853NoEvents,
-    Variant::Verlet,
-];
-
 /// Minus the slope of [`fit_order`] over `variant`'s points (`None` when it cannot be fitted).
 fn fitted_order(points: &[Point], variant: Variant) -> Option<f64> {
     let samples: Vec<OrderSample> = points
@@ -81,11 +74,11 @@ pub fn integrator_evidence(quick: bool) -> Result<IntegratorEvidence, ReportErro
         "log10 RHS evaluations",
         "log10 |E - E0| / E0",
     );
-    for (c, v) in VARIANTS.iter().enumerate() {
+    for (c, v) in Variant::ALL.iter().enumerate() {
         error_panel = error_panel.with(log_series(&points, *v, c, |p| p.error));
         energy_panel = energy_panel.with(log_series(&points, *v, c, |p| p.energy_error));
     }
-    let orders = VARIANTS[..3]
+    let orders = Variant::ALL[..3]
         .iter()
         .map(|&v| (v, fitted_order(&points, v)))
         .collect();

@@ -601,6 +601,7 @@ impl Scene {
                 .and_then(|d| start.checked_add(d)),
         };
         let mut recorder = Recorder::new(self.kinds(), self.observe_spec())?;
+        recorder.bound_rises(self.system(), self.initial());
         let grains = self.kinds().len();
         let mut sampler = self
             .observation

@@ -130,10 +130,11 @@ impl ContactCourse {
 
 /// What a step's velocity of one grain can hold against a running maximum (see
 /// [`Segment::velocity_screen`]).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) enum Screen {
-    /// Never above the maximum during the step.
-    Below,
+    /// Never above the maximum during the step: the velocity stays at or below the bound held
+    /// (itself at most the maximum).
+    Below(f64),
     /// Strictly increasing: its maximum over the step is at the end.
     Rising,
     /// Strictly decreasing: its maximum over the step is at the start.
@@ -481,7 +482,7 @@ impl<'a> Segment<'a> {
 
     /// Grain `i`'s velocity during the step against `v`, each coefficient computed once:
     ///
-    /// - [`Screen::Below`] exactly when the upper bound of [`Segment::velocity_range`] does
+    /// - [`Screen::Below`] (with the bound that decided) exactly when the upper bound of [`Segment::velocity_range`] does
     ///   not exceed `v`, found with the sum of the coefficients' sizes first (cheap, enough for
     ///   most grains) and the Bernstein hull only when that does not decide;
     /// - otherwise [`Screen::Rising`] or [`Screen::Falling`] where the velocity rises or falls
@@ -494,28 +495,30 @@ impl<'a> Segment<'a> {
     ///   constant) and for the cubic Hermite interpolant.
     pub(crate) fn velocity_screen(&self, i: usize, v: f64) -> Screen {
         let s = self.slot[i];
-        let above = |exceeds: bool| {
-            if exceeds {
+        let above = |bound: f64| {
+            if bound > v {
                 Screen::Mixed
             } else {
-                Screen::Below
+                Screen::Below(bound)
             }
         };
         let Interpolant::Rk { y0, coeffs, ncomp } = self.interp else {
-            return above(self.velocity_range(i).1 > v);
+            return above(self.velocity_range(i).1);
         };
         if s == NO_SLOT {
-            return above(self.free.v[i] > v);
+            return above(self.free.v[i]);
         }
         let (v0, f, size, widen) = velocity_terms(y0, coeffs, ncomp, s as usize);
         // A bound that is NaN does not exceed `v` either.
         let exceeds = |bound: f64| bound > v;
-        if !exceeds(v0 + size + widen) {
-            return Screen::Below;
+        let cheap = v0 + size + widen;
+        if !exceeds(cheap) {
+            return Screen::Below(cheap);
         }
         let c = bernstein(&f);
-        if !exceeds(v0 + coefficient_hull(&c).1 + widen) {
-            return Screen::Below;
+        let hull = v0 + coefficient_hull(&c).1 + widen;
+        if !exceeds(hull) {
+            return Screen::Below(hull);
         }
         let rises = c.windows(2).all(|w| w[1] - w[0] > widen);
         let falls = c.windows(2).all(|w| w[1] - w[0] < -widen);

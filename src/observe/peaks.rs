@@ -23,9 +23,17 @@
 //! ([`Segment::velocity_screen`]) has no interior maximum: its candidates are the step's ends,
 //! and the acceleration is not sampled. A step whose velocity bound (the same screen) does not
 //! exceed the running peak is skipped: none of its candidates could replace the peak.
+//!
+//! A grain's velocity rises at most as fast as its left contact can push it, and no contact
+//! can push harder than the force at which its potential would hold the whole energy
+//! ([`rise_bounds`]). So after a step whose bound `b` lies below the running peak `P`, the
+//! velocity stays below `P` for `(P - b) / rise` more: the steps inside that span are skipped
+//! without reading their interpolant. The bound holds for the exact motion; it is taken twice
+//! over so that the interpolant's departure from it (at the integrator's tolerance) and the
+//! energy error cannot reach it.
 
 use super::SAMPLES_PER_STEP;
-use crate::integrate::{Screen, Segment};
+use crate::integrate::{Screen, Segment, State, System};
 use crate::numerics::sign_change;
 
 /// The sample points theta = j / 8, j = 0..=8.
@@ -81,6 +89,27 @@ impl StepPositions {
     }
 }
 
+/// How many times the largest possible rate of rise the hold-off assumes.
+const RISE_SAFETY: f64 = 2.0;
+
+/// For each grain of `system` started at `state`, [`RISE_SAFETY`] times an upper bound of
+/// `dv_i/dt` over the whole motion: `m_i dv_i/dt = F_{i-1} - F_i <= F_{i-1}`, and contact `j`
+/// holds at most the whole energy `E`, `c_j d^n / n <= E`, so
+/// `F_{i-1} <= c_{i-1} (n E / c_{i-1})^{(n-1)/n}`. The first grain has no left contact: its
+/// velocity never rises.
+pub(crate) fn rise_bounds(system: &System, state: &State) -> Vec<f64> {
+    let energy = system.energy(&state.x, &state.v);
+    let n = system.exponent();
+    let push = |c: f64| c * (n * energy / c).powf((n - 1.0) / n);
+    let (c, m) = (system.stiffnesses(), system.masses());
+    (0..m.len())
+        .map(|i| match i.checked_sub(1) {
+            Some(j) => RISE_SAFETY * push(c[j]) / m[i],
+            None => 0.0,
+        })
+        .collect()
+}
+
 /// The running peak of one grain's velocity.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Peak {
@@ -90,6 +119,10 @@ pub(crate) struct Peak {
     pub velocity: f64,
     /// The first time it was reached (`None` while the velocity never exceeded 0).
     pub time: Option<f64>,
+    /// An upper bound of the velocity's rate of rise (infinite where none is known).
+    rise: f64,
+    /// Until this time the velocity cannot exceed the running peak.
+    pub(crate) quiet_until: f64,
 }
 
 impl Peak {
@@ -98,7 +131,14 @@ impl Peak {
             grain,
             velocity: 0.0,
             time: None,
+            rise: f64::INFINITY,
+            quiet_until: f64::NEG_INFINITY,
         }
+    }
+
+    /// Bounds the velocity's rate of rise by `rise` (see [`rise_bounds`]).
+    pub fn rising_at_most(&mut self, rise: f64) {
+        self.rise = rise;
     }
 
     fn offer(&mut self, t: f64, v: f64) {
@@ -114,11 +154,13 @@ impl Peak {
         let i = self.grain;
         // A step whose velocity bound does not exceed the running peak holds no candidate that
         // could replace it (a candidate must be strictly larger).
-        if i >= segment.len() {
+        if i >= segment.len() || segment.t1() <= self.quiet_until {
             return;
         }
         let screen = segment.velocity_screen(i, self.velocity);
-        if screen == Screen::Below {
+        if let Screen::Below(bound) = screen {
+            // A NaN (a NaN bound, or no margin over a rate of zero) skips nothing.
+            self.quiet_until = segment.t1() + (self.velocity - bound) / self.rise;
             return;
         }
         self.offer(segment.t0(), segment.velocity(i, 0.0));
@@ -130,7 +172,7 @@ impl Peak {
             // start it falls from: those decide alone.
             Screen::Rising => return self.offer(segment.t1(), segment.velocity(i, 1.0)),
             Screen::Falling => return,
-            Screen::Below | Screen::Mixed => {}
+            Screen::Below(_) | Screen::Mixed => {}
         }
         let mut a_prev = positions.acceleration(segment, 0, i);
         for j in 1..=SAMPLES_PER_STEP {
@@ -193,6 +235,48 @@ impl crate::integrate::Observer for EveryPeak {
 mod tests {
     use super::super::testkit::{grid, linear_system, linear_three, Analytic};
     use super::*;
+
+    /// The rate of rise that the hold-off assumes is never reached: at every step end of a
+    /// decorated chain's run, each grain's acceleration stays below its bound over
+    /// `RISE_SAFETY`, with room to spare for the grains that were pushed hardest.
+    #[test]
+    fn no_velocity_rises_faster_than_its_bound() {
+        use crate::chain::Chain;
+        use crate::integrate::{integrate, Flow, Observer, Settings, Until};
+        struct Fastest(Vec<f64>);
+        impl Observer for Fastest {
+            fn observe(&mut self, segment: &Segment<'_>) -> Flow {
+                for &i in segment.integrated() {
+                    let a = segment.acceleration(i, 1.0);
+                    self.0[i] = self.0[i].max(a);
+                }
+                Flow::Continue
+            }
+        }
+        let Ok(chain) = Chain::decorated(30, 0.2, 2.5) else {
+            panic!("valid chain rejected")
+        };
+        let Ok(system) = System::of_chain(&chain) else {
+            panic!("valid system rejected")
+        };
+        let init = State::impact(system.len(), 1.0);
+        let bounds = rise_bounds(&system, &init);
+        assert_eq!(bounds[0], 0.0);
+        let mut fastest = Fastest(vec![0.0; system.len()]);
+        let settings = Settings::dop853(1e-10, Until::Time(60.0));
+        assert!(integrate(&system, &init, &settings, &mut fastest).is_ok());
+        let worst = fastest
+            .0
+            .iter()
+            .zip(&bounds)
+            .skip(1)
+            .map(|(a, b)| a * RISE_SAFETY / b)
+            .fold(0.0, f64::max);
+        assert!(
+            worst > 0.05 && worst < 1.0,
+            "largest share of its bound: {worst}"
+        );
+    }
 
     #[test]
     fn interior_maximum_of_the_middle_grain_is_located() {

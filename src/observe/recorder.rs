@@ -1,10 +1,10 @@
 //! The per-granule observables of a run: peaks, arrivals, residence times, final velocities.
 
 use super::arrivals::Arrival;
-use super::peaks::{Peak, StepPositions};
+use super::peaks::{rise_bounds, Peak, StepPositions};
 use super::ObserveError;
 use crate::chain::Kind;
-use crate::integrate::{Flow, Observer, Segment, State};
+use crate::integrate::{Flow, Observer, Segment, State, System};
 use serde::Serialize;
 
 /// Which granules a [`Recorder`] reports.
@@ -171,6 +171,18 @@ impl Recorder {
             first_unknown: 0,
             positions: StepPositions::new(kinds.len()),
         })
+    }
+
+    /// Lets the peaks skip the steps in which their grain's velocity cannot have reached them,
+    /// from how fast the velocities of `system` started at `state` can rise at most (the
+    /// peaks' module says why that bound holds). Without it every step is read.
+    pub fn bound_rises(&mut self, system: &System, state: &State) {
+        let rises = rise_bounds(system, state);
+        for peak in self.peaks.iter_mut().flatten() {
+            if let Some(&rise) = rises.get(peak.grain) {
+                peak.rising_at_most(rise);
+            }
+        }
     }
 
     /// Whether every arrival that `stop_when_arrived` waits for is known (false when it waits

@@ -360,6 +360,14 @@ impl Observer for EveryGrain {
     }
 }
 
+/// What a peak reports: grain, velocity, time.
+fn observed(peaks: &[Peak]) -> Vec<(usize, f64, Option<f64>)> {
+    peaks
+        .iter()
+        .map(|p| (p.grain, p.velocity, p.time))
+        .collect()
+}
+
 #[test]
 fn taking_only_the_integrated_grains_changes_no_observable() {
     // A decorated chain long enough that most grains wait at rest, and long enough in time
@@ -389,8 +397,20 @@ fn taking_only_the_integrated_grains_changes_no_observable() {
         panic!("run failed")
     };
     assert_eq!(run.counters, again.counters);
-    let peaks = rec.peaks.as_deref().unwrap_or(&[]);
-    assert_eq!(peaks, every.peaks.peaks.as_slice());
+    let peaks = observed(rec.peaks.as_deref().unwrap_or(&[]));
+    assert_eq!(peaks, observed(&every.peaks.peaks));
+    // Skipping the steps in which a velocity cannot have risen to its peak changes nothing.
+    let mut bounded = recorder(chain.kinds(), spec(Selection::All));
+    bounded.bound_rises(&system, &init);
+    let Ok(third) = integrate(&system, &init, &settings, &mut bounded) else {
+        panic!("run failed")
+    };
+    assert_eq!(run.counters, third.counters);
+    let held = bounded.peaks.as_deref().unwrap_or(&[]);
+    assert_eq!(peaks, observed(held));
+    // The test is a real one: some grains are held off past the end of the run.
+    let past_end = held.iter().filter(|p| p.quiet_until > 80.0).count();
+    assert!(past_end > 10, "held off past the end: {past_end}");
     let arrivals = rec.arrivals.as_deref().unwrap_or(&[]);
     assert_eq!(arrivals, every.arrivals.as_slice());
     // The scene is a real test: the pulse passed some grains, not all.

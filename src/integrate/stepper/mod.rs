@@ -131,6 +131,29 @@ impl Default for Resume {
     }
 }
 
+/// Grain `g`'s acceleration from the forces `force(j)` of its contacts `g - 1` and `g`.
+fn net_acceleration(sys: &System, g: usize, force: impl Fn(usize) -> f64) -> f64 {
+    let left = if g > 0 { force(g - 1) } else { 0.0 };
+    let right = if g + 1 < sys.len() { force(g) } else { 0.0 };
+    (left - right) * sys.inv_masses()[g]
+}
+
+/// A resumed run starts in an event's treatment only for an event predicted within this share
+/// of the time to its limit ([`Stepper::start_mid_collision`]).
+const LIMIT_SHARE: f64 = 0.5;
+
+/// The first time at which `p + q t + r t^2 / 2`, negative now (`p < 0`) and rising
+/// (`q > 0`), reaches 0 while still rising, infinite when it turns back first. (`-2 p / (q +
+/// sqrt(q^2 - 2 r p))` is the root without cancellation.)
+fn first_crossing(p: f64, q: f64, r: f64) -> f64 {
+    let disc = q * q - 2.0 * r * p;
+    if p < 0.0 && q > 0.0 && disc >= 0.0 {
+        -2.0 * p / (q + disc.sqrt())
+    } else {
+        f64::INFINITY
+    }
+}
+
 /// What one call of [`Stepper::step`] did.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Outcome {
@@ -401,7 +424,49 @@ impl<'a> Stepper<'a> {
             self.h = from.h.min(self.settings.max_step);
         }
         self.sigma = from.sigma;
+        if self.treat && self.mode == Mode::Time {
+            self.start_mid_collision();
+        }
         self
+    }
+
+    /// A resumed run starts where a cluster's interval ended, often in the middle of a
+    /// collision, and without the step before it from which `predict` would see the next
+    /// event. Started in time, a first step that crosses an onset or a release is rejected: on
+    /// decorated N = 300 to t = 400 at rtol 1e-10, of the sub-runs whose first step the present
+    /// velocities put within one step of both a gap closing and a closed contact's onset or
+    /// release, 2736 first attempts were rejected and none accepted. So when the present
+    /// velocities and accelerations put an onset or a release within the first step (the
+    /// overlap's parabola reaches the event still moving toward it), the run starts in that
+    /// event's treatment, toward the first of them. A wrong guess costs at most a rejected
+    /// attempt, as for the prediction. Measured (canonical scene with clusters, rtol 1e-6 to
+    /// 1e-12): 1-4% fewer RHS evaluations, the same errors; the straight line instead of the
+    /// parabola did slightly worse; also starting in sigma after a contact that closed less
+    /// than a step ago took more rejections at loose tolerances (1537 against 617 at 1e-6).
+    fn start_mid_collision(&mut self) {
+        self.refresh_searched();
+        // An event predicted near the run's limit may be the event the run was cut to end at
+        // (a cluster integrated again to a stop): which of the two comes first is for the steps
+        // to find, not for a prediction at the present velocities.
+        let room = self.limit().0 - self.t;
+        let h = self.h.min(LIMIT_SHARE * room);
+        let mut next: Option<(f64, usize, EventKind, f64)> = None;
+        self.searched_contacts(None, |j, kind| {
+            let d = self.position_now(j) - self.position_now(j + 1);
+            let dv = self.v[j] - self.v[j + 1];
+            let da = self.acceleration_now(j) - self.acceleration_now(j + 1);
+            let sign = direction(kind);
+            let ahead = first_crossing(sign * d, sign * dv, sign * da);
+            if ahead < h && next.is_none_or(|n| ahead < n.0) {
+                next = Some((ahead, j, kind, d));
+            }
+        });
+        if let Some((_, j, kind, d)) = next {
+            let dv = self.v[j] - self.v[j + 1];
+            if !self.is_weak(j, dv, h) {
+                self.enter_treatment(j, kind, d);
+            }
+        }
     }
 
     /// Runs to the end in place: the stepper stays, for [`Stepper::counters`],
@@ -1097,9 +1162,7 @@ impl<'a> Stepper<'a> {
             (NO_SLOT, _) | (_, NO_SLOT) => 0.0,
             (a, b) => self.sys.contact_force(j, y[a as usize] - y[b as usize]),
         };
-        let left = if g > 0 { force(g - 1) } else { 0.0 };
-        let right = if g + 1 < self.n { force(g) } else { 0.0 };
-        (left - right) * self.sys.inv_masses()[g]
+        net_acceleration(self.sys, g, force)
     }
 
     /// The earliest contact event inside the attempted step, if any. Events at its very end
@@ -1261,6 +1324,15 @@ impl<'a> Stepper<'a> {
             }
         });
         first
+    }
+
+    /// Grain `g`'s acceleration now, from the force law at the present positions.
+    fn acceleration_now(&self, g: usize) -> f64 {
+        let force = |c: usize| {
+            let d = self.position_now(c) - self.position_now(c + 1);
+            self.sys.contact_force(c, d)
+        };
+        net_acceleration(self.sys, g, force)
     }
 
     /// Whether both grains of contact `j` are in the window.

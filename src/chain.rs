@@ -9,6 +9,10 @@
 //! A chain is pure geometry and material: it knows nothing of integration (see
 //! [`crate::integrate`]) or of the effective theory (see [`crate::effective`]).
 
+mod decoration;
+
+pub use decoration::{Decoration, SmallSizes};
+
 use serde::Serialize;
 use thiserror::Error;
 
@@ -49,6 +53,9 @@ pub enum Recipe {
         small_radius: f64,
         taper: f64,
     },
+    /// `decoration(recipe)`: M small granules per gap, sized per position or at random, gaps
+    /// placed by a repeated pattern (a [`Decoration`] other than the paper's simple chain).
+    Decoration(Decoration),
     /// `custom(radii, kinds)`.
     Custom,
 }
@@ -78,6 +85,22 @@ pub enum ChainError {
     TooFewRadii { count: usize },
     #[error("kinds: {kinds} kinds given for {radii} radii, allowed: exactly one kind per radius")]
     KindsLength { kinds: usize, radii: usize },
+    #[error("smalls: {value} small granules per gap, allowed: at least 1")]
+    TooFewSmalls { value: usize },
+    #[error(
+        "small-radii: {count} radii given for smalls = {smalls}, allowed: exactly one per \
+         position in a gap"
+    )]
+    SmallRadiiLength { count: usize, smalls: usize },
+    #[error("small-radii: radius {position} of a gap is {value}, allowed: finite and > 0")]
+    InvalidSmallRadii { position: usize, value: f64 },
+    #[error("small-radius-range: lo = {lo}, hi = {hi}, allowed: finite with 0 < lo <= hi")]
+    InvalidSmallRadiusRange { lo: f64, hi: f64 },
+    #[error(
+        "pattern: {pattern}, allowed: L and S, starting with L, containing S, no two S adjacent \
+         (also across the repeat)"
+    )]
+    InvalidPattern { pattern: String },
 }
 
 /// A one-dimensional chain of granules in rescaled units.
@@ -191,12 +214,26 @@ impl Chain {
     /// The simple decorated chain of Sec. V A: `N` large granules of radius 1 with one small
     /// granule of radius `r` between each pair (`2N - 1` granules, first and last large).
     pub fn decorated(large: usize, small_radius: f64, exponent: f64) -> Result<Self, ChainError> {
-        let mut chain = Self::tapered_decorated(large, small_radius, 0.0, exponent)?;
-        chain.recipe = Recipe::Decorated {
-            large,
-            small_radius,
+        Self::decoration(&Decoration::simple(large, small_radius), exponent)
+    }
+
+    /// A decorated chain of large granules of radius 1 built by `recipe` (see [`Decoration`]).
+    /// The paper's simple chain (one small granule of one radius per gap, pattern `L,S`) keeps
+    /// its recipe [`Recipe::Decorated`].
+    ///
+    /// # Errors
+    /// [`ChainError`] naming the first parameter out of range.
+    pub fn decoration(recipe: &Decoration, exponent: f64) -> Result<Self, ChainError> {
+        check_exponent(exponent)?;
+        let (radii, kinds) = recipe.layout(|_| 1.0)?;
+        let named = match recipe.simple_radius() {
+            Some(small_radius) => Recipe::Decorated {
+                large: recipe.large,
+                small_radius,
+            },
+            None => Recipe::Decoration(recipe.clone()),
         };
-        Ok(chain)
+        Self::from_radii(named, radii, kinds, exponent)
     }
 
     /// The linearly tapered decorated chain of Sec. V B: large radii `R_k = 1 - S (k - 1)`
@@ -218,16 +255,8 @@ impl Chain {
                 max: 1.0 / (large as f64 - 1.0),
             });
         }
-        let mut radii = Vec::with_capacity(2 * large - 1);
-        let mut kinds = Vec::with_capacity(2 * large - 1);
-        for k in 0..large {
-            if k > 0 {
-                radii.push(small_radius);
-                kinds.push(Kind::Small);
-            }
-            radii.push(1.0 - taper * k as f64);
-            kinds.push(Kind::Large);
-        }
+        let (radii, kinds) =
+            Decoration::simple(large, small_radius).layout(|k| 1.0 - taper * k as f64)?;
         Self::from_radii(
             Recipe::Tapered {
                 large,
@@ -294,14 +323,18 @@ impl Chain {
         self.kinds.contains(&Kind::Small)
     }
     /// The reason the effective theory does not apply, if a small granule is not smaller than
-    /// both neighbours (the chain is still valid to simulate).
+    /// both large granules that bound its run of small granules (the chain is still valid to
+    /// simulate). In the paper's chains these are the small granule's two neighbours.
     pub fn theory_invalid_reason(&self) -> Option<String> {
-        (1..self.len().saturating_sub(1))
-            .filter(|&i| self.kinds[i] == Kind::Small)
-            .find(|&i| self.radii[i] >= self.radii[i - 1] || self.radii[i] >= self.radii[i + 1])
-            .map(|i| {
+        let large = self.large_indices();
+        large
+            .windows(2)
+            .flat_map(|w| (w[0] + 1..w[1]).map(move |i| (i, w[0], w[1])))
+            .find(|&(i, a, b)| self.radii[i] >= self.radii[a] || self.radii[i] >= self.radii[b])
+            .map(|(i, _, _)| {
                 format!(
-                    "small granule {} (radius {}) is not smaller than both neighbours",
+                    "small granule {} (radius {}) is not smaller than both large granules around \
+                     it",
                     i + 1,
                     self.radii[i]
                 )

@@ -133,6 +133,10 @@ fn chain_json(scene: &Scene) -> ChainJson {
             taper,
             ..
         } => (Some(*small_radius), Some(*taper)),
+        Recipe::Decoration(d) => match d.sizes {
+            crate::chain::SmallSizes::One { radius } => (Some(radius), None),
+            _ => (None, None),
+        },
         Recipe::Monodisperse { .. } | Recipe::Custom => (None, None),
     };
     ChainJson {

@@ -65,6 +65,20 @@ impl Verdict {
 /// 1e-8 leaves a margin of 10 while still rejecting any wrong scale (which would be O(1)).
 pub const EXACT_AGREEMENT_RTOL: f64 = 1e-8;
 
+/// The relative tolerance of the general effective-chain builder against the paper's forms for
+/// one small granule per gap (`lg-2`, `lg-3`, `lg-5`, `lg-6`, `ma`, `mb`, `mc`, `massren`,
+/// `interiorrenmass`): both sides rearrange the same powers and sums, so they agree to a few
+/// rounding errors. Set to 1e-13, the agreement the builder is required to show; measured worst
+/// 4.2e-16 (n from 1.5 to 4, small radii 0.05 to 0.9, three-grain, simple and tapered chains).
+pub const REDUCTION_IDENTITY_RTOL: f64 = 1e-13;
+
+/// The tolerance of the builder's mean positions (relative to the total compression) and
+/// effective force (relative) against a numerical minimum of a run's potential energy. Newton's
+/// method converges to rounding: measured worst 2.3e-15 (runs of 2 and 3 small granules, n from
+/// 1.5 to 4, total compressions 0.003 to 0.4). Set to 1e-10, the agreement the builder is
+/// required to show.
+pub const STATIC_BALANCE_TOL: f64 = 1e-10;
+
 /// The stated margin of a two-digit percentage read off a figure ("14%", "20%"): 3 percentage
 /// points (the printed numbers have two significant digits, and the dots of Fig. 3 (figure2)
 /// are read by eye).

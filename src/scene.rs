@@ -6,7 +6,8 @@
 //! field (meaning, unit, default, allowed range); the same doc comments are
 //! `decochain run --help` and the report's parameter tables, via [`parameters`]:
 //!
-//! - `[chain]` ([`ChainSection`]): `kind`, `large`, `small_radius`, `taper`, `exponent`,
+//! - `[chain]` ([`ChainSection`]): `kind`, `large`, `small_radius`, `smalls`, `small_radii`,
+//!   `small_radius_range`, `seed`, `pattern`, `taper`, `exponent`,
 //!   `radii`, `kinds`, `effective`, `effective_start`;
 //! - `[integrator]` ([`IntegratorSection`]): `method`, `rtol`, `atol`, `dt`, `max_steps`,
 //!   `clusters`, `max_memory`, `max_seconds`;
@@ -227,6 +228,16 @@ pub enum SceneError {
     },
     #[error("radii: missing, allowed: a list of at least 2 radii, required for a custom chain")]
     MissingRadii,
+    #[error(
+        "{second}: given with {first}, allowed: one of small-radius, small-radii, \
+         small-radius-range"
+    )]
+    SmallSizesTwice {
+        first: &'static str,
+        second: &'static str,
+    },
+    #[error("small-radius-range: {count} numbers given, allowed: two, lo,hi")]
+    SmallRadiusRangeLength { count: usize },
     #[error("units.{field}: missing, allowed: [units] gives all of radius, density, youngs_modulus, poisson_ratio, impact_velocity")]
     MissingUnit { field: &'static str },
     #[error("exponent: n = {value}, allowed: 2.5 (Hertz) with [units]")]

@@ -304,3 +304,63 @@ fn unreadable_scene_and_bad_targets() {
     assert_eq!(stderr.lines().count(), 1, "{stderr}");
     assert!(stderr.contains("json"), "{stderr}");
 }
+
+#[test]
+fn decoration_out_of_range() {
+    rejects(&["--chain", "decorated", "--smalls", "0"], "smalls");
+    rejects(
+        &[
+            "--chain",
+            "decorated",
+            "--smalls",
+            "2",
+            "--small-radii",
+            "0.2",
+        ],
+        "small-radii",
+    );
+    rejects(
+        &[
+            "--chain",
+            "decorated",
+            "--small-radii",
+            "0.2,-0.1",
+            "--smalls",
+            "2",
+        ],
+        "small-radii",
+    );
+    rejects(
+        &["--chain", "decorated", "--small-radius-range", "0.4,0.1"],
+        "small-radius-range",
+    );
+    rejects(
+        &[
+            "--chain",
+            "decorated",
+            "--small-radius-range",
+            "0.1,0.2,0.3",
+        ],
+        "small-radius-range",
+    );
+    rejects(&["--chain", "decorated", "--seed", "3"], "seed");
+    rejects(&["--chain", "decorated", "--pattern", "L,S,S"], "pattern");
+    rejects(&["--chain", "decorated", "--pattern", "S,L"], "pattern");
+    rejects(
+        &[
+            "--chain",
+            "decorated",
+            "--small-radius",
+            "0.2",
+            "--small-radii",
+            "0.2",
+        ],
+        "small-radii",
+    );
+    rejects(&["--chain", "tapered", "--smalls", "2"], "smalls");
+    rejects_scene(
+        "[chain]\nkind = \"decorated\"\npattern = [\"L\", \"S\", \"S\"]\n",
+        &[],
+        "pattern",
+    );
+}

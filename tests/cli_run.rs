@@ -545,3 +545,87 @@ fn clusters_are_on_by_default_with_dop853_and_off_with_verlet() {
         assert_eq!(read_json(&json_path)["clusters"], clusters, "{method}");
     }
 }
+
+#[test]
+fn two_small_granules_per_gap_run_exact_and_effective() {
+    // N = 10 large granules, M = 2 small of radius 0.2 per gap: 10 + 9 * 2 = 28 granules
+    // exact, 10 effective ones.
+    let dir = tempfile::tempdir().unwrap();
+    for (effective, granules) in [(false, 28), (true, 10)] {
+        let json_path = dir.path().join(format!("out-{effective}.json"));
+        let mut args = vec![
+            "run",
+            "--chain",
+            "decorated",
+            "--large",
+            "10",
+            "--smalls",
+            "2",
+            "--small-radius",
+            "0.2",
+            "--json",
+            path_str(&json_path),
+        ];
+        if effective {
+            args.push("--effective");
+        }
+        let out = decochain(&args);
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let json = read_json(&json_path);
+        let rows = check_run_json(&json, "flags");
+        assert_eq!(json["effective"], effective);
+        assert_eq!(json["chain"]["granules"], 28);
+        assert_eq!(rows.len(), granules);
+        assert_eq!(json["completed"], true);
+    }
+}
+
+#[test]
+fn decoration_flags_in_a_scene_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("scene.toml");
+    fs::write(
+        &scene,
+        "[chain]\nkind = \"decorated\"\nlarge = 6\nsmalls = 3\n\
+         small_radius_range = [0.1, 0.4]\nseed = 5\npattern = [\"L\", \"L\", \"S\"]\n",
+    )
+    .unwrap();
+    let json_path = dir.path().join("out.json");
+    let out = decochain(&["run", path_str(&scene), "--json", path_str(&json_path)]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // L L S L L S L L: 6 large granules, 2 gaps of 3 small ones.
+    assert_eq!(read_json(&json_path)["chain"]["granules"], 12);
+}
+
+#[test]
+fn smalls_1_runs_exactly_the_default_decorated_chain() {
+    // Same chain, same run: the JSON differs only in wall_seconds.
+    let dir = tempfile::tempdir().unwrap();
+    let run = |extra: &[&str], name: &str| {
+        let json_path = dir.path().join(name);
+        let mut args = vec!["run", "--chain", "decorated", "--large", "12", "--json"];
+        args.push(path_str(&json_path));
+        args.extend_from_slice(extra);
+        let out = decochain(&args);
+        assert_eq!(out.status.code(), Some(0));
+        let mut json = read_json(&json_path);
+        json.as_object_mut().unwrap().remove("wall_seconds");
+        json
+    };
+    let today = run(&[], "today.json");
+    assert_eq!(run(&["--smalls", "1"], "smalls.json"), today);
+    assert_eq!(
+        run(&["--smalls", "1", "--small-radius", "0.3"], "r.json"),
+        today
+    );
+}

@@ -499,12 +499,31 @@ fn effective_chain_rejects_chains_without_small_granules() {
     let err = EffectiveChain::of(&mono, EffectiveStart::Paper).unwrap_err();
     assert_eq!(err, EffectiveError::NoSmallGranules { field: "kinds" });
     assert!(err.to_string().starts_with("kinds:"));
-    let kinds = vec![Kind::Large, Kind::Small, Kind::Small, Kind::Large];
-    let bad = Chain::custom(vec![1.0, 0.2, 0.2, 1.0], Some(kinds), 2.5).unwrap();
-    assert!(matches!(
+    // A small granule at an end has a large neighbour on one side only.
+    let kinds = vec![Kind::Large, Kind::Small, Kind::Large, Kind::Small];
+    let bad = Chain::custom(vec![1.0, 0.2, 1.0, 0.2], Some(kinds), 2.5).unwrap();
+    assert_eq!(
         EffectiveChain::of(&bad, EffectiveStart::Paper),
-        Err(EffectiveError::NotAlternating { index: 3, .. })
-    ));
+        Err(EffectiveError::SmallAtEnd { index: 4 })
+    );
+}
+
+#[test]
+fn effective_chain_joins_a_run_of_two_small_granules() {
+    // L S S L, radii 1, 0.2, 0.2, 1: contacts c1 = sqrt(2 * 0.2 / 1.2) = sqrt(1/3) (large-small,
+    // twice) and c2 = sqrt(2 * 0.04 / 0.4) = sqrt(0.2) in the middle; in series (p = 1/(n-1) =
+    // 2/3) zeta = (2 c1^{-p} + c2^{-p})^{-(n-1)}. The run is symmetric: lambda_2 = 1 - lambda_1,
+    // so each large granule carries m (1 - lambda_1) + m (1 - lambda_2) = m = 0.008.
+    let kinds = vec![Kind::Large, Kind::Small, Kind::Small, Kind::Large];
+    let chain = Chain::custom(vec![1.0, 0.2, 0.2, 1.0], Some(kinds), 2.5).unwrap();
+    let c = EffectiveChain::of(&chain, EffectiveStart::Paper).unwrap();
+    let p = 2.0 / 3.0;
+    let (c1, c2) = ((1.0f64 / 3.0).sqrt(), 0.2f64.sqrt());
+    let zeta = (2.0 * c1.powf(-p) + c2.powf(-p)).powf(-1.5);
+    assert_eq!(c.len(), 2);
+    assert_relative_eq!(c.stiffnesses()[0], zeta, max_relative = HAND);
+    assert_relative_eq!(c.masses()[0], 1.008, max_relative = HAND);
+    assert_relative_eq!(c.masses()[1], 1.008, max_relative = HAND);
 }
 
 #[test]

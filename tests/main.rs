@@ -24,6 +24,7 @@ mod hard_cases;
 mod integrator;
 mod lammps;
 mod no_alloc;
+mod reduction;
 mod report;
 mod unit;
 mod units;

@@ -1,10 +1,7 @@
 //! The effective undecorated chain of Sec. III B, built from a decorated chain.
 
-use super::{
-    check_exponent, check_positive, effective_stiffness, first_mass, interior_mass, last_mass,
-    EffectiveError, SmallGranule, Validity,
-};
-use crate::chain::{Chain, Kind};
+use super::{check_exponent, check_positive, EffectiveError, Reduction, Validity};
+use crate::chain::Chain;
 use serde::Serialize;
 
 /// The initial condition of an effective chain.
@@ -21,17 +18,22 @@ pub enum EffectiveStart {
 
 /// The effective undecorated chain of Sec. III B: large granules only, in chain order.
 ///
-/// Which formula gives each piece, for a decorated chain L S L S ... S L (any large and small
-/// radii, as long as the kinds alternate):
-/// - masses: `mb` ([`first_mass`]) for the first granule, `ma` ([`interior_mass`]) for the
-///   interior ones, `mc` ([`last_mass`]) for the last, each with the actual masses of its small
-///   neighbours;
+/// Built by [`Reduction`] (its module documentation has the derivation). Which formula gives
+/// each piece, for the paper's chains L S L S ... S L (any large and small radii):
+/// - masses: `mb` ([`super::first_mass`]) for the first granule, `ma`
+///   ([`super::interior_mass`]) for the interior ones, `mc` ([`super::last_mass`]) for the last,
+///   each with the actual masses of its small neighbours;
 /// - stiffness of the contact between effective granules $k$ and $k+1$: `lg-6`
-///   ([`effective_stiffness`]) of the small granule's two contacts, $r_k = \sqrt{2R_k r/(R_k+r)}$
-///   (`r-prime`, [`crate::chain::contact_stiffness`], with the actual neighbours' radii);
+///   ([`super::effective_stiffness`]) of the small granule's two contacts,
+///   $r_k = \sqrt{2R_k r/(R_k+r)}$ (`r-prime`, [`crate::chain::contact_stiffness`], with the
+///   actual neighbours' radii);
 /// - interaction: $\zeta_k (x_k - x_{k+1})_+^{n-1}$ (`lg-5`), exponent `n` of the chain;
 /// - radii: the large granules' $R_k$;
 /// - initial velocity on the first granule: [`EffectiveStart`].
+///
+/// For any other decoration (several small granules between two large ones, runs of large
+/// granules) the same builder gives the generalizations: the run's contacts in series for the
+/// stiffness, each small mass shared between the two large granules of its run.
 ///
 /// For the three-grain chain this is two granules of mass `massren` $1 + m/2$ with stiffness
 /// $\mathcal R/2^{n-1}$ (`effective-potential`).
@@ -46,77 +48,22 @@ pub struct EffectiveChain {
     validity: Validity,
 }
 
-fn kind_name(kind: Kind) -> &'static str {
-    kind.name()
-}
-
-fn check_alternating(chain: &Chain) -> Result<(), EffectiveError> {
-    if !chain.has_small() {
-        return Err(EffectiveError::NoSmallGranules { field: "kinds" });
-    }
-    let kinds = chain.kinds();
-    let last = kinds.len() - 1;
-    for (i, &kind) in kinds.iter().enumerate() {
-        let expected = if i % 2 == 0 || i == last {
-            Kind::Large
-        } else {
-            Kind::Small
-        };
-        if kind != expected {
-            return Err(EffectiveError::NotAlternating {
-                index: i + 1,
-                found: kind_name(kind),
-                expected: kind_name(expected),
-            });
-        }
-    }
-    if last % 2 == 1 {
-        // Even length with both ends large: the last granule follows a large one.
-        return Err(EffectiveError::NotAlternating {
-            index: last + 1,
-            found: kind_name(Kind::Large),
-            expected: kind_name(Kind::Small),
-        });
-    }
-    Ok(())
-}
-
 impl EffectiveChain {
     /// The effective chain of a decorated chain (see the type's documentation for which formula
-    /// gives each piece).
+    /// gives each piece), from [`Reduction::of`].
     ///
     /// # Errors
     /// [`EffectiveError::NoSmallGranules`] for a chain without small granules,
-    /// [`EffectiveError::NotAlternating`] when the kinds are not L S L ... S L.
+    /// [`EffectiveError::SmallAtEnd`] when the first or the last granule is small.
     pub fn of(chain: &Chain, start: EffectiveStart) -> Result<Self, EffectiveError> {
-        check_alternating(chain)?;
         let n = check_exponent(chain.exponent())?;
-        let (m, s) = (chain.masses(), chain.stiffnesses());
-        let small = |i: usize| SmallGranule {
-            mass: m[i],
-            left_stiffness: s[i - 1],
-            right_stiffness: s[i],
-        };
-        let count = chain.len().div_ceil(2);
-        let mut masses = Vec::with_capacity(count);
-        for k in 0..count {
-            let i = 2 * k;
-            let mu = if k == 0 {
-                first_mass(m[i], small(i + 1), n)?
-            } else if k + 1 == count {
-                last_mass(m[i], small(i - 1), n)?
-            } else {
-                interior_mass(m[i], small(i - 1), small(i + 1), n)?
-            };
-            masses.push(mu);
-        }
-        let stiffnesses = (0..count - 1)
-            .map(|k| effective_stiffness(s[2 * k], s[2 * k + 1], n))
-            .collect::<Result<Vec<_>, _>>()?;
-        let radii = (0..count).map(|k| chain.radii()[2 * k]).collect();
+        let reduction = Reduction::of(chain)?;
+        let stiffnesses = reduction.links.iter().map(|l| l.stiffness).collect();
+        let radii = reduction.large.iter().map(|&i| chain.radii()[i]).collect();
+        let masses = reduction.masses;
         let initial_velocity = match start {
             EffectiveStart::Paper => 1.0,
-            EffectiveStart::MomentumMatched => m[0] / masses[0],
+            EffectiveStart::MomentumMatched => chain.masses()[0] / masses[0],
         };
         let validity = match chain.theory_invalid_reason() {
             None => Validity::ok(),

@@ -5,7 +5,9 @@
 //! between its two large neighbours, and it joins the small granule's two contacts into one
 //! effective contact between the large granules. This module has one function per labelled
 //! formula of Sec. III, the printed special cases of Sec. V A (`interiorrenmass`, the interior
-//! equation of motion) beside their specializations, and [`EffectiveChain`], the effective chain
+//! equation of motion) beside their specializations, [`Reduction`], the one builder that reduces
+//! any decorated chain (any number of small granules between two large ones; the paper's forms
+//! are its special cases, derivation in its module), and [`EffectiveChain`], the effective chain
 //! the integrator runs.
 //!
 //! Conventions:
@@ -22,8 +24,10 @@
 //!   flag, not an error.
 
 mod chain;
+mod reduction;
 
 pub use chain::{EffectiveChain, EffectiveStart};
+pub use reduction::{series, Link, Reduction, Series};
 
 use num_dual::DualNum;
 use serde::Serialize;
@@ -44,20 +48,16 @@ pub enum EffectiveError {
     NotFinite { name: &'static str, value: f64 },
     /// The chain has no small granule, so there is nothing to renormalize.
     #[error(
-        "{field}: the chain has no small granule, allowed: small granules alternating with \
-         large ones (L S L ... S L)"
+        "{field}: the chain has no small granule, allowed: at least one small granule, the \
+         first and the last granule large"
     )]
     NoSmallGranules { field: &'static str },
-    /// Large and small granules do not alternate (first and last large).
+    /// A small granule at an end of the chain has a large neighbour on one side only.
     #[error(
-        "kinds: granule {index} (counting from 1) is {found}, allowed: {expected} (large and \
-         small granules alternate, first and last large)"
+        "kinds: granule {index} (counting from 1) is small, allowed: large (the first and the \
+         last granule are large)"
     )]
-    NotAlternating {
-        index: usize,
-        found: &'static str,
-        expected: &'static str,
-    },
+    SmallAtEnd { index: usize },
     /// An effective chain given by its parts has inconsistent lengths.
     #[error("{name}: {count} entries, allowed: {expected}")]
     LengthMismatch {

@@ -210,6 +210,44 @@ pub struct ChainSection {
     /// granule 1. Default: 0.3. Allowed: finite and > 0.
     #[arg(long, value_name = "r", allow_hyphen_values = true)]
     pub small_radius: Option<f64>,
+    /// Small granules per gap, M (decorated). Unit: none (a count). Default: 1. Allowed: >= 1.
+    #[arg(long, value_name = "M", allow_hyphen_values = true)]
+    pub smalls: Option<usize>,
+    /// Radii of the small granules of a gap, one per position, the same in every gap
+    /// (decorated; instead of small_radius). Unit: radius of granule 1. Default: none (every
+    /// small granule has small_radius). Allowed: exactly M radii, each finite and > 0.
+    #[arg(
+        long,
+        value_name = "a,b,...",
+        value_delimiter = ',',
+        allow_hyphen_values = true
+    )]
+    pub small_radii: Option<Vec<f64>>,
+    /// Small radii drawn uniformly from [lo, hi], each small granule its own, gap by gap
+    /// (decorated; instead of small_radius; reproducible with seed). Unit: radius of granule 1.
+    /// Default: none. Allowed: two numbers lo,hi, finite with 0 < lo <= hi.
+    #[arg(
+        long,
+        value_name = "lo,hi",
+        value_delimiter = ',',
+        allow_hyphen_values = true
+    )]
+    pub small_radius_range: Option<Vec<f64>>,
+    /// Seed of the ChaCha8 generator that draws the small radii (only with small_radius_range).
+    /// Unit: none. Default: 0. Allowed: 0 <= S < 2^64.
+    #[arg(long, value_name = "S", allow_hyphen_values = true)]
+    pub seed: Option<u64>,
+    /// Pattern repeated along the chain until N large granules are placed: L a large granule,
+    /// S a gap of M small granules (decorated). Unit: none. Default: L,S (the paper's chain).
+    /// Allowed: L and S, starting with L, containing S, no two S adjacent (also across the
+    /// repeat).
+    #[arg(
+        long,
+        value_name = "L,S,...",
+        value_delimiter = ',',
+        ignore_case = true
+    )]
+    pub pattern: Option<Vec<KindName>>,
     /// Taper S of the large radii R_k = 1 - S (k - 1) (tapered). Unit: radius of granule 1 per
     /// granule. Default: 0.01. Allowed: 0 <= S < 1/(N - 1).
     #[arg(long, value_name = "S", allow_hyphen_values = true)]
@@ -400,6 +438,11 @@ pub(crate) fn applies(field: ChainField, kind: ChainKind) -> bool {
         ChainField::SmallRadius => matches!(kind, ThreeGrain | Decorated | Tapered),
         ChainField::Taper => kind == Tapered,
         ChainField::Radii | ChainField::Kinds => kind == Custom,
+        ChainField::Smalls
+        | ChainField::SmallRadii
+        | ChainField::SmallRadiusRange
+        | ChainField::Seed
+        | ChainField::Pattern => kind == Decorated,
     }
 }
 
@@ -416,6 +459,16 @@ pub enum ChainField {
     Radii,
     /// `kinds`.
     Kinds,
+    /// `smalls`.
+    Smalls,
+    /// `small_radii`.
+    SmallRadii,
+    /// `small_radius_range`.
+    SmallRadiusRange,
+    /// `seed`.
+    Seed,
+    /// `pattern`.
+    Pattern,
 }
 
 impl ChainField {
@@ -427,6 +480,11 @@ impl ChainField {
             ChainField::Taper => "taper",
             ChainField::Radii => "radii",
             ChainField::Kinds => "kinds",
+            ChainField::Smalls => "smalls",
+            ChainField::SmallRadii => "small-radii",
+            ChainField::SmallRadiusRange => "small-radius-range",
+            ChainField::Seed => "seed",
+            ChainField::Pattern => "pattern",
         }
     }
     /// The kinds it applies to.
@@ -436,6 +494,11 @@ impl ChainField {
             ChainField::SmallRadius => "three-grain, decorated, tapered",
             ChainField::Taper => "tapered",
             ChainField::Radii | ChainField::Kinds => "custom",
+            ChainField::Smalls
+            | ChainField::SmallRadii
+            | ChainField::SmallRadiusRange
+            | ChainField::Seed
+            | ChainField::Pattern => "decorated",
         }
     }
 }
@@ -450,6 +513,14 @@ impl ChainSection {
             (self.taper.is_some(), ChainField::Taper),
             (self.radii.is_some(), ChainField::Radii),
             (self.kinds.is_some(), ChainField::Kinds),
+            (self.smalls.is_some(), ChainField::Smalls),
+            (self.small_radii.is_some(), ChainField::SmallRadii),
+            (
+                self.small_radius_range.is_some(),
+                ChainField::SmallRadiusRange,
+            ),
+            (self.seed.is_some(), ChainField::Seed),
+            (self.pattern.is_some(), ChainField::Pattern),
         ];
         for (is_given, field) in flags {
             if is_given {
@@ -474,18 +545,44 @@ impl ChainSection {
             self.radii = None;
             self.kinds = None;
         }
+        if !applies(ChainField::Smalls, kind) {
+            self.smalls = None;
+            self.small_radii = None;
+            self.small_radius_range = None;
+            self.seed = None;
+            self.pattern = None;
+        }
         self
     }
 
+    /// Whether one of the ways to size the small granules is given.
+    fn sizes_given(&self) -> bool {
+        self.small_radius.is_some()
+            || self.small_radii.is_some()
+            || self.small_radius_range.is_some()
+    }
+
     fn overridden_by(self, flags: &ChainSection) -> ChainSection {
-        let base = match flags.kind {
+        let mut base = match flags.kind {
             Some(kind) if self.kind != Some(kind) => self.keep_applicable(kind),
             _ => self,
         };
+        // A flag that sizes the small granules replaces the file's sizing, whichever way the
+        // file gave it (the three ways exclude each other).
+        if flags.sizes_given() {
+            base.small_radius = None;
+            base.small_radii = None;
+            base.small_radius_range = None;
+        }
         ChainSection {
             kind: flags.kind.or(base.kind),
             large: flags.large.or(base.large),
             small_radius: flags.small_radius.or(base.small_radius),
+            smalls: flags.smalls.or(base.smalls),
+            small_radii: flags.small_radii.clone().or(base.small_radii),
+            small_radius_range: flags.small_radius_range.clone().or(base.small_radius_range),
+            seed: flags.seed.or(base.seed),
+            pattern: flags.pattern.clone().or(base.pattern),
             taper: flags.taper.or(base.taper),
             exponent: flags.exponent.or(base.exponent),
             radii: flags.radii.clone().or(base.radii),

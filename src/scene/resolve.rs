@@ -6,7 +6,7 @@ use super::file::{
 };
 use super::{Observation, Scene, SceneError, Simulated};
 use crate::budget::{self, Budgets};
-use crate::chain::{Chain, Kind};
+use crate::chain::{Chain, Decoration, Kind, SmallSizes};
 use crate::effective::{EffectiveChain, EffectiveStart};
 use crate::integrate::{IntegrateError, Method, Settings, State, System, Until};
 use crate::units::{PhysicalUnits, HERTZ_EXPONENT};
@@ -67,12 +67,16 @@ fn check_memory_before_building(
     budgets: &Budgets,
 ) -> Result<(), SceneError> {
     let c = &file.chain;
-    let grains = budget::grains_of(
-        kind,
-        c.large.unwrap_or(DEFAULT_LARGE),
-        c.radii.as_ref().map_or(0, Vec::len),
-        c.effective.unwrap_or(false),
-    );
+    let effective = c.effective.unwrap_or(false);
+    let grains = match kind {
+        ChainKind::Decorated if !effective => decoration(c)?.granules(),
+        _ => budget::grains_of(
+            kind,
+            c.large.unwrap_or(DEFAULT_LARGE),
+            c.radii.as_ref().map_or(0, Vec::len),
+            effective,
+        ),
+    };
     let method = file.integrator.method.unwrap_or(MethodName::Dop853);
     let clusters = file
         .integrator
@@ -105,24 +109,79 @@ fn build_chain(c: &ChainSection, kind: ChainKind) -> Result<Chain, SceneError> {
     let chain = match kind {
         ChainKind::Monodisperse => Chain::monodisperse(large, n),
         ChainKind::ThreeGrain => Chain::three_grain(r, n),
-        ChainKind::Decorated => Chain::decorated(large, r, n),
+        ChainKind::Decorated => Chain::decoration(&decoration(c)?, n),
         ChainKind::Tapered => {
             Chain::tapered_decorated(large, r, c.taper.unwrap_or(DEFAULT_TAPER), n)
         }
         ChainKind::Custom => {
             let radii = c.radii.clone().ok_or(SceneError::MissingRadii)?;
-            let kinds = c.kinds.as_ref().map(|ks| {
-                ks.iter()
-                    .map(|k| match k {
-                        KindName::L => Kind::Large,
-                        KindName::S => Kind::Small,
-                    })
-                    .collect()
-            });
+            let kinds = c
+                .kinds
+                .as_ref()
+                .map(|ks| ks.iter().copied().map(kind_of).collect());
             Chain::custom(radii, kinds, n)
         }
     };
     Ok(chain?)
+}
+
+fn kind_of(name: KindName) -> Kind {
+    match name {
+        KindName::L => Kind::Large,
+        KindName::S => Kind::Small,
+    }
+}
+
+/// The decorated chain's recipe from the `[chain]` fields (defaults: one small granule of
+/// radius 0.3 per gap, pattern `L,S`); ranges are checked when the chain is built.
+fn decoration(c: &ChainSection) -> Result<Decoration, SceneError> {
+    let pattern = c.pattern.as_ref().map_or_else(
+        || vec![Kind::Large, Kind::Small],
+        |p| p.iter().copied().map(kind_of).collect(),
+    );
+    Ok(Decoration {
+        large: c.large.unwrap_or(DEFAULT_LARGE),
+        smalls: c.smalls.unwrap_or(1),
+        sizes: small_sizes(c)?,
+        pattern,
+    })
+}
+
+/// How the small granules are sized: at most one of `small_radius`, `small_radii`,
+/// `small_radius_range` (with `seed` only beside the range).
+fn small_sizes(c: &ChainSection) -> Result<SmallSizes, SceneError> {
+    let given = [
+        ("small-radius", c.small_radius.is_some()),
+        ("small-radii", c.small_radii.is_some()),
+        ("small-radius-range", c.small_radius_range.is_some()),
+    ];
+    let mut named = given.iter().filter(|g| g.1).map(|g| g.0);
+    if let (Some(first), Some(second)) = (named.next(), named.next()) {
+        return Err(SceneError::SmallSizesTwice { first, second });
+    }
+    if c.seed.is_some() && c.small_radius_range.is_none() {
+        return Err(SceneError::NotApplicable {
+            field: "seed",
+            to: "small radii that are not drawn at random".to_string(),
+            allowed: "with small-radius-range".to_string(),
+        });
+    }
+    if let Some(radii) = &c.small_radii {
+        return Ok(SmallSizes::PerPosition {
+            radii: radii.clone(),
+        });
+    }
+    match c.small_radius_range.as_deref() {
+        Some(&[lo, hi]) => Ok(SmallSizes::Random {
+            lo,
+            hi,
+            seed: c.seed.unwrap_or(0),
+        }),
+        Some(other) => Err(SceneError::SmallRadiusRangeLength { count: other.len() }),
+        None => Ok(SmallSizes::One {
+            radius: c.small_radius.unwrap_or(DEFAULT_SMALL_RADIUS),
+        }),
+    }
 }
 
 fn units(u: &UnitsSection) -> Result<PhysicalUnits, SceneError> {

@@ -48,7 +48,12 @@
 //! The compliances are computed relative to the stiffest-to-softest scale of the run,
 //! $w_j = (c_{min}/c_j)^{1/(n-1)} \in (0, 1]$, and $\zeta = c_{min}/W^{n-1}$: the same numbers
 //! without overflow for `n` near 1 (where $c^{-1/(n-1)}$ alone overflows). For $M = 1$ this is
-//! bit for bit [`super::effective_stiffness`].
+//! bit for bit [`super::effective_stiffness`]. The mass shares are $m_i T_i/W$ and $m_i S_i/W$
+//! ($S_i$, $T_i$ the compliances left and right of granule $i$): for one small granule the share
+//! of the neighbour on the stiffer contact's side is bit for bit the paper's
+//! $m/(1+(c_a/c_b)^{1/(n-1)})$ of `ma`, `mb`, `mc`; the other share can differ from it in the
+//! last bit (one rounding of $1/q$ against $(c_b/c_a)^{1/(n-1)}$), and equal contacts give
+//! exactly $m/2$.
 
 use super::{check_exponent, check_positive, EffectiveError};
 use crate::chain::{Chain, Kind};

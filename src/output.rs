@@ -41,6 +41,10 @@ pub struct ChainJson {
     pub exponent: f64,
     /// Number of granules of the chain (an effective run integrates `large` of them).
     pub granules: usize,
+    /// The recipe of a decorated chain beyond the paper's (small granules per gap, their
+    /// sizes, the pattern), enough to build the same chain again; absent for the others.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub decoration: Option<crate::chain::Decoration>,
     /// Physical units and scales, when the scene gives them.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub units: Option<UnitsJson>,
@@ -146,6 +150,10 @@ fn chain_json(scene: &Scene) -> ChainJson {
         taper,
         exponent: chain.exponent(),
         granules: chain.len(),
+        decoration: match chain.recipe() {
+            Recipe::Decoration(d) => Some(d.clone()),
+            _ => None,
+        },
         units: scene.units.map(|u| UnitsJson {
             input: u,
             scales: u.scales(),

@@ -580,6 +580,7 @@ fn two_small_granules_per_gap_run_exact_and_effective() {
         let rows = check_run_json(&json, "flags");
         assert_eq!(json["effective"], effective);
         assert_eq!(json["chain"]["granules"], 28);
+        assert_eq!(json["chain"]["decoration"]["smalls"], 2);
         assert_eq!(rows.len(), granules);
         assert_eq!(json["completed"], true);
     }
@@ -604,7 +605,19 @@ fn decoration_flags_in_a_scene_file() {
         String::from_utf8_lossy(&out.stderr)
     );
     // L L S L L S L L: 6 large granules, 2 gaps of 3 small ones.
-    assert_eq!(read_json(&json_path)["chain"]["granules"], 12);
+    let chain = &read_json(&json_path)["chain"];
+    assert_eq!(chain["granules"], 12);
+    // The JSON carries the recipe, enough to build the same chain again.
+    let decoration = &chain["decoration"];
+    assert_eq!(decoration["smalls"], 3);
+    assert_eq!(
+        decoration["sizes"],
+        serde_json::json!({"kind": "random", "lo": 0.1, "hi": 0.4, "seed": 5})
+    );
+    assert_eq!(
+        decoration["pattern"],
+        serde_json::json!(["large", "large", "small"])
+    );
 }
 
 #[test]

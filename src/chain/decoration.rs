@@ -13,7 +13,7 @@ use serde::Serialize;
 
 /// How the small granules of a [`Decoration`] are sized.
 #[derive(Debug, Clone, PartialEq, Serialize)]
-#[serde(tag = "sizes", rename_all = "kebab-case")]
+#[serde(tag = "kind", rename_all = "kebab-case")]
 pub enum SmallSizes {
     /// Every small granule has this radius.
     One { radius: f64 },

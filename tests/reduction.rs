@@ -55,8 +55,8 @@ fn compare_with_paper(chain: &Chain, worst: &mut Worst) {
     let count = red.large.len();
     for (k, link) in red.links.iter().enumerate() {
         let i = link.left + 1;
-        assert_eq!(link.weights.len(), 1);
-        let (wl, wr) = link.weights[0];
+        assert_eq!(link.series.weights.len(), 1);
+        let (wl, wr) = link.series.weights[0];
         // lg-2 with lg-3: x-bar = (x_left + alpha x_right)/(1 + alpha); at x_left = 0,
         // x_right = 1 it is lambda.
         let alpha = effective::xbar_alpha(s[i - 1], s[i], n).unwrap();
@@ -69,10 +69,14 @@ fn compare_with_paper(chain: &Chain, worst: &mut Worst) {
         worst.record(&format!("xbar_weights, link {k}"), wr, pr);
         // lg-6.
         let zeta = effective::effective_stiffness(s[i - 1], s[i], n).unwrap();
-        worst.record(&format!("zeta (lg-6), link {k}"), link.stiffness, zeta);
+        worst.record(
+            &format!("zeta (lg-6), link {k}"),
+            link.series.stiffness,
+            zeta,
+        );
         // lg-5: the two contacts' energy at the mean position is V_eff = zeta/n D^n.
         let (xa, xb) = (0.7, 0.2);
-        let xbar = link.mean_positions(xa, xb)[0];
+        let xbar = link.series.mean_positions(xa, xb)[0];
         let energy = s[i - 1] / n * (xa - xbar).powf(n) + s[i] / n * (xbar - xb).powf(n);
         let v_eff = effective::effective_potential(zeta, n, xa, xb).unwrap();
         worst.record(&format!("energy (lg-5), link {k}"), energy, v_eff);
@@ -124,7 +128,7 @@ fn one_small_granule_per_gap_gives_the_papers_forms() {
             }
             let big_r = effective::three_grain_stiffness(r).unwrap();
             let zeta = big_r / 2f64.powf(n - 1.0);
-            worst.record("effective-potential", red.links[0].stiffness, zeta);
+            worst.record("effective-potential", red.links[0].series.stiffness, zeta);
 
             let simple = Chain::decorated(5, r, n).unwrap();
             compare_with_paper(&simple, &mut worst);
@@ -253,7 +257,7 @@ fn runs_of_two_and_three_small_granules_sit_at_the_energy_minimum() {
             let link = &red.links[0];
             for &(xa, xb) in &[(0.05, 0.0), (1.3, 0.9), (0.002, -0.001)] {
                 let x = minimize(c, n, xa, xb);
-                let built = link.mean_positions(xa, xb);
+                let built = link.series.mean_positions(xa, xb);
                 let scale = xa - xb;
                 for (i, (b, x)) in built.iter().zip(&x).enumerate() {
                     // Positions relative to the total compression (the scale of their errors).
@@ -268,7 +272,7 @@ fn runs_of_two_and_three_small_granules_sit_at_the_energy_minimum() {
                 let force = c[0] * d0.powf(n - 1.0);
                 worst.record(
                     &format!("force, radii {radii:?}, n = {n}, D = {scale}"),
-                    link.force(n, xa, xb),
+                    link.series.force(n, xa, xb),
                     force,
                 );
             }
@@ -284,8 +288,8 @@ fn direct_large_contacts_are_kept() {
     let kinds = vec![Kind::Large, Kind::Large, Kind::Small, Kind::Large];
     let chain = Chain::custom(vec![1.0, 1.0, 0.3, 1.0], Some(kinds), 2.5).unwrap();
     let red = Reduction::of(&chain).unwrap();
-    assert_eq!(red.links[0].stiffness, chain.stiffnesses()[0]);
-    assert!(red.links[0].weights.is_empty());
+    assert_eq!(red.links[0].series.stiffness, chain.stiffnesses()[0]);
+    assert!(red.links[0].series.weights.is_empty());
     assert_eq!(red.masses[0], 1.0);
     let total: f64 = chain.masses().iter().sum();
     assert!(relative_deviation(red.masses.iter().sum(), total) <= REDUCTION_IDENTITY_RTOL);

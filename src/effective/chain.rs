@@ -58,7 +58,7 @@ impl EffectiveChain {
     pub fn of(chain: &Chain, start: EffectiveStart) -> Result<Self, EffectiveError> {
         let n = check_exponent(chain.exponent())?;
         let reduction = Reduction::of(chain)?;
-        let stiffnesses = reduction.links.iter().map(|l| l.stiffness).collect();
+        let stiffnesses = reduction.links.iter().map(|l| l.series.stiffness).collect();
         let radii = reduction.large.iter().map(|&i| chain.radii()[i]).collect();
         let masses = reduction.masses;
         let initial_velocity = match start {

@@ -66,49 +66,9 @@ pub struct Link {
     pub left: usize,
     /// Chain index of the large granule on the right.
     pub right: usize,
-    /// Effective stiffness $\zeta$ (`lg-6` for one small granule, the contact's own `r-prime`
-    /// stiffness for none).
-    pub stiffness: f64,
-    /// For each small granule of the run, in chain order, the weights $(1-\lambda_i, \lambda_i)$
-    /// of the left and the right large granule in its mean position (`lg-2`).
-    pub weights: Vec<(f64, f64)>,
-    /// The compliances on the right and on the left of each small granule, and the run's total
-    /// $W$ (the weights before normalization; the mass shares divide by $W$ last).
-    compliance: (Vec<(f64, f64)>, f64),
-}
-
-impl Link {
-    /// The mean positions $\bar x_i = (1-\lambda_i) x_a + \lambda_i x_b$ of the run's small
-    /// granules (`lg-2` for one), given the large granules' positions.
-    pub fn mean_positions(&self, x_left: f64, x_right: f64) -> Vec<f64> {
-        self.weights
-            .iter()
-            .map(|&(wl, wr)| wl * x_left + wr * x_right)
-            .collect()
-    }
-
-    /// The force $\zeta (x_a - x_b)_+^{n-1}$ the effective contact carries (`lg-5`), zero when
-    /// it is open.
-    pub fn force(&self, n: f64, x_left: f64, x_right: f64) -> f64 {
-        let d = x_left - x_right;
-        if d > 0.0 {
-            self.stiffness * d.powf(n - 1.0)
-        } else {
-            0.0
-        }
-    }
-
-    /// The shares $(\sum_i (1-\lambda_i) m_i, \sum_i \lambda_i m_i)$ of the run's small masses
-    /// carried by the left and the right large granule.
-    fn mass_shares(&self, small_masses: &[f64]) -> (f64, f64) {
-        let (parts, total) = &self.compliance;
-        parts
-            .iter()
-            .zip(small_masses)
-            .fold((0.0, 0.0), |(l, r), (&(after, before), &m)| {
-                (l + m * after / total, r + m * before / total)
-            })
-    }
+    /// The run's contacts in series: the effective stiffness (`lg-6` for one small granule,
+    /// the contact's own `r-prime` stiffness for none) and the small granules' weights.
+    pub series: Series,
 }
 
 /// A decorated chain reduced to its large granules (see the module documentation).
@@ -148,6 +108,41 @@ pub struct Series {
     parts: Vec<(f64, f64)>,
     /// Their total $W$ (relative to the softest contact).
     total: f64,
+}
+
+impl Series {
+    /// The mean positions $\bar x_i = (1-\lambda_i) x_a + \lambda_i x_b$ of the granules
+    /// between the contacts (`lg-2` for one), given the positions of the two outer granules.
+    pub fn mean_positions(&self, x_left: f64, x_right: f64) -> Vec<f64> {
+        self.weights
+            .iter()
+            .map(|&(wl, wr)| wl * x_left + wr * x_right)
+            .collect()
+    }
+
+    /// The force $\zeta (x_a - x_b)_+^{n-1}$ the effective contact carries (`lg-5`), zero when
+    /// it is open.
+    pub fn force(&self, n: f64, x_left: f64, x_right: f64) -> f64 {
+        let d = x_left - x_right;
+        if d > 0.0 {
+            self.stiffness * d.powf(n - 1.0)
+        } else {
+            0.0
+        }
+    }
+
+    /// The shares $(\sum_i (1-\lambda_i) m_i, \sum_i \lambda_i m_i)$ of the inner granules'
+    /// masses carried by the left and the right outer granule (each mass times its
+    /// compliance, divided by $W$ last).
+    fn mass_shares(&self, inner_masses: &[f64]) -> (f64, f64) {
+        let total = self.total;
+        self.parts
+            .iter()
+            .zip(inner_masses)
+            .fold((0.0, 0.0), |(l, r), (&(after, before), &m)| {
+                (l + m * after / total, r + m * before / total)
+            })
+    }
 }
 
 /// The contacts of stiffness constants `contacts` (force $c_j d_j^{n-1}$) in series: the
@@ -219,13 +214,10 @@ impl Reduction {
         let large = chain.large_indices();
         let links = large_pairs(&large)
             .map(|(a, b)| {
-                let s = series(&chain.stiffnesses()[a..b], n)?;
                 Ok(Link {
                     left: a,
                     right: b,
-                    stiffness: s.stiffness,
-                    weights: s.weights,
-                    compliance: (s.parts, s.total),
+                    series: series(&chain.stiffnesses()[a..b], n)?,
                 })
             })
             .collect::<Result<Vec<_>, EffectiveError>>()?;
@@ -254,7 +246,7 @@ fn shares_of_large(chain: &Chain, links: &[Link]) -> Vec<(f64, f64)> {
     let m = chain.masses();
     let runs: Vec<(f64, f64)> = links
         .iter()
-        .map(|l| l.mass_shares(&m[l.left + 1..l.right]))
+        .map(|l| l.series.mass_shares(&m[l.left + 1..l.right]))
         .collect();
     (0..=links.len())
         .map(|k| {

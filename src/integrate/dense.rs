@@ -622,17 +622,15 @@ impl<'a> Segment<'a> {
     pub fn acceleration(&self, i: usize, theta: f64) -> f64 {
         let sys = self.system;
         let xi = self.position(i, theta);
-        let left = if i > 0 {
-            sys.contact_force(i - 1, self.position(i - 1, theta) - xi)
-        } else {
-            0.0
-        };
-        let right = if i + 1 < sys.len() {
-            sys.contact_force(i, xi - self.position(i + 1, theta))
-        } else {
-            0.0
-        };
-        (left - right) * sys.inv_masses()[i]
+        // Grain i's position is interpolated once, for both of its contacts.
+        sys.net_acceleration(i, |j| {
+            let d = if j < i {
+                self.position(j, theta) - xi
+            } else {
+                xi - self.position(j + 1, theta)
+            };
+            sys.contact_force(j, d)
+        })
     }
 }
 

@@ -238,16 +238,15 @@ impl System {
 
     /// Acceleration of grain `i` given all positions.
     pub fn acceleration(&self, x: &[f64], i: usize) -> f64 {
-        let left = if i > 0 {
-            self.contact_force(i - 1, x[i - 1] - x[i])
-        } else {
-            0.0
-        };
-        let right = if i + 1 < self.len() {
-            self.contact_force(i, x[i] - x[i + 1])
-        } else {
-            0.0
-        };
+        self.net_acceleration(i, |j| self.contact_force(j, x[j] - x[j + 1]))
+    }
+
+    /// Acceleration of grain `i` from the forces `force(j)` of its contacts `i - 1` and `i`,
+    /// `m_i x_i'' = F_{i-1} - F_i`, for whichever positions the caller has.
+    #[inline]
+    pub(crate) fn net_acceleration(&self, i: usize, force: impl Fn(usize) -> f64) -> f64 {
+        let left = if i > 0 { force(i - 1) } else { 0.0 };
+        let right = if i + 1 < self.len() { force(i) } else { 0.0 };
         (left - right) * self.inv_masses[i]
     }
 

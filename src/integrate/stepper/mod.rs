@@ -131,23 +131,23 @@ impl Default for Resume {
     }
 }
 
-/// Grain `g`'s acceleration from the forces `force(j)` of its contacts `g - 1` and `g`.
-fn net_acceleration(sys: &System, g: usize, force: impl Fn(usize) -> f64) -> f64 {
-    let left = if g > 0 { force(g - 1) } else { 0.0 };
-    let right = if g + 1 < sys.len() { force(g) } else { 0.0 };
-    (left - right) * sys.inv_masses()[g]
-}
-
 /// A resumed run starts in an event's treatment only for an event predicted within this share
 /// of the time to its limit ([`Stepper::start_mid_collision`]).
 const LIMIT_SHARE: f64 = 0.5;
 
 /// The first time at which `p + q t + r t^2 / 2`, negative now (`p < 0`) and rising
-/// (`q > 0`), reaches 0 while still rising, infinite when it turns back first. (`-2 p / (q +
-/// sqrt(q^2 - 2 r p))` is the root without cancellation.)
+/// (`q > 0`), reaches 0 while still rising, infinite when it turns back first or is not
+/// negative and rising now. (`-2 p / (q + sqrt(q^2 - 2 r p))` is the root without
+/// cancellation; a straight line, `r = 0`, crosses at `-p / q`.)
 fn first_crossing(p: f64, q: f64, r: f64) -> f64 {
+    if !(p < 0.0 && q > 0.0) {
+        return f64::INFINITY;
+    }
+    if r == 0.0 {
+        return -p / q;
+    }
     let disc = q * q - 2.0 * r * p;
-    if p < 0.0 && q > 0.0 && disc >= 0.0 {
+    if disc >= 0.0 {
         -2.0 * p / (q + disc.sqrt())
     } else {
         f64::INFINITY
@@ -450,18 +450,8 @@ impl<'a> Stepper<'a> {
         // to find, not for a prediction at the present velocities.
         let room = self.limit().0 - self.t;
         let h = self.h.min(LIMIT_SHARE * room);
-        let mut next: Option<(f64, usize, EventKind, f64)> = None;
-        self.searched_contacts(None, |j, kind| {
+        if let Some((_, j, kind)) = self.first_event(true).filter(|e| e.0 < h) {
             let d = self.position_now(j) - self.position_now(j + 1);
-            let dv = self.v[j] - self.v[j + 1];
-            let da = self.acceleration_now(j) - self.acceleration_now(j + 1);
-            let sign = direction(kind);
-            let ahead = first_crossing(sign * d, sign * dv, sign * da);
-            if ahead < h && next.is_none_or(|n| ahead < n.0) {
-                next = Some((ahead, j, kind, d));
-            }
-        });
-        if let Some((_, j, kind, d)) = next {
             let dv = self.v[j] - self.v[j + 1];
             if !self.is_weak(j, dv, h) {
                 self.enter_treatment(j, kind, d);
@@ -1162,7 +1152,7 @@ impl<'a> Stepper<'a> {
             (NO_SLOT, _) | (_, NO_SLOT) => 0.0,
             (a, b) => self.sys.contact_force(j, y[a as usize] - y[b as usize]),
         };
-        net_acceleration(self.sys, g, force)
+        self.sys.net_acceleration(g, force)
     }
 
     /// The earliest contact event inside the attempted step, if any. Events at its very end
@@ -1310,20 +1300,34 @@ impl<'a> Stepper<'a> {
         true
     }
 
-    /// The time until the first contact event of a searched contact, each moving on at its
-    /// present relative velocity (infinite when none is moving toward its event).
-    fn next_crossing_linear(&mut self) -> f64 {
+    /// The first contact event of a searched contact, each overlap moving on with its present
+    /// relative velocity (and, when `accelerated`, its present relative acceleration, see
+    /// [`first_crossing`]): the time until it, the contact and the event; none when no
+    /// contact moves toward its event.
+    fn first_event(&mut self, accelerated: bool) -> Option<(f64, usize, EventKind)> {
         self.refresh_searched();
-        let mut first = f64::INFINITY;
+        let mut first: Option<(f64, usize, EventKind)> = None;
         self.searched_contacts(None, |j, kind| {
             let sign = direction(kind);
-            let d = sign * (self.position_now(j) - self.position_now(j + 1));
-            let dv = sign * (self.v[j] - self.v[j + 1]);
-            if d < 0.0 && dv > 0.0 {
-                first = first.min(-d / dv);
+            let d = self.position_now(j) - self.position_now(j + 1);
+            let dv = self.v[j] - self.v[j + 1];
+            let da = if accelerated {
+                self.acceleration_now(j) - self.acceleration_now(j + 1)
+            } else {
+                0.0
+            };
+            let ahead = first_crossing(sign * d, sign * dv, sign * da);
+            if ahead < f64::INFINITY && first.is_none_or(|f| ahead < f.0) {
+                first = Some((ahead, j, kind));
             }
         });
         first
+    }
+
+    /// The time until the first contact event, each moving on at its present relative
+    /// velocity (infinite when none is moving toward its event).
+    fn next_crossing_linear(&mut self) -> f64 {
+        self.first_event(false).map_or(f64::INFINITY, |e| e.0)
     }
 
     /// Grain `g`'s acceleration now, from the force law at the present positions.
@@ -1332,7 +1336,7 @@ impl<'a> Stepper<'a> {
             let d = self.position_now(c) - self.position_now(c + 1);
             self.sys.contact_force(c, d)
         };
-        net_acceleration(self.sys, g, force)
+        self.sys.net_acceleration(g, force)
     }
 
     /// Whether both grains of contact `j` are in the window.

@@ -10,11 +10,10 @@
 use super::markdown::goal_pairs;
 use super::peers::{self, Peer};
 use super::precision::{
-    cheapest_at, run_canonical, variant_key, PEER_LADDER_BUDGET, PEER_MEMORY_BUDGET,
-    RUN_CANONICAL_KEY, RUN_CANONICAL_ONE_STEP_KEY,
+    cheapest_at, peer_budget, run_canonical, variant_key, RUN_CANONICAL_KEY,
+    RUN_CANONICAL_ONE_STEP_KEY,
 };
 use super::{pick, BenchError, BenchOptions, Row};
-use crate::budget::Watchdog;
 use crate::integrate::{integrate, State, System};
 use crate::numerics::median;
 use crate::work_precision::{Variant, CANONICAL_T_END};
@@ -142,7 +141,6 @@ fn runner<'a>(
         stop: "no such method",
     })?;
     Ok(Box::new(move || {
-        let budget = Watchdog::new(PEER_LADDER_BUDGET, PEER_MEMORY_BUDGET);
-        let _ = peers::run(peer, system, state, CANONICAL_T_END, p, budget);
+        let _ = peers::run(peer, system, state, CANONICAL_T_END, p, peer_budget());
     }))
 }

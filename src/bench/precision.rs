@@ -33,6 +33,11 @@ pub const PEER_LADDER_BUDGET: Duration = Duration::from_secs(10);
 /// The memory budget of every peer run.
 pub const PEER_MEMORY_BUDGET: u64 = 4 << 30;
 
+/// The limits of one peer run on the ladder ([`PEER_LADDER_BUDGET`], [`PEER_MEMORY_BUDGET`]).
+pub fn peer_budget() -> Watchdog {
+    Watchdog::new(PEER_LADDER_BUDGET, PEER_MEMORY_BUDGET)
+}
+
 /// The method key of `decochain run canonical` with its default observers.
 pub const RUN_CANONICAL_KEY: &str = "ours-run-canonical";
 /// Its legend name.
@@ -259,9 +264,8 @@ fn measure_scene(
     }
     for peer in Peer::ALL {
         for tol in peer_tolerances(options.quick) {
-            let budget = || Watchdog::new(PEER_LADDER_BUDGET, PEER_MEMORY_BUDGET);
             let (timing, run) = timed(options, || {
-                peers::run(peer, system, state, CANONICAL_T_END, tol, budget())
+                peers::run(peer, system, state, CANONICAL_T_END, tol, peer_budget())
             });
             let mut row = Row::rung(scene.key, (peer.key(), peer.name()), tol, grains, timing);
             row.energy_error = Some(run.energy_error);

@@ -271,8 +271,11 @@ pub struct Stepper<'a> {
     searched_shape: u64,
     /// Contacts whose crossing the step's ends do not rule out (see `events::ends_rule_out`).
     suspects: Vec<usize>,
-    /// Scratch of `rule_out_by_ends`: each contact's sign ([`direction`]) and verdict, by slot.
+    /// Of `rule_out_by_ends`: each contact's sign ([`direction`], kept while the shape stays)
+    /// and verdict (scratch), by slot.
     end_signs: Vec<f64>,
+    /// The `shape` at which `end_signs` was built.
+    end_signs_shape: Option<u64>,
     ruled_out: Vec<bool>,
     /// Scratch of `rule_out_by_ends`: the accelerations at the step's start and end, by slot,
     /// in a step whose variable is not time.
@@ -375,6 +378,7 @@ impl<'a> Stepper<'a> {
             searched_shape: u64::MAX,
             suspects: emptied(b.suspects, n),
             end_signs: emptied(b.end_signs, n),
+            end_signs_shape: None,
             ruled_out: emptied(b.ruled_out, n),
             end_acc: emptied(b.end_acc, 2 * n),
             events: emptied(b.events, 4),
@@ -835,15 +839,15 @@ impl<'a> Stepper<'a> {
     fn attempt(&mut self, s0: f64, hs: f64) -> f64 {
         let m = self.act.len();
         let nc = 2 * m + 1;
-        let ctx = Ctx {
-            sys: self.sys,
-            act: &self.act,
-            slot: &self.slot,
-            pairs: &self.pairs,
-            x_ref: &self.x_ref,
-            mode: self.mode,
-            front: self.front,
-        };
+        let ctx = Ctx::new(
+            self.sys,
+            &self.act,
+            &self.slot,
+            &self.pairs,
+            &self.x_ref,
+            self.mode,
+            self.front,
+        );
         let ns = stage_stride(nc);
         let (y0, ys, k) = (&self.y0[..ns], &mut self.ys[..ns], &mut self.k);
         let key = (self.inputs, self.mode);
@@ -947,15 +951,15 @@ impl<'a> Stepper<'a> {
         let (s0, hs, mode) = self.described;
         let m = self.act.len();
         let nc = 2 * m + 1;
-        let ctx = Ctx {
-            sys: self.sys,
-            act: &self.act,
-            slot: &self.slot,
-            pairs: &self.pairs,
-            x_ref: &self.x_ref,
+        let ctx = Ctx::new(
+            self.sys,
+            &self.act,
+            &self.slot,
+            &self.pairs,
+            &self.x_ref,
             mode,
-            front: self.front,
-        };
+            self.front,
+        );
         let ns = stage_stride(nc);
         let (y0, ys, k) = (&self.y0[..ns], &mut self.ys[..ns], &mut self.k);
         let rows = tab::STAGES + 1..tab::STAGES_DENSE;
@@ -1088,39 +1092,30 @@ impl<'a> Stepper<'a> {
 
     /// The ends test of every contact between two grains of the window next to each other in
     /// the integration (nearly all the contacts searched), in one pass: `ruled_out[s]` for the
-    /// contact between slots `s` and `s + 1`, false where that is not such a contact or it is
-    /// not searched. In a step whose variable is not time, it first gathers the accelerations
-    /// at the ends ([`Stepper::end_acceleration`]).
-    fn rule_out_by_ends(&mut self, pending: Option<usize>, h: f64) {
+    /// contact between slots `s` and `s + 1`, false where that is not such a contact. In a step
+    /// whose variable is not time, it first gathers the accelerations at the ends
+    /// ([`Stepper::push_end_accelerations`]).
+    fn rule_out_by_ends(&mut self, h: f64) {
         let m = self.act.len();
         if self.mode != Mode::Time {
             let mut acc = std::mem::take(&mut self.end_acc);
             acc.clear();
             for end in 0..2 {
-                acc.extend(self.act.iter().map(|&g| self.end_acceleration(g, end)));
+                self.push_end_accelerations(end, &mut acc);
             }
             self.end_acc = acc;
         }
-        let special = self.mode.special_contact();
-        let mut signs = std::mem::take(&mut self.end_signs);
-        signs.clear();
-        signs.extend(self.act.windows(2).map(|w| {
-            let j = w[0];
-            let screened =
-                w[1] == j + 1 && self.both_members(j) && Some(j) != pending && Some(j) != special;
-            match self.contacts[j] {
-                Contact::Closed if screened => direction(EventKind::Release),
-                Contact::Open if screened => direction(EventKind::Onset),
-                _ => 0.0,
-            }
-        }));
+        self.refresh_end_signs();
+        let signs = std::mem::take(&mut self.end_signs);
         let mut out = std::mem::take(&mut self.ruled_out);
         out.clear();
         out.resize(m.saturating_sub(1), false);
         let ends = self.run_ends();
         rule_out_run(&ends, h, &signs, &mut out);
         // The event search skips a weak crossing between two grains of the window: the rest of
-        // its test, for the few the ends leave.
+        // its test, for the few the ends leave. (The special mode's contact and the one the
+        // step was cut back to are screened too, though the search never visits them: their
+        // verdicts go unread.)
         for (s, o) in out.iter_mut().enumerate() {
             if !*o && signs[s] != 0.0 {
                 let overlap = EndJet::overlap(&ends, s, s + 1, h);
@@ -1131,28 +1126,54 @@ impl<'a> Stepper<'a> {
         self.ruled_out = out;
     }
 
-    /// The acceleration of the integrated grain `g` at the start (`end` 0) or the end (1) of
-    /// the step just attempted: the first or last stage's `dv/ds` over its `dt/ds` (1 in a time
-    /// step). Where `dt/ds` is zero (`sigma = 0` of a step in the root of an overlap, where that
-    /// contact's force is zero too), from the forces of the grain's integrated neighbours.
-    fn end_acceleration(&self, g: usize, end: usize) -> f64 {
-        let m = self.act.len();
-        let nc = 2 * m + 1;
-        let stage = &self.k[self.stage_offset(end * tab::STAGES)..][..nc];
-        let s = self.slot[g] as usize;
-        if self.mode == Mode::Time {
-            return stage[m + s];
+    /// Rebuilds, if the shape changed since it was built ([`Stepper::refresh_searched`]), the
+    /// direction ([`direction`]) in which the ends test screens each contact between slots `s`
+    /// and `s + 1`: contacts between two grains of the window next to each other in the
+    /// integration, zero elsewhere.
+    fn refresh_end_signs(&mut self) {
+        if self.end_signs_shape == Some(self.shape) {
+            return;
         }
+        let mut signs = std::mem::take(&mut self.end_signs);
+        signs.clear();
+        signs.extend(self.act.windows(2).map(|w| {
+            let j = w[0];
+            let screened = w[1] == j + 1 && self.both_members(j);
+            match self.contacts[j] {
+                Contact::Closed if screened => direction(EventKind::Release),
+                Contact::Open if screened => direction(EventKind::Onset),
+                _ => 0.0,
+            }
+        }));
+        self.end_signs = signs;
+        self.end_signs_shape = Some(self.shape);
+    }
+
+    /// Appends the accelerations of every integrated grain, in slot order, at the start
+    /// (`end` 0) or the end (1) of the step just attempted, in a step whose variable is not
+    /// time: the first or last stage's `dv/ds` over its `dt/ds`. Where `dt/ds` is zero
+    /// (`sigma = 0` of a step in the root of an overlap, where that contact's force is zero
+    /// too), from the forces of the grains' integrated neighbours.
+    fn push_end_accelerations(&self, end: usize, acc: &mut Vec<f64>) {
+        let m = self.act.len();
+        let stage = &self.k[self.stage_offset(end * tab::STAGES)..][..2 * m + 1];
         let w = stage[2 * m];
         if w != 0.0 {
-            return stage[m + s] / w;
+            acc.extend(stage[m..2 * m].iter().map(|a| a / w));
+            return;
         }
+        // `sigma = 0`: the force kernel on the positions at that end (a contact with a grain
+        // outside the integration carries no force, as in the right-hand side).
         let y = if end == 0 { &self.y0 } else { &self.y1 };
-        let force = |j: usize| match (self.slot[j], self.slot[j + 1]) {
-            (NO_SLOT, _) | (_, NO_SLOT) => 0.0,
-            (a, b) => self.sys.contact_force(j, y[a as usize] - y[b as usize]),
-        };
-        self.sys.net_acceleration(g, force)
+        let from = acc.len();
+        acc.resize(from + m, 0.0);
+        self.sys.row_accelerations(
+            self.pairs.contacts(m),
+            self.pairs.inverse_masses(m),
+            &y[..m],
+            &mut acc[from..],
+            None,
+        );
     }
 
     /// The earliest contact event inside the attempted step, if any. Events at its very end
@@ -1175,13 +1196,19 @@ impl<'a> Stepper<'a> {
         }
         let h = t1 - self.t;
         let special = self.mode.special_contact();
-        self.rule_out_by_ends(pending, h);
+        self.rule_out_by_ends(h);
         let mut suspects = std::mem::take(&mut self.suspects);
         suspects.clear();
         self.refresh_searched();
         self.searched_contacts(pending, |j, kind| {
             let s = self.slot[j] as usize;
             if self.ruled_out.get(s).copied().unwrap_or(false) {
+                return;
+            }
+            if self.end_signs.get(s).is_some_and(|&sign| sign != 0.0) {
+                // Screened by `rule_out_by_ends` with this very test, ends and weakness, and
+                // not ruled out.
+                suspects.push(j);
                 return;
             }
             let overlap = self.overlap_jet(j, h);

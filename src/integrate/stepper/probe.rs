@@ -39,15 +39,15 @@ struct Grains {
 impl Grains {
     /// The right-hand side's view, in time.
     fn ctx<'b>(&'b self, sys: &'b System) -> Ctx<'b> {
-        Ctx {
+        Ctx::new(
             sys,
-            act: &self.act,
-            slot: &self.slot,
-            pairs: &self.pairs,
-            x_ref: &self.x_ref,
-            mode: Mode::Time,
-            front: self.front,
-        }
+            &self.act,
+            &self.slot,
+            &self.pairs,
+            &self.x_ref,
+            Mode::Time,
+            self.front,
+        )
     }
 }
 

@@ -14,9 +14,34 @@ pub(super) struct Ctx<'a> {
     pub pairs: &'a SlotPairs,
     pub x_ref: &'a [f64],
     pub mode: Mode,
-    /// The first dormant contact (contacts from here on are touching at rest, ahead of the
-    /// pulse).
-    pub front: usize,
+    /// The first slot whose grain is at or past the first dormant contact (contacts from
+    /// there on are touching at rest, ahead of the pulse): the same for every stage of an
+    /// attempt, so found once.
+    past_front: usize,
+}
+
+impl<'a> Ctx<'a> {
+    /// The view of the integrated set `act` (by `slot`, with its force kernel's `pairs`) in
+    /// the variable of `mode`, with the pulse front at `front`.
+    pub fn new(
+        sys: &'a System,
+        act: &'a [usize],
+        slot: &'a [u32],
+        pairs: &'a SlotPairs,
+        x_ref: &'a [f64],
+        mode: Mode,
+        front: usize,
+    ) -> Self {
+        Ctx {
+            sys,
+            act,
+            slot,
+            pairs,
+            x_ref,
+            mode,
+            past_front: act.partition_point(|&g| g < front),
+        }
+    }
 }
 
 /// The integrated grains by slot, as the force kernel ([`System::row_accelerations`]) takes
@@ -36,6 +61,16 @@ impl SlotPairs {
             c: super::buffers::emptied(self.c, n),
             inv_m: super::buffers::emptied(self.inv_m, n),
         }
+    }
+
+    /// The stiffnesses between the first `m` slots (`m - 1` of them).
+    pub fn contacts(&self, m: usize) -> &[f64] {
+        &self.c[..m.saturating_sub(1)]
+    }
+
+    /// The inverse masses of the first `m` slots.
+    pub fn inverse_masses(&self, m: usize) -> &[f64] {
+        &self.inv_m[..m]
     }
 
     /// Follows a change of the integrated set `act` at slot `at` (the slot before it changes
@@ -236,17 +271,11 @@ pub(super) fn rhs(c: Ctx<'_>, s: f64, y: &[f64], dy: &mut [f64]) -> bool {
         (slot != NO_SLOT && c.slot[j + 1] == slot + 1).then(|| (slot as usize, force(j, 0.0)))
     });
     let pairs = c.pairs;
-    c.sys.row_accelerations(
-        &pairs.c[..m.saturating_sub(1)],
-        &pairs.inv_m[..m],
-        x,
-        a,
-        patch,
-    );
+    c.sys
+        .row_accelerations(pairs.contacts(m), pairs.inverse_masses(m), x, a, patch);
     // The ends of runs of integrated grains at or past the front, before a dormant contact.
     let mut dormant_force = false;
-    let from = c.act.partition_point(|&g| g < c.front);
-    for (s, (&g, &xs)) in c.act.iter().zip(x).enumerate().skip(from) {
+    for (s, (&g, &xs)) in c.act.iter().zip(x).enumerate().skip(c.past_front) {
         let run_end = c.act.get(s + 1) != Some(&(g + 1));
         if run_end && g + 1 < n {
             dormant_force |= force(g, xs - c.x_ref[g + 1]) != 0.0;

@@ -180,7 +180,7 @@ fn one_step(c: &mut Criterion) {
     let (system, state) = canonical();
     let mid = mid_pulse(&system, &state);
     let settings = Settings::dop853(1e-10, Until::Time(100.0));
-    let mut settled = Stepper::new(&system, &mid, &settings);
+    let mut settled = Stepper::new(&system, &mid, &settings).expect("canonical settings");
     for _ in 0..64 {
         settled.step(&mut ());
     }

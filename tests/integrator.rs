@@ -409,3 +409,46 @@ fn the_velocity_bounds_of_a_step_hold_at_every_sampled_point() {
         );
     }
 }
+
+/// The single-step API refuses what `integrate` refuses, and Verlet settings (the stepper is
+/// DOP853's), with an error instead of a stepper that rejects every step or a panic; with
+/// valid input, steps taken one at a time and then run to the end are the ones `integrate`
+/// takes.
+#[test]
+fn the_stepper_refuses_invalid_settings_and_states() {
+    use decochain::integrate::stepper::{Outcome, Stepper};
+    use decochain::integrate::IntegrateError;
+    let (sys, init) = two_body(1.0, 0.5, 2.5, 1.0);
+    let verlet = Settings::verlet(1e-4, Until::Time(1.0));
+    assert!(matches!(
+        Stepper::new(&sys, &init, &verlet),
+        Err(IntegrateError::StepperMethod)
+    ));
+    let dop853 = Settings::dop853(1e-10, Until::Time(1.0));
+    let short = State {
+        t: 0.0,
+        x: vec![0.0],
+        v: vec![1.0],
+    };
+    assert!(matches!(
+        Stepper::new(&sys, &short, &dop853),
+        Err(IntegrateError::StateLength { .. })
+    ));
+    let bad_rtol = Settings::dop853(2.0, Until::Time(1.0));
+    assert!(matches!(
+        Stepper::new(&sys, &init, &bad_rtol),
+        Err(IntegrateError::Rtol { .. })
+    ));
+    let mut stepper = match Stepper::new(&sys, &init, &dop853) {
+        Ok(s) => s,
+        Err(e) => panic!("valid settings refused: {e}"),
+    };
+    for _ in 0..10 {
+        assert!(!matches!(stepper.step(&mut ()), Outcome::Stopped(_)));
+    }
+    let stepped = stepper.run(&mut ());
+    let run = integrate(&sys, &init, &dop853, &mut ()).unwrap();
+    assert_eq!(stepped.counters, run.counters);
+    assert_eq!(stepped.state.x, run.state.x);
+    assert_eq!(stepped.state.v, run.state.v);
+}

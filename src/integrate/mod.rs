@@ -477,6 +477,8 @@ pub enum IntegrateError {
     },
     #[error("initial state: grain {index} has a non-finite position or velocity")]
     StateNotFinite { index: usize },
+    #[error("method: verlet, allowed: dop853 (the adaptive stepper steps DOP853 only)")]
+    StepperMethod,
 }
 
 /// Integrates `system` from `initial` as `settings` say, handing the dense output of every
@@ -496,13 +498,13 @@ pub fn integrate(
         Method::Dop853 { .. } if settings.clusters => {
             clusters::Driver::new(system, initial, settings).run(observer)
         }
-        Method::Dop853 { .. } => stepper::Stepper::new(system, initial, settings).run(observer),
+        Method::Dop853 { .. } => stepper::Stepper::new(system, initial, settings)?.run(observer),
         Method::Verlet { dt } => verlet::run(system, initial, dt, settings, observer),
     };
     Ok(run)
 }
 
-fn check_state(system: &System, s: &State) -> Result<(), IntegrateError> {
+pub(crate) fn check_state(system: &System, s: &State) -> Result<(), IntegrateError> {
     let grains = system.len();
     for (what, len) in [("x", s.x.len()), ("v", s.v.len())] {
         if len != grains {

@@ -52,8 +52,8 @@ use super::dense::{
     Segment, NO_SLOT,
 };
 use super::dop853 as tab;
+use super::{check_state, IntegrateError, System, Until};
 use super::{Counters, Flow, Method, Observer, Run, Settings, State, StopReason};
-use super::{System, Until};
 use crate::numerics::{time_tolerance, ulp};
 pub(crate) use buffers::Buffers;
 use buffers::{copied, emptied, filled};
@@ -312,11 +312,28 @@ pub struct Stepper<'a> {
 }
 
 impl<'a> Stepper<'a> {
-    /// Prepares a run of `system` from `initial`, at the tolerances of `settings.method`, which
-    /// is DOP853 ([`crate::integrate::integrate`] gives the stepper no other). Verlet has no
-    /// tolerances: with it they are NaN, and every step the stepper integrates is rejected.
-    pub fn new(system: &'a System, initial: &State, settings: &'a Settings) -> Self {
-        Stepper::new_in(system, initial, settings, Buffers::default())
+    /// Prepares a run of `system` from `initial`, at the tolerances of `settings.method`.
+    ///
+    /// # Errors
+    /// [`IntegrateError`] when the settings or the state are invalid (as for
+    /// [`crate::integrate::integrate`]), or the method is not DOP853
+    /// ([`IntegrateError::StepperMethod`]).
+    pub fn new(
+        system: &'a System,
+        initial: &State,
+        settings: &'a Settings,
+    ) -> Result<Self, IntegrateError> {
+        settings.validate()?;
+        check_state(system, initial)?;
+        if !matches!(settings.method, Method::Dop853 { .. }) {
+            return Err(IntegrateError::StepperMethod);
+        }
+        Ok(Stepper::new_in(
+            system,
+            initial,
+            settings,
+            Buffers::default(),
+        ))
     }
 
     /// [`Stepper::new`] in the buffers an earlier run gave back ([`Stepper::into_buffers`]).
@@ -328,6 +345,8 @@ impl<'a> Stepper<'a> {
     ) -> Self {
         let n = system.len();
         let cap = stage_stride(2 * n + 1);
+        // The callers give DOP853 settings (`Stepper::new` checks them); Verlet has no
+        // tolerances, and NaN ones would reject every step.
         let (rtol, atol) = match settings.method {
             Method::Dop853 { rtol, atol } => (rtol, atol),
             Method::Verlet { .. } => (f64::NAN, f64::NAN),

@@ -9,7 +9,7 @@
 //! integrator.
 
 use super::rk::{combine, rhs, stage_stride, stages, Ctx, SlotPairs};
-use super::{tab, Mode, Stepper};
+use super::{tab, Buffers, Mode, Stepper};
 use crate::integrate::{Settings, State, System, Until};
 
 /// The stepper's right-hand side and stage combination at one state (see the module docs).
@@ -58,7 +58,7 @@ impl<'a> RhsProbe<'a> {
     pub fn new(system: &'a System, state: &State, all_reached: bool, h: f64) -> RhsProbe<'a> {
         let mut settings = Settings::dop853(1e-10, Until::Time(state.t + 1.0));
         settings.switches.active_window = !all_reached;
-        let mut st = Stepper::new(system, state, &settings);
+        let mut st = Stepper::new_in(system, state, &settings, Buffers::default());
         st.mode = Mode::Time;
         st.gather();
         let m = st.act.len();

@@ -10,7 +10,8 @@ use decochain::bench::order::{effective_order, effective_orders, goal_line, tabl
 use decochain::bench::peers::{derivatives, PeerRhs};
 use decochain::bench::precision::{at_error_table, cheapest_at, ReferenceCheck, SceneResult};
 use decochain::bench::scaling::{
-    row_of, ScalePoint, ScalingResult, LOOSE_GSL_KEY, LOOSE_GSL_NAME, OURS, SCALING_RTOL,
+    row_of, PhaseSeconds, ScalePoint, ScalingResult, LOOSE_GSL_KEY, LOOSE_GSL_NAME, OURS,
+    SCALING_RTOL,
 };
 use decochain::bench::{timed_within, BenchOptions, Measured, Row, SectionTime, Timing};
 use decochain::hard_cases::{CappedRun, EventCheck, HardCase, LONG_CHAIN};
@@ -232,6 +233,7 @@ fn json_rows_have_exactly_the_contract_fields() {
             front: 100,
             event_rate: vec![],
             peak_rss_bytes: Some(4 << 20),
+            phases: None,
         },
         "ours",
     );
@@ -307,6 +309,12 @@ fn fake_measured() -> Measured {
             vec![]
         },
         peak_rss_bytes: Some(8 << 20),
+        phases: (method == OURS).then_some(PhaseSeconds {
+            sub_runs: 0.3,
+            checks: 0.1,
+            replay: 0.05,
+            total: 0.5,
+        }),
     };
     let points = vec![
         point(OURS, 100, None),
@@ -643,6 +651,7 @@ fn the_per_event_goal_counts_stopped_runs_and_says_so() {
         front: 1000,
         event_rate: vec![],
         peak_rss_bytes: Some(8 << 20),
+        phases: None,
     };
     let budget = Some("stopped (wall-time budget)");
     m.scaling.points = vec![
@@ -702,6 +711,7 @@ fn the_long_chain_goals_compare_median_wall_times_at_n_1000() {
         front: 1000,
         event_rate: vec![],
         peak_rss_bytes: None,
+        phases: None,
     };
     let budget = Some("stopped (wall-time budget)");
     let mut s = ScalingResult {
@@ -829,6 +839,7 @@ fn a_point_round_trips_through_its_json_line() {
         front: 10,
         event_rate: vec![(0.5, 1.0)],
         peak_rss_bytes: Some(1 << 20),
+        phases: None,
     };
     let line = serde_json::to_string(&p).unwrap();
     let back: ScalePoint = serde_json::from_str(&line).unwrap();
@@ -925,4 +936,21 @@ fn unmet_goals_carry_their_numbers() {
         "{text}"
     );
     assert_eq!(cases[0].row().scene, "hard-n4.0");
+}
+
+/// The phase table gives each phase of ours' runs in seconds and as a share of the run, the
+/// rest as what the phases leave, and nothing when no run reported its phases.
+#[test]
+fn the_scaling_phases_table_shares_each_run_among_its_phases() {
+    let measured = fake_measured();
+    let text = markdown::scaling_phases(&measured.scaling);
+    assert!(
+        text.contains(
+            "| 100 | 0.300 s (60%) | 0.100 s (20%) | 0.050 s (10%) | 0.050 s (10%) | 0.500 s"
+        ),
+        "{text}"
+    );
+    let mut none = measured.scaling.clone();
+    none.points.iter_mut().for_each(|p| p.phases = None);
+    assert_eq!(markdown::scaling_phases(&none), "");
 }

@@ -293,3 +293,39 @@ fn clusters_need_dop853_with_events_and_the_window() {
         assert!(err.to_string().starts_with("clusters:"), "{err}");
     }
 }
+
+/// A run with clusters tells its observer, once and at its end, where its wall time went: each
+/// phase within the run's total, the sub-runs not empty; one step for the whole chain says
+/// nothing.
+#[test]
+fn a_run_with_clusters_reports_its_phases_once() {
+    use decochain::integrate::clusters::Phases;
+    use decochain::integrate::{Flow, Observer, Segment};
+    #[derive(Default)]
+    struct Told(Vec<Phases>);
+    impl Observer for Told {
+        fn observe(&mut self, _: &Segment<'_>) -> Flow {
+            Flow::Continue
+        }
+        fn coupled_from(&self) -> usize {
+            usize::MAX
+        }
+        fn clusters_phases(&mut self, phases: &Phases) {
+            self.0.push(*phases);
+        }
+    }
+    let (_, sys, init) = decorated(20, 0.3, 2.5);
+    for clusters in [true, false] {
+        let settings = with_clusters(clusters, Settings::dop853(1e-10, Until::Time(30.0)));
+        let mut told = Told::default();
+        integrate(&sys, &init, &settings, &mut told).unwrap();
+        if !clusters {
+            assert!(told.0.is_empty());
+            continue;
+        }
+        assert_eq!(told.0.len(), 1);
+        let p = told.0[0];
+        assert!(p.sub_runs > std::time::Duration::ZERO, "{p:?}");
+        assert!(p.sub_runs + p.checks + p.replay <= p.total, "{p:?}");
+    }
+}

@@ -10,8 +10,8 @@ use super::precision::{
     RUN_CANONICAL_KEY, RUN_CANONICAL_NAME, RUN_CANONICAL_ONE_STEP_KEY, RUN_CANONICAL_ONE_STEP_NAME,
 };
 use super::scaling::{
-    ScalePoint, ScalingResult, LOOSE_GSL_KEY, LOOSE_GSL_NAME, LOOSE_GSL_RTOL, MEMORY_BUDGET, OURS,
-    SCALING_RTOL, SCALING_SMALL_RADIUS,
+    PhaseSeconds, ScalePoint, ScalingResult, LOOSE_GSL_KEY, LOOSE_GSL_NAME, LOOSE_GSL_RTOL,
+    MEMORY_BUDGET, OURS, SCALING_RTOL, SCALING_SMALL_RADIUS,
 };
 use super::{BenchOptions, Measured, Row, SectionTime, Timing};
 use crate::report::plot::{Figure, Panel, Series, Style};
@@ -479,6 +479,45 @@ pub fn scaling_table(s: &ScalingResult) -> String {
     ) + "\n"
 }
 
+/// Where ours spent each scaling run's wall time (its last repetition), phase by phase
+/// ([`crate::integrate::clusters::Phases`]): empty when no run of ours reported them.
+pub fn scaling_phases(s: &ScalingResult) -> String {
+    let ours: Vec<(&ScalePoint, PhaseSeconds)> = (s.points.iter())
+        .filter_map(|p| p.phases.map(|ph| (p, ph)))
+        .collect();
+    if ours.is_empty() {
+        return String::new();
+    }
+    let share = |part: f64, ph: &PhaseSeconds| {
+        if ph.total > 0.0 {
+            format!("{:.3} s ({:.0}%)", part, 100.0 * part / ph.total)
+        } else {
+            "-".into()
+        }
+    };
+    let rest = |ph: &PhaseSeconds| (ph.total - ph.sub_runs - ph.checks - ph.replay).max(0.0);
+    let head = "Where ours spends its wall time, phase by phase (its last repetition, measured at \
+        the phases' boundaries inside the run): the clusters' sub-runs (the stepper on each \
+        cluster, with the tape that records its steps, also of sub-runs a merge discards), the \
+        checks of the contacts between clusters over the recorded steps (and the merges), the \
+        replay of the recorded steps to the run's observer, and the rest (partition, commit, \
+        stops).\n\n";
+    head.to_string()
+        + &table(
+            ours.iter(),
+            &[
+                ("N", &|(p, _)| p.large.to_string()),
+                ("sub-runs", &|(_, ph)| share(ph.sub_runs, ph)),
+                ("checks", &|(_, ph)| share(ph.checks, ph)),
+                ("replay", &|(_, ph)| share(ph.replay, ph)),
+                ("rest", &|(_, ph)| share(rest(ph), ph)),
+                ("run", &|(_, ph)| format!("{:.3} s", ph.total)),
+            ],
+            |_| true,
+        )
+        + "\n"
+}
+
 /// The goal lines of the scaling section: the wall time per event, and ours against the peers
 /// at N = 10^3.
 pub fn scaling_goal(s: &ScalingResult) -> String {
@@ -807,6 +846,7 @@ pub fn render(
         ("long_scaling_budget", s.budgets.2.to_string()),
         ("memory", (MEMORY_BUDGET >> 30).to_string()),
         ("scaling_table", scaling_table(s)),
+        ("scaling_phases", scaling_phases(s)),
         ("scaling_goal", scaling_goal(s)),
         ("scaling_slower", scaling_slower(s)),
         ("scaling_figure", figure_link(figures, "perf-scaling")),

@@ -80,6 +80,8 @@ pub struct ScalePoint {
     pub event_rate: Vec<(f64, f64)>,
     /// Peak resident set of the child (bytes), if readable.
     pub peak_rss_bytes: Option<u64>,
+    /// Where ours spent its last repetition's wall time.
+    pub phases: Option<PhaseSeconds>,
 }
 
 /// Arguments of the hidden child command.
@@ -103,6 +105,16 @@ pub struct ChildArgs {
 struct Watch {
     budget: Watchdog,
     bins: Vec<u64>,
+    phases: Option<PhaseSeconds>,
+}
+
+/// Where ours spent the wall time of its run ([`crate::integrate::clusters::Phases`]), in s.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PhaseSeconds {
+    pub sub_runs: f64,
+    pub checks: f64,
+    pub replay: f64,
+    pub total: f64,
 }
 
 impl Observer for Watch {
@@ -124,6 +136,15 @@ impl Observer for Watch {
     /// Only the events of each segment are read.
     fn coupled_from(&self) -> usize {
         usize::MAX
+    }
+
+    fn clusters_phases(&mut self, p: &crate::integrate::clusters::Phases) {
+        self.phases = Some(PhaseSeconds {
+            sub_runs: p.sub_runs.as_secs_f64(),
+            checks: p.checks.as_secs_f64(),
+            replay: p.replay.as_secs_f64(),
+            total: p.total.as_secs_f64(),
+        });
     }
 }
 
@@ -164,7 +185,7 @@ pub fn child(args: &ChildArgs) -> Result<String, BenchError> {
     let once = || -> Result<ScalePoint, BenchError> {
         // The run's end state, counters (the peers count steps and RHS evaluations only),
         // energy error, event bins (ours) and why it stopped early.
-        let (end, c, energy_error, bins, stopped) = match peer {
+        let (end, c, energy_error, bins, stopped, phases) = match peer {
             Some(peer) => {
                 let t_end = args.t_end.unwrap_or(1.0);
                 let r = peers::run(peer, &system, &state, t_end, args.rtol, limit());
@@ -173,7 +194,7 @@ pub fn child(args: &ChildArgs) -> Result<String, BenchError> {
                     rhs_evals: r.rhs_evals,
                     ..Counters::default()
                 };
-                (r.state, c, r.energy_error, None, r.stopped)
+                (r.state, c, r.energy_error, None, r.stopped, None)
             }
             None => {
                 let settings = Settings {
@@ -183,12 +204,20 @@ pub fn child(args: &ChildArgs) -> Result<String, BenchError> {
                 let mut watch = Watch {
                     budget: limit(),
                     bins: Vec::new(),
+                    phases: None,
                 };
                 let run = integrate(&system, &state, &settings, &mut watch)?;
                 let stopped = (watch.budget.stopped.map(|c| c.name().to_string()))
                     .or_else(|| run.stop.is_failure().then(|| run.stop.name().to_string()));
                 let c = run.counters;
-                (run.state, c, run.energy_error, Some(watch.bins), stopped)
+                (
+                    run.state,
+                    c,
+                    run.energy_error,
+                    Some(watch.bins),
+                    stopped,
+                    watch.phases,
+                )
             }
         };
         let ours = bins.is_some();
@@ -209,6 +238,7 @@ pub fn child(args: &ChildArgs) -> Result<String, BenchError> {
             front: crate::hard_cases::large_moved(chain.kinds(), &end),
             event_rate: bins.map_or_else(Vec::new, |b| rate_curve(&b)),
             peak_rss_bytes: None,
+            phases,
         })
     };
     // A stopped run takes its whole limit, longer than the repetition time: it is not repeated.

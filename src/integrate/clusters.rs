@@ -49,6 +49,7 @@ use super::dop853::DENSE_ROWS;
 use super::stepper::{Buffers, Resume, Stepper};
 use super::{Counters, EventKind, Flow, Observer, Run, Segment, Settings};
 use super::{State, StopReason, System, Until};
+use std::time::{Duration, Instant};
 
 /// Length of one synchronisation interval, in rescaled time. Measured on decorated N = 300,
 /// r = 0.3, to t = 400 (right-hand-side evaluations, grain-stage updates): at rtol 1e-10,
@@ -62,6 +63,22 @@ pub const SYNC: f64 = 1.0;
 const MARGIN: usize = 16;
 /// Samples per common interval of two trajectories in a boundary check.
 const CHECK_SAMPLES: usize = 16;
+
+/// Where a run with clusters spent its wall time, handed to the observer at the end of the
+/// run ([`Observer::clusters_phases`]). Measured at the phases' boundaries, a few clock reads
+/// per interval, never per step.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Phases {
+    /// Integrating the clusters: their sub-runs (the stepper, and the tape that records
+    /// their steps), also those a merge discards.
+    pub sub_runs: Duration,
+    /// Checking the contacts between clusters over the recorded steps, and merging.
+    pub checks: Duration,
+    /// Handing the recorded steps to the observer, in time order.
+    pub replay: Duration,
+    /// The whole run, the phases above and the rest (partition, commit, stops).
+    pub total: Duration,
+}
 
 /// One recorded step of a cluster, in chain indices.
 #[derive(Debug, Clone, Copy)]
@@ -385,6 +402,7 @@ pub(crate) struct Driver<'a> {
     /// current interval.
     rest: usize,
     counters: Counters,
+    phases: Phases,
     // Replay workspace: the free-flight triples as a record sees them, slots, membership.
     fx: Vec<f64>,
     fv: Vec<f64>,
@@ -414,6 +432,7 @@ impl<'a> Driver<'a> {
             scratch: Scratch::default(),
             rest: 0,
             counters: Counters::default(),
+            phases: Phases::default(),
             fx: initial.x.clone(),
             fv: initial.v.clone(),
             ft: vec![initial.t; n],
@@ -423,7 +442,10 @@ impl<'a> Driver<'a> {
     }
 
     pub(crate) fn run(mut self, observer: &mut dyn Observer) -> Run {
+        let start = Instant::now();
         let stop = self.main_loop(observer);
+        self.phases.total = start.elapsed();
+        observer.clusters_phases(&self.phases);
         let state = State {
             t: self.t,
             x: (0..self.n).map(|g| self.position(g, self.t)).collect(),
@@ -475,7 +497,9 @@ impl<'a> Driver<'a> {
                 }
                 Self::end_with(&mut clusters, event);
             }
+            let replay = Instant::now();
             let known = self.replay(&clusters, t_end, observer);
+            self.phases.replay += replay.elapsed();
             if let Some(t_known) = known.filter(|&t| t < t_end) {
                 // The observer knows what it needs at the end of a step inside the interval:
                 // the run ends there, as it does without clusters at the end of that step.
@@ -571,9 +595,14 @@ impl<'a> Driver<'a> {
     /// close in the interval.
     fn settle(&mut self, clusters: &mut Vec<Cluster>, t_end: f64) -> Result<(), StopReason> {
         loop {
-            for c in clusters.iter_mut().filter(|c| !c.integrated) {
-                self.integrate(c, t_end)?;
-            }
+            let sub_runs = Instant::now();
+            let integrated = clusters
+                .iter_mut()
+                .filter(|c| !c.integrated)
+                .try_for_each(|c| self.integrate(c, t_end));
+            let checks = Instant::now();
+            self.phases.sub_runs += checks - sub_runs;
+            integrated?;
             let mut conflicts = std::mem::take(&mut self.scratch.conflicts);
             self.conflicts(clusters, t_end, &mut conflicts);
             let settled = conflicts.is_empty();
@@ -581,6 +610,7 @@ impl<'a> Driver<'a> {
                 self.merge(clusters, &conflicts);
             }
             self.scratch.conflicts = conflicts;
+            self.phases.checks += checks.elapsed();
             if settled {
                 return Ok(());
             }

@@ -399,6 +399,12 @@ pub trait Observer {
     fn coupled_from(&self) -> usize {
         0
     }
+
+    /// With clusters: called once, at the end of the run, with the wall time it spent in each
+    /// of its phases. The default ignores it.
+    fn clusters_phases(&mut self, phases: &clusters::Phases) {
+        let _ = phases;
+    }
 }
 
 /// An observer that observes nothing.

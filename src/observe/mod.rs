@@ -166,6 +166,12 @@ impl Observer for Tee<'_> {
         let watchers = self.watchers.iter().map(|o| o.coupled_from());
         deciders.chain(watchers).min().unwrap_or(usize::MAX)
     }
+
+    fn clusters_phases(&mut self, phases: &crate::integrate::clusters::Phases) {
+        for observer in self.deciders.iter_mut().chain(self.watchers.iter_mut()) {
+            observer.clusters_phases(phases);
+        }
+    }
 }
 
 #[cfg(test)]

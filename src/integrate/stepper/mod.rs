@@ -131,6 +131,23 @@ impl Default for Resume {
     }
 }
 
+/// The right-hand side's view ([`Ctx`]) of the stepper's integrated grains in the variable of
+/// `mode`: a macro rather than a method, so that the stage workspace can still be borrowed
+/// mutably beside it.
+macro_rules! stage_view {
+    ($stepper:expr, $mode:expr) => {
+        Ctx::new(
+            $stepper.sys,
+            &$stepper.act,
+            &$stepper.slot,
+            &$stepper.pairs,
+            &$stepper.x_ref,
+            $mode,
+            $stepper.front,
+        )
+    };
+}
+
 /// A resumed run starts in an event's treatment only for an event predicted within this share
 /// of the time to its limit ([`Stepper::start_mid_collision`]).
 const LIMIT_SHARE: f64 = 0.5;
@@ -858,15 +875,7 @@ impl<'a> Stepper<'a> {
     fn attempt(&mut self, s0: f64, hs: f64) -> f64 {
         let m = self.act.len();
         let nc = 2 * m + 1;
-        let ctx = Ctx::new(
-            self.sys,
-            &self.act,
-            &self.slot,
-            &self.pairs,
-            &self.x_ref,
-            self.mode,
-            self.front,
-        );
+        let ctx = stage_view!(self, self.mode);
         let ns = stage_stride(nc);
         let (y0, ys, k) = (&self.y0[..ns], &mut self.ys[..ns], &mut self.k);
         let key = (self.inputs, self.mode);
@@ -970,15 +979,7 @@ impl<'a> Stepper<'a> {
         let (s0, hs, mode) = self.described;
         let m = self.act.len();
         let nc = 2 * m + 1;
-        let ctx = Ctx::new(
-            self.sys,
-            &self.act,
-            &self.slot,
-            &self.pairs,
-            &self.x_ref,
-            mode,
-            self.front,
-        );
+        let ctx = stage_view!(self, mode);
         let ns = stage_stride(nc);
         let (y0, ys, k) = (&self.y0[..ns], &mut self.ys[..ns], &mut self.k);
         let rows = tab::STAGES + 1..tab::STAGES_DENSE;

@@ -91,6 +91,7 @@ pub mod alloc_count;
 pub mod bca;
 #[doc(hidden)]
 pub mod bench;
+pub mod beyond;
 pub mod budget;
 pub mod chain;
 pub mod claims;

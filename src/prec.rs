@@ -317,3 +317,53 @@ pub fn stability(rtol: f64, value: f64, rerun: f64, thresholds: &[f64]) -> Stabi
         unstable: moved.is_nan() || moved > STABILITY_FRACTION * distance,
     }
 }
+
+/// A rule of the verification families beyond the paper (`verification/beyond.toml`): a bound
+/// on a percentage, `holds` within it, `approximate` within twice it, `fails` beyond. These
+/// chains are extensions, not claims of the paper; their bounds are the paper's own numbers for
+/// the chains it covers.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct BeyondRule {
+    /// The rule's name in beyond.toml.
+    pub name: &'static str,
+    /// The bound for `holds`, percent.
+    pub bound_percent: f64,
+}
+
+impl BeyondRule {
+    /// The verdict of a measured percentage (NaN fails), graded as a paper number's margin.
+    pub fn verdict(&self, percent: f64) -> Verdict {
+        Rule::PaperNumber {
+            margin: self.bound_percent,
+        }
+        .graded(percent, self.bound_percent)
+    }
+}
+
+/// `beyond-validity`: the measure of Fig. 9 (mean over the large granules the pulse has passed
+/// of the peak-velocity percent difference) under [`VALIDITY_PERCENT`], the paper's threshold
+/// of Fig. 9 (error).
+pub const BEYOND_VALIDITY: BeyondRule = BeyondRule {
+    name: "beyond-validity",
+    bound_percent: VALIDITY_PERCENT,
+};
+
+/// `beyond-arrival`: the BCA's arrival time at the last measured large granule within 5% of
+/// the exact one: the bound of the word the paper uses for its arrival times ("gratifying",
+/// Fig. 8 (figure6)) in [`WORDS`].
+pub const BEYOND_ARRIVAL: BeyondRule = BeyondRule {
+    name: "beyond-arrival",
+    bound_percent: 5.0,
+};
+
+/// `beyond-closer`: one reduction is closer to the exact dynamics than the other when their
+/// measures differ by more than this many times the numerical uncertainty of the full-matrix
+/// run (its move from rtol to rtol / 10); otherwise they tie.
+pub const BEYOND_CLOSER_FACTOR: f64 = 2.0;
+
+/// The relative energy error allowed to a run of the full-matrix effective chain (energy
+/// $\tfrac12\dot x^{\mathsf T}\mathsf M\dot x + V$, rtol 1e-10, steps capped at 0.01, N = 50, to
+/// the pulse's arrival at large granule 45). Measured worst 2.7e-10 over the families; 2e-9
+/// leaves a margin of 7 and still catches a wrong mass matrix or force (an error of order the
+/// small mass, 1e-4 and more).
+pub const FULL_MASS_ENERGY_TOL: f64 = 2e-9;

@@ -9,6 +9,7 @@ mod common;
 
 mod active_window;
 mod bench;
+mod beyond;
 mod budgets;
 mod claims;
 mod cli_bad_input;

@@ -8,7 +8,8 @@
 //! equation of motion) beside their specializations, [`Reduction`], the one builder that reduces
 //! any decorated chain (any number of small granules between two large ones; the paper's forms
 //! are its special cases, derivation in its module), and [`EffectiveChain`], the effective chain
-//! the integrator runs.
+//! the integrator runs. Beyond the paper, [`FullMassChain`] keeps the full mass matrix the
+//! mean positions imply, where the paper keeps its row sums.
 //!
 //! Conventions:
 //! - All quantities are in the paper's rescaled units (`eq:motion_rescaled`).
@@ -24,9 +25,11 @@
 //!   flag, not an error.
 
 mod chain;
+mod full_mass;
 mod reduction;
 
 pub use chain::{EffectiveChain, EffectiveStart};
+pub use full_mass::FullMassChain;
 pub use reduction::{series, Link, Reduction, Series};
 
 use num_dual::DualNum;

@@ -363,7 +363,8 @@ pub const BEYOND_CLOSER_FACTOR: f64 = 2.0;
 
 /// The relative energy error allowed to a run of the full-matrix effective chain (energy
 /// $\tfrac12\dot x^{\mathsf T}\mathsf M\dot x + V$, rtol 1e-10, steps capped at 0.01, N = 50, to
-/// the pulse's arrival at large granule 45). Measured worst 2.7e-10 over the families; 2e-9
-/// leaves a margin of 7 and still catches a wrong mass matrix or force (an error of order the
-/// small mass, 1e-4 and more).
-pub const FULL_MASS_ENERGY_TOL: f64 = 2e-9;
+/// the pulse's arrival at large granule 45). Measured worst 3.3e-9 over the families (random
+/// radii, seed 2; the contact onsets, where the force is only C^1, dominate); 2e-8 leaves a
+/// margin of 6 and still catches a wrong mass matrix or force (an error of order the small
+/// mass, 1e-4 and more).
+pub const FULL_MASS_ENERGY_TOL: f64 = 2e-8;

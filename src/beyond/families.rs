@@ -9,8 +9,10 @@
 //! - the measure of Fig. 9 (`error`) over the large granules $k = 1..44$ the pulse has passed,
 //!   the mean of $100|v^{peak}_{exact} - v^{peak}_{eff}|/v^{peak}_{exact}$, for both reductions
 //!   (paper start: velocity 1 on the first large granule);
-//! - the full-matrix run again at rtol / 10 with half the step cap: the move of its measure is
-//!   its numerical uncertainty;
+//! - the full-matrix run again at rtol / 10 with half the step cap, and the exact and row-sum
+//!   runs again at rtol / 10: the moves of the measures are their numerical uncertainties, and
+//!   a verdict is `unstable` when its measure moves by more than
+//!   [`crate::prec::STABILITY_FRACTION`] of its distance to the nearest threshold;
 //! - the BCA (`binary-1`, `reducedmass`, `compress-time`, `totaltime` on the row-sum effective
 //!   chain's masses and stiffnesses, [`bca::predict`]) against the exact arrival at granule 45,
 //!   and the mean percent difference of the residence times $T_k$, $k = 1..44$.
@@ -24,10 +26,12 @@ use super::full_mass_dynamics::{run_full_mass, FullMassRun, MAX_STEP};
 use super::to_arrival::run_to_arrival;
 use super::BeyondError;
 use crate::bca;
-use crate::claims::chain::{mean, percent_differences, scene_with, tighter_rtol, RTOL};
+use crate::claims::chain::{
+    mean, percent_differences, scene_with, tighter_rtol, ChainClaimError, RTOL,
+};
 use crate::effective::{EffectiveChain, EffectiveStart, FullMassChain};
 use crate::observe::Granule;
-use crate::prec::{Verdict, BEYOND_ARRIVAL, BEYOND_CLOSER_FACTOR, BEYOND_VALIDITY};
+use crate::prec::{stability, Verdict, BEYOND_ARRIVAL, BEYOND_CLOSER_FACTOR, BEYOND_VALIDITY};
 use crate::scene::{KindName, Quantity, Scene, SceneFile, StartName};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -100,12 +104,17 @@ impl Member {
                 c.pattern = Some(vec![KindName::L, KindName::L, KindName::S]);
             }
         }
-        f.observe.quantities = Some(vec![Quantity::PeakVelocity, Quantity::ArrivalTime]);
+        f.observe.quantities = Some(vec![
+            Quantity::PeakVelocity,
+            Quantity::ArrivalTime,
+            Quantity::ResidenceTime,
+        ]);
     }
 
-    /// The exact scene (`effective` false) or the row-sum effective one (paper start).
-    fn scene(&self, effective: bool) -> Result<Scene, BeyondError> {
-        Ok(scene_with(FAMILY_SCENE, RTOL, |f| {
+    /// The exact scene (`effective` false) or the row-sum effective one (paper start), at
+    /// tolerance `rtol`.
+    fn scene(&self, effective: bool, rtol: f64) -> Result<Scene, BeyondError> {
+        Ok(scene_with(FAMILY_SCENE, rtol, |f| {
             self.edit(f);
             if effective {
                 f.chain.effective = Some(true);
@@ -145,12 +154,23 @@ pub struct MemberOutcome {
     pub member: Member,
     /// The measure of Fig. 9, row-sum reduction, percent.
     pub row_sum_percent: f64,
+    /// The same with the exact and the row-sum run at rtol / 10.
+    pub row_sum_percent_tighter: f64,
+    /// Their difference: the numerical uncertainty of the row-sum measure.
+    pub row_sum_uncertainty: f64,
     /// The same, full-matrix reduction, at rtol.
     pub full_matrix_percent: f64,
     /// The full-matrix measure at rtol / 10 and half the step cap.
     pub full_matrix_percent_tighter: f64,
-    /// Their difference: the numerical uncertainty of the full-matrix measure.
+    /// Their difference: the numerical uncertainty of the full-matrix measure (the exact run
+    /// at rtol in both).
     pub uncertainty: f64,
+    /// The row-sum verdict is stable: its measure moves under rtol / 10 by at most
+    /// [`crate::prec::STABILITY_FRACTION`] of its distance to the nearest verdict threshold
+    /// (DESIGN.md section 5); false marks it `unstable`.
+    pub row_sum_stable: bool,
+    /// The same for the full-matrix verdict.
+    pub full_matrix_stable: bool,
     /// Exact arrival at large granule [`FAMILY_TARGET`].
     pub arrival_exact: f64,
     /// The BCA's.
@@ -177,15 +197,22 @@ pub struct MemberOutcome {
     pub closer: Closer,
 }
 
-/// The peak velocities of large granules 1..=`count` and the arrival times of 2..=`count`+1.
+/// What the recorder saw of the large granules: peak velocities and residence times of
+/// 1..=`count`, arrival times of 2..=`count`+1.
+struct LargeObserved {
+    peaks: Vec<f64>,
+    residences: Vec<f64>,
+    arrivals: Vec<f64>,
+}
+
 fn large_observed(
     granules: &[Granule],
     count: usize,
     what: &str,
-) -> Result<(Vec<f64>, Vec<f64>), BeyondError> {
+) -> Result<LargeObserved, BeyondError> {
     let find = |k: usize| granules.iter().find(|g| g.large_index == Some(k));
     let missing = |quantity: &'static str, k: usize| {
-        BeyondError::Chain(crate::claims::chain::ChainClaimError::Missing {
+        BeyondError::Chain(ChainClaimError::Missing {
             scene: what.to_string(),
             quantity,
             k,
@@ -198,6 +225,13 @@ fn large_observed(
                 .ok_or(missing("peak_velocity", k))
         })
         .collect::<Result<Vec<_>, _>>()?;
+    let residences = (1..=count)
+        .map(|k| {
+            find(k)
+                .and_then(|g| g.residence_time)
+                .ok_or(missing("residence_time", k))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
     let arrivals = (2..=count + 1)
         .map(|k| {
             find(k)
@@ -205,18 +239,11 @@ fn large_observed(
                 .ok_or(missing("arrival_time", k))
         })
         .collect::<Result<Vec<_>, _>>()?;
-    Ok((peaks, arrivals))
-}
-
-/// The residence times `T_k = arrival_{k+1} - arrival_k` (`arrival_1 = 0`) of the arrivals of
-/// granules 2, 3, ...
-fn residences(arrivals: &[f64]) -> Vec<f64> {
-    std::iter::once(0.0)
-        .chain(arrivals.iter().copied())
-        .collect::<Vec<_>>()
-        .windows(2)
-        .map(|w| w[1] - w[0])
-        .collect()
+    Ok(LargeObserved {
+        peaks,
+        residences,
+        arrivals,
+    })
 }
 
 /// The full-matrix run's peaks of granules 1..=`count`, and its arrival at the target.
@@ -232,14 +259,25 @@ fn full_observed(run: &FullMassRun, count: usize) -> Result<(Vec<f64>, f64), Bey
 /// # Errors
 /// [`BeyondError`] when a scene, a run or the BCA fails.
 pub fn measure(member: Member) -> Result<MemberOutcome, BeyondError> {
-    let exact_scene = member.scene(false)?;
-    let row_scene = member.scene(true)?;
-    let full = FullMassChain::of(&exact_scene.chain, EffectiveStart::Paper)?;
-    let ((exact, row), (full_run, full_tight)) = rayon::join(
+    let exact_scene = member.scene(false, RTOL)?;
+    let row_scene = member.scene(true, RTOL)?;
+    let (exact_tight_scene, row_tight_scene) = (
+        member.scene(false, tighter_rtol())?,
+        member.scene(true, tighter_rtol())?,
+    );
+    let full = FullMassChain::of(&exact_scene.chain, EffectiveStart::Paper)
+        .map_err(ChainClaimError::from)?;
+    let pair = |exact: &Scene, row: &Scene| {
+        rayon::join(
+            || run_to_arrival(exact, FAMILY_TARGET),
+            || run_to_arrival(row, FAMILY_TARGET),
+        )
+    };
+    let (((exact, row), (exact_tight, row_tight)), (full_run, full_tight)) = rayon::join(
         || {
             rayon::join(
-                || run_to_arrival(&exact_scene, FAMILY_TARGET),
-                || run_to_arrival(&row_scene, FAMILY_TARGET),
+                || pair(&exact_scene, &row_scene),
+                || pair(&exact_tight_scene, &row_tight_scene),
             )
         },
         || {
@@ -250,28 +288,39 @@ pub fn measure(member: Member) -> Result<MemberOutcome, BeyondError> {
         },
     );
     let (exact, row, full_run, full_tight) = (exact?.1, row?.1, full_run?, full_tight?);
+    let (exact_tight, row_tight) = (exact_tight?.1, row_tight?.1);
     let count = FAMILY_TARGET - 1;
     let label = member.label();
-    let (ve, exact_arrivals) = large_observed(&exact, count, &label)?;
-    let (vr, row_arrivals) = large_observed(&row, count, &label)?;
+    let exact = large_observed(&exact, count, &label)?;
+    let row = large_observed(&row, count, &label)?;
+    let (exact_tight, row_tight) = (
+        large_observed(&exact_tight, count, &label)?,
+        large_observed(&row_tight, count, &label)?,
+    );
+    let (ve, vr) = (&exact.peaks, &row.peaks);
+    let row_sum_percent_tighter = mean(&percent_differences(&exact_tight.peaks, &row_tight.peaks));
     let (vf, arrival_full_matrix) = full_observed(&full_run, count)?;
     let (vf_tight, _) = full_observed(&full_tight, count)?;
-    let row_sum_percent = mean(&percent_differences(&ve, &vr));
-    let full_matrix_percent = mean(&percent_differences(&ve, &vf));
-    let full_matrix_percent_tighter = mean(&percent_differences(&ve, &vf_tight));
+    let full_matrix_percent = mean(&percent_differences(ve, &vf));
+    let full_matrix_percent_tighter = mean(&percent_differences(ve, &vf_tight));
     let uncertainty = (full_matrix_percent_tighter - full_matrix_percent).abs();
-    let prediction = bca::predict(&EffectiveChain::of(
-        &exact_scene.chain,
-        EffectiveStart::Paper,
-    )?)
-    .map_err(crate::claims::chain::ChainClaimError::from)?;
-    let arrival_exact = exact_arrivals[count - 1];
+    let effective = EffectiveChain::of(&exact_scene.chain, EffectiveStart::Paper)
+        .map_err(ChainClaimError::from)?;
+    let prediction = bca::predict(&effective).map_err(ChainClaimError::from)?;
+    let arrival_exact = exact.arrivals[count - 1];
     let arrival_bca = prediction.arrival_times[FAMILY_TARGET - 1];
     let arrival_percent = percent_differences(&[arrival_exact], &[arrival_bca])[0];
     let residence_percent = mean(&percent_differences(
-        &residences(&exact_arrivals),
+        &exact.residences,
         &prediction.residence_times[..count],
     ));
+    let row_sum_percent = mean(&percent_differences(ve, vr));
+    let validity_thresholds = [
+        BEYOND_VALIDITY.bound_percent,
+        2.0 * BEYOND_VALIDITY.bound_percent,
+    ];
+    let stable =
+        |value: f64, rerun: f64| !stability(RTOL, value, rerun, &validity_thresholds).unstable;
     let gap = row_sum_percent - full_matrix_percent;
     let closer = if gap.abs() <= BEYOND_CLOSER_FACTOR * uncertainty {
         Closer::Tie
@@ -283,14 +332,18 @@ pub fn measure(member: Member) -> Result<MemberOutcome, BeyondError> {
     Ok(MemberOutcome {
         member,
         row_sum_percent,
+        row_sum_percent_tighter,
+        row_sum_uncertainty: (row_sum_percent_tighter - row_sum_percent).abs(),
         full_matrix_percent,
         full_matrix_percent_tighter,
         uncertainty,
+        row_sum_stable: stable(row_sum_percent, row_sum_percent_tighter),
+        full_matrix_stable: stable(full_matrix_percent, full_matrix_percent_tighter),
         arrival_exact,
         arrival_bca,
         arrival_percent,
         residence_percent,
-        arrival_row_sum: row_arrivals[count - 1],
+        arrival_row_sum: row.arrivals[count - 1],
         arrival_full_matrix,
         full_matrix_energy_error: full_run.energy_error,
         full_matrix_rhs_evals: full_run.rhs_evals,

@@ -30,6 +30,7 @@
 //! The run stops at the end of the step in which the pulse reaches the target granule.
 
 use super::BeyondError;
+use crate::claims::chain::ChainClaimError;
 use crate::effective::FullMassChain;
 use crate::integrate::System;
 use crate::numerics::{sign_change, time_tolerance};
@@ -213,8 +214,7 @@ fn first_arrival(g: &Hermite, v: &Hermite, tol: f64) -> Option<f64> {
 ///
 /// # Errors
 /// [`BeyondError::FullMassRun`] when the crate stops with an error, or when the pulse has not
-/// reached the target by [`HORIZON`]; [`BeyondError::System`] for a target outside the chain
-/// (through the force kernel's own checks).
+/// reached the target by [`HORIZON`]; [`BeyondError::Target`] for a target outside the chain.
 pub fn run_full_mass(
     chain: &FullMassChain,
     target: usize,
@@ -226,7 +226,8 @@ pub fn run_full_mass(
     if !(2..=n).contains(&target) {
         return Err(BeyondError::Target { target, large: n });
     }
-    let forces = System::new(vec![1.0; n], paper.stiffnesses().to_vec(), paper.exponent())?;
+    let forces = System::new(vec![1.0; n], paper.stiffnesses().to_vec(), paper.exponent())
+        .map_err(ChainClaimError::from)?;
     let mut y0 = vec![0.0; 2 * n];
     y0[n] = paper.initial_velocity();
     let mut dy0 = vec![0.0; 2 * n];

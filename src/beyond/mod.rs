@@ -12,7 +12,7 @@
 //! |---|---|
 //! | [`full_mass_dynamics`] | $\mathsf M\ddot x = F(x)$ integrated (`ode_solvers` Dop853, a Thomas solve per right-hand side), peaks and arrivals |
 //! | [`to_arrival`] | an exact or row-sum run stopped when the pulse reaches a large granule |
-//! | [`families`] | the families, one chain at a time: the measure of Fig. 9 for both reductions, BCA arrival times, verdicts |
+//! | [`mod@families`] | the families, one chain at a time: the measure of Fig. 9 for both reductions, BCA arrival times, verdicts |
 //! | [`expectations`] | `verification/beyond.toml`, read and compared |
 //!
 //! These are extensions, not claims of the paper: their rules are in [`crate::prec`]
@@ -34,33 +34,19 @@ pub use families::{
 pub use full_mass_dynamics::{run_full_mass, FullMassRun};
 
 use crate::claims::chain::ChainClaimError;
-use crate::effective::EffectiveError;
-use crate::integrate::{IntegrateError, SystemError};
-use crate::observe::ObserveError;
 use crate::scene::SceneError;
 use thiserror::Error;
 
 /// The harness failed (not a family failing its rule).
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum BeyondError {
-    /// A scene or run of the exact or row-sum chain failed.
+    /// A scene, a formula, the effective chain or its force kernel failed (as in the chain
+    /// claims).
     #[error(transparent)]
     Chain(#[from] ChainClaimError),
-    /// A scene did not resolve.
+    /// A run's observers or integrator rejected their input.
     #[error(transparent)]
     Scene(#[from] SceneError),
-    /// The effective chain could not be built.
-    #[error(transparent)]
-    Effective(#[from] EffectiveError),
-    /// The force kernel rejected the effective chain.
-    #[error(transparent)]
-    System(#[from] SystemError),
-    /// The integrator rejected its input.
-    #[error(transparent)]
-    Integrate(#[from] IntegrateError),
-    /// The observers rejected their specification.
-    #[error(transparent)]
-    Observe(#[from] ObserveError),
     /// The target granule is not in the chain.
     #[error("target: large granule {target}, allowed: 2..={large}")]
     Target { target: usize, large: usize },

@@ -10,7 +10,7 @@ use super::BeyondError;
 use crate::chain::Kind;
 use crate::integrate::{integrate, Flow, Observer, Run, Segment};
 use crate::observe::{Granule, Recorder, ARRIVAL_GUARD};
-use crate::scene::Scene;
+use crate::scene::{Scene, SceneError};
 
 /// The scene's recorder, and the stop at the target's arrival.
 struct UntilArrival<'a> {
@@ -58,7 +58,8 @@ pub fn run_to_arrival(scene: &Scene, target: usize) -> Result<(Run, Vec<Granule>
             large: large.len(),
         });
     }
-    let mut recorder = Recorder::new(scene.kinds(), scene.observe_spec())?;
+    let mut recorder =
+        Recorder::new(scene.kinds(), scene.observe_spec()).map_err(SceneError::from)?;
     recorder.bound_rises(scene.system(), scene.initial());
     let run = {
         let mut until = UntilArrival {
@@ -66,7 +67,8 @@ pub fn run_to_arrival(scene: &Scene, target: usize) -> Result<(Run, Vec<Granule>
             previous: large[target - 2],
             target: large[target - 1],
         };
-        integrate(scene.system(), scene.initial(), &scene.settings, &mut until)?
+        integrate(scene.system(), scene.initial(), &scene.settings, &mut until)
+            .map_err(SceneError::from)?
     };
     if run.stop != crate::integrate::StopReason::ObservableKnown {
         return Err(BeyondError::NotArrived {

@@ -147,8 +147,8 @@ impl FullMassChain {
         for k in 1..n {
             rhs[k] -= self.multipliers[k - 1] * rhs[k - 1];
         }
-        for k in 0..n {
-            rhs[k] /= self.pivots[k];
+        for (value, pivot) in rhs.iter_mut().zip(&self.pivots) {
+            *value /= pivot;
         }
         for k in (0..n.saturating_sub(1)).rev() {
             rhs[k] -= self.multipliers[k] * rhs[k + 1];

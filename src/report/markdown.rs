@@ -51,6 +51,7 @@ pub fn render(
     inconsistencies_section(&mut md);
     maps_section(&mut md, contents);
     decomposition_section(&mut md, contents);
+    md.push_str(&contents.beyond.markdown());
     md.push_str(&contents.steel.markdown());
     integrator_section(&mut md, contents);
     performance_link(&mut md, out);

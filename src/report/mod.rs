@@ -6,6 +6,7 @@
 //! moved into place; a failed run leaves the old report intact. Files of `reports/` that the
 //! report does not own (`performance.md`, written by `bench`) are left alone.
 
+pub mod beyond;
 pub mod claim_figures;
 pub mod figures;
 pub mod heatmap;
@@ -29,6 +30,9 @@ pub enum ReportError {
     /// The claims could not be run.
     #[error(transparent)]
     Claims(#[from] crate::claims::ClaimError),
+    /// A family beyond the paper could not be measured.
+    #[error(transparent)]
+    Beyond(#[from] crate::beyond::BeyondError),
     /// A work-precision measurement failed.
     #[error(transparent)]
     WorkPrecision(#[from] crate::work_precision::WorkPrecisionError),
@@ -106,6 +110,8 @@ pub struct Contents {
     pub maps: validity_map::ValidityMaps,
     /// The error decomposition of the chain claims' runs.
     pub decomposition: Vec<crate::claims::chain::ErrorDecomposition>,
+    /// The families beyond the paper.
+    pub beyond: beyond::BeyondSection,
 }
 
 impl Contents {
@@ -144,6 +150,7 @@ pub fn contents(options: &ReportOptions) -> Result<Contents, ReportError> {
         claims,
         maps: validity_map::validity_maps(options.quick),
         decomposition,
+        beyond: beyond::beyond_section(options.quick)?,
     })
 }
 
@@ -227,7 +234,10 @@ fn stage(
         injected_failure(options, &f.label)?;
         put(&f.label, f.svg()?, f.csv())?;
     }
-    for m in [&contents.maps.taper, &contents.maps.exponent] {
+    for m in [&contents.maps.taper, &contents.maps.exponent]
+        .into_iter()
+        .chain(&contents.beyond.maps)
+    {
         put(&m.label, m.svg()?, m.csv())?;
     }
     for s in &contents.schematics {

@@ -6,7 +6,7 @@
 use decochain::bca;
 use decochain::beyond::families::{measure, plan, Closer};
 use decochain::beyond::full_mass_dynamics::MAX_STEP;
-use decochain::beyond::{run_full_mass, Expectations, Member, FAMILY_TARGET};
+use decochain::beyond::{run_full_mass, Expectations, Member};
 use decochain::chain::{Chain, Decoration, Kind, SmallSizes};
 use decochain::effective::{EffectiveChain, EffectiveStart, FullMassChain, Reduction};
 use decochain::identities::{relative_deviation, QUADRATURE_RTOL};
@@ -131,7 +131,7 @@ fn three_grain_full_matrix_by_hand() {
 
 /// The full-matrix dynamics conserve their energy 1/2 x'^T M x' + V (Lagrange's equations of
 /// the constrained chain), to the integrator's accuracy, on a run of the families (M = 2,
-/// r = 0.3, N = 50, to the pulse's arrival at granule 45).
+/// r = 0.3, N = 50, to t = 125, about the exact pulse's arrival at granule 45).
 #[test]
 fn full_matrix_dynamics_conserve_energy() {
     let d = Decoration {
@@ -141,14 +141,15 @@ fn full_matrix_dynamics_conserve_energy() {
     };
     let chain = Chain::decoration(&d, 2.5).unwrap();
     let full = FullMassChain::of(&chain, EffectiveStart::Paper).unwrap();
-    let run = run_full_mass(&full, FAMILY_TARGET, 1e-10, MAX_STEP).unwrap();
+    let run = run_full_mass(&full, 125.0, 1e-10, MAX_STEP).unwrap();
     assert!(
         run.energy_error <= FULL_MASS_ENERGY_TOL,
         "energy error {:e}",
         run.energy_error
     );
-    assert!(run.arrivals[FAMILY_TARGET - 1].is_some());
-    assert!(run.t_stop >= run.arrivals[FAMILY_TARGET - 1].unwrap());
+    assert_eq!(run.t_stop, 125.0);
+    // The pulse has passed granule 40 (peak near the amplitude of the chain, about 0.7).
+    assert!(run.peaks[39] > 0.5, "peak of granule 40: {}", run.peaks[39]);
 }
 
 /// The BCA on general decorations uses their masses and stiffnesses: velocities by `binary-1`
@@ -194,7 +195,7 @@ fn expectations_cover_every_family() {
     assert_eq!(e.family.len(), ids.len());
 }
 
-/// A slice of the families: M = 2 at r = 0.2 and 0.4. Each run reaches granule 45, the
+/// A slice of the families: M = 2 at r = 0.2 and 0.4. The exact run reaches granule 45, the
 /// full-matrix measure is stable under rtol / 10 with half the step cap, the verdicts follow the
 /// rules from the measured numbers, and `closer` names the smaller measure.
 #[test]

@@ -3,9 +3,16 @@
 //! arrival times against the BCA's.
 //!
 //! Every chain has [`FAMILY_LARGE`] large granules (radius 1, n = 5/2, the `error` scene's
-//! settings: rtol = atol = [`RTOL`], the tolerance of the validity map) and every run stops when
-//! the pulse reaches large granule [`FAMILY_TARGET`] (its own arrival, DESIGN.md section 3), so
-//! that the chain's far end never enters. Measured per chain:
+//! settings: rtol = atol = [`RTOL`], the tolerance of the validity map). The exact run stops at
+//! the end of the step in which the pulse reaches large granule [`FAMILY_TARGET`] (its
+//! `arrival_time`, DESIGN.md section 3), and both effective runs end at that time, so that the
+//! chain's far end never enters. (Each effective run stopped at its own arrival instead, as
+//! first written in beyond.toml, stops some full-matrix runs several granules before their
+//! pulse arrives: the inverse mass matrix moves the granules ahead of the pulse at once, and
+//! where the small masses are large that motion crosses the arrival's guard; the measure then
+//! counts the unfinished peaks of the last granules. beyond.toml records the first
+//! measurement.)
+//! Measured per chain:
 //! - the measure of Fig. 9 (`error`) over the large granules $k = 1..44$ the pulse has passed,
 //!   the mean of $100|v^{peak}_{exact} - v^{peak}_{eff}|/v^{peak}_{exact}$, for both reductions
 //!   (paper start: velocity 1 on the first large granule);
@@ -22,17 +29,17 @@
 //! pattern L,L,S with r = 0.3. Chains run in parallel; results are collected in a fixed order,
 //! so they do not depend on the number of threads.
 
-use super::full_mass_dynamics::{run_full_mass, FullMassRun, MAX_STEP};
+use super::full_mass_dynamics::{run_full_mass, MAX_STEP};
 use super::to_arrival::run_to_arrival;
 use super::BeyondError;
 use crate::bca;
 use crate::claims::chain::{
-    mean, percent_differences, scene_with, tighter_rtol, ChainClaimError, RTOL,
+    large_peaks, mean, percent_differences, run, scene_with, tighter_rtol, ChainClaimError, RTOL,
 };
 use crate::effective::{EffectiveChain, EffectiveStart, FullMassChain};
 use crate::observe::Granule;
 use crate::prec::{stability, Verdict, BEYOND_ARRIVAL, BEYOND_CLOSER_FACTOR, BEYOND_VALIDITY};
-use crate::scene::{KindName, Quantity, Scene, SceneFile, StartName};
+use crate::scene::{KindName, Quantity, Scene, SceneFile, StartName, UntilName};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -111,14 +118,16 @@ impl Member {
         ]);
     }
 
-    /// The exact scene (`effective` false) or the row-sum effective one (paper start), at
-    /// tolerance `rtol`.
-    fn scene(&self, effective: bool, rtol: f64) -> Result<Scene, BeyondError> {
+    /// The exact scene (`until` = `None`; the run is stopped at the target's arrival) or the
+    /// row-sum effective one (paper start) run to the given time, at tolerance `rtol`.
+    fn scene(&self, until: Option<f64>, rtol: f64) -> Result<Scene, BeyondError> {
         Ok(scene_with(FAMILY_SCENE, rtol, |f| {
             self.edit(f);
-            if effective {
+            if let Some(t_end) = until {
                 f.chain.effective = Some(true);
                 f.chain.effective_start = Some(StartName::Paper);
+                f.observe.until = Some(UntilName::Time);
+                f.observe.t_end = Some(t_end);
             }
         })?)
     }
@@ -179,10 +188,11 @@ pub struct MemberOutcome {
     pub arrival_percent: f64,
     /// Mean over k = 1..44 of 100 |T_k(BCA) - T_k(exact)| / T_k(exact).
     pub residence_percent: f64,
-    /// The row-sum effective chain's own arrival at the target.
-    pub arrival_row_sum: f64,
-    /// The full-matrix effective chain's own arrival at the target.
-    pub arrival_full_matrix: f64,
+    /// The full-matrix run's own arrival at the target (DESIGN.md section 3), if before the
+    /// exact one: where its motion ahead of the pulse first crosses the arrival's guard.
+    pub full_matrix_own_arrival: Option<f64>,
+    /// The target's velocity there.
+    pub full_matrix_own_arrival_velocity: Option<f64>,
     /// Relative energy error of the full-matrix run (1/2 x'^T M x' + V).
     pub full_matrix_energy_error: f64,
     /// Right-hand-side evaluations of the full-matrix run at rtol.
@@ -246,63 +256,47 @@ fn large_observed(
     })
 }
 
-/// The full-matrix run's peaks of granules 1..=`count`, and its arrival at the target.
-fn full_observed(run: &FullMassRun, count: usize) -> Result<(Vec<f64>, f64), BeyondError> {
-    let arrival = run.arrivals[FAMILY_TARGET - 1].ok_or(BeyondError::FullMassRun {
-        reason: format!("no arrival at large granule {FAMILY_TARGET}"),
-    })?;
-    Ok((run.peaks[..count].to_vec(), arrival))
-}
-
 /// Measures one chain.
 ///
 /// # Errors
 /// [`BeyondError`] when a scene, a run or the BCA fails.
 pub fn measure(member: Member) -> Result<MemberOutcome, BeyondError> {
-    let exact_scene = member.scene(false, RTOL)?;
-    let row_scene = member.scene(true, RTOL)?;
-    let (exact_tight_scene, row_tight_scene) = (
-        member.scene(false, tighter_rtol())?,
-        member.scene(true, tighter_rtol())?,
-    );
-    let full = FullMassChain::of(&exact_scene.chain, EffectiveStart::Paper)
-        .map_err(ChainClaimError::from)?;
-    let pair = |exact: &Scene, row: &Scene| {
-        rayon::join(
-            || run_to_arrival(exact, FAMILY_TARGET),
-            || run_to_arrival(row, FAMILY_TARGET),
-        )
-    };
-    let (((exact, row), (exact_tight, row_tight)), (full_run, full_tight)) = rayon::join(
-        || {
-            rayon::join(
-                || pair(&exact_scene, &row_scene),
-                || pair(&exact_tight_scene, &row_tight_scene),
-            )
-        },
-        || {
-            rayon::join(
-                || run_full_mass(&full, FAMILY_TARGET, RTOL, MAX_STEP),
-                || run_full_mass(&full, FAMILY_TARGET, tighter_rtol(), MAX_STEP / 2.0),
-            )
-        },
-    );
-    let (exact, row, full_run, full_tight) = (exact?.1, row?.1, full_run?, full_tight?);
-    let (exact_tight, row_tight) = (exact_tight?.1, row_tight?.1);
     let count = FAMILY_TARGET - 1;
     let label = member.label();
-    let exact = large_observed(&exact, count, &label)?;
-    let row = large_observed(&row, count, &label)?;
-    let (exact_tight, row_tight) = (
-        large_observed(&exact_tight, count, &label)?,
-        large_observed(&row_tight, count, &label)?,
+    let exact_scene = member.scene(None, RTOL)?;
+    let exact_tight_scene = member.scene(None, tighter_rtol())?;
+    let (exact, exact_tight) = rayon::join(
+        || run_to_arrival(&exact_scene, FAMILY_TARGET),
+        || run_to_arrival(&exact_tight_scene, FAMILY_TARGET),
     );
-    let (ve, vr) = (&exact.peaks, &row.peaks);
-    let row_sum_percent_tighter = mean(&percent_differences(&exact_tight.peaks, &row_tight.peaks));
-    let (vf, arrival_full_matrix) = full_observed(&full_run, count)?;
-    let (vf_tight, _) = full_observed(&full_tight, count)?;
-    let full_matrix_percent = mean(&percent_differences(ve, &vf));
-    let full_matrix_percent_tighter = mean(&percent_differences(ve, &vf_tight));
+    let exact = large_observed(&exact?.1, count, &label)?;
+    let exact_tight = large_observed(&exact_tight?.1, count, &label)?;
+    // The time the pulse reaches the target, in the exact dynamics: every effective run ends
+    // there (the full matrix's own arrival runs ahead of its pulse, module documentation of
+    // `full_mass_dynamics`).
+    let (t_stop, t_stop_tight) = (exact.arrivals[count - 1], exact_tight.arrivals[count - 1]);
+    let row_scene = member.scene(Some(t_stop), RTOL)?;
+    let row_tight_scene = member.scene(Some(t_stop_tight), tighter_rtol())?;
+    let full = FullMassChain::of(&exact_scene.chain, EffectiveStart::Paper)
+        .map_err(ChainClaimError::from)?;
+    let ((row, row_tight), (full_run, full_tight)) = rayon::join(
+        || rayon::join(|| run(&row_scene), || run(&row_tight_scene)),
+        || {
+            rayon::join(
+                || run_full_mass(&full, t_stop, RTOL, MAX_STEP),
+                || run_full_mass(&full, t_stop, tighter_rtol(), MAX_STEP / 2.0),
+            )
+        },
+    );
+    let vr = large_peaks(&row_scene, &row?)?;
+    let vr_tight = large_peaks(&row_tight_scene, &row_tight?)?;
+    let (full_run, full_tight) = (full_run?, full_tight?);
+    let ve = &exact.peaks;
+    let row_sum_percent = mean(&percent_differences(ve, &vr[..count]));
+    let row_sum_percent_tighter =
+        mean(&percent_differences(&exact_tight.peaks, &vr_tight[..count]));
+    let full_matrix_percent = mean(&percent_differences(ve, &full_run.peaks[..count]));
+    let full_matrix_percent_tighter = mean(&percent_differences(ve, &full_tight.peaks[..count]));
     let uncertainty = (full_matrix_percent_tighter - full_matrix_percent).abs();
     let effective = EffectiveChain::of(&exact_scene.chain, EffectiveStart::Paper)
         .map_err(ChainClaimError::from)?;
@@ -314,7 +308,6 @@ pub fn measure(member: Member) -> Result<MemberOutcome, BeyondError> {
         &exact.residences,
         &prediction.residence_times[..count],
     ));
-    let row_sum_percent = mean(&percent_differences(ve, vr));
     let validity_thresholds = [
         BEYOND_VALIDITY.bound_percent,
         2.0 * BEYOND_VALIDITY.bound_percent,
@@ -343,8 +336,8 @@ pub fn measure(member: Member) -> Result<MemberOutcome, BeyondError> {
         arrival_bca,
         arrival_percent,
         residence_percent,
-        arrival_row_sum: row.arrivals[count - 1],
-        arrival_full_matrix,
+        full_matrix_own_arrival: full_run.arrivals[count],
+        full_matrix_own_arrival_velocity: full_run.arrival_velocities[count],
         full_matrix_energy_error: full_run.energy_error,
         full_matrix_rhs_evals: full_run.rhs_evals,
         validity_row_sum: BEYOND_VALIDITY.verdict(row_sum_percent),

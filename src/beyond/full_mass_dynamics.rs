@@ -1,5 +1,5 @@
 //! The dynamics of the full-mass effective chain, $\mathsf M\ddot x = F(x)$
-//! ([`FullMassChain`]), run to the time the pulse reaches a given large granule.
+//! ([`FullMassChain`]), run to a given time.
 //!
 //! # The choice of integrator, and why
 //! This project's integrator assumes a diagonal mass (each grain's acceleration is its net
@@ -25,9 +25,14 @@
 //!   (interior maxima at the roots of its derivative, a quadratic), first time reached;
 //! - the arrival time at large granule $k \ge 2$ is the first crossing of $v_k - v_{k-1}$ from
 //!   $\le 0$ to $> 0$ with $v_k >$ [`ARRIVAL_GUARD`], bracketed on eight samples per step and
-//!   refined by [`sign_change`] as the project's own arrivals are.
+//!   refined by [`sign_change`] as the project's own arrivals are, with the granule's velocity
+//!   there ([`FullMassRun::arrival_velocities`]).
 //!
-//! The run stops at the end of the step in which the pulse reaches the target granule.
+//! The arrival of this dynamics need not be the pulse's: $\mathsf M^{-1}$ is a full matrix (its
+//! entries fall off geometrically away from the diagonal, with alternating signs), so a force
+//! on one granule moves every granule ahead of it at once, and where the small masses are large
+//! that motion crosses the arrival's guard several granules ahead of the pulse. The families
+//! therefore run this chain to the exact run's arrival time rather than to its own.
 
 use super::BeyondError;
 use crate::claims::chain::ChainClaimError;
@@ -44,10 +49,6 @@ use ode_solvers::{DVector, Dop853, OutputType};
 /// interpolant's error (about $10^{-3}$ relative at the peaks) dominates.
 pub const MAX_STEP: f64 = 0.01;
 
-/// The time by which every pulse of the families has reached its target (rescaled units):
-/// they take a few time units per large granule, a few hundred to granule 45.
-pub const HORIZON: f64 = 1e4;
-
 /// The measured observables of one full-matrix run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FullMassRun {
@@ -57,9 +58,10 @@ pub struct FullMassRun {
     pub max_step: f64,
     /// Peak velocity of each large granule k = 1..N.
     pub peaks: Vec<f64>,
-    /// Arrival time at each large granule (`None` for k = 1 and where the pulse has not
-    /// arrived).
+    /// Arrival time at each large granule (`None` for k = 1 and where nothing has arrived).
     pub arrivals: Vec<Option<f64>>,
+    /// The granule's velocity at its arrival time.
+    pub arrival_velocities: Vec<Option<f64>>,
     /// The time the run stopped.
     pub t_stop: f64,
     /// Accepted steps.
@@ -72,20 +74,19 @@ pub struct FullMassRun {
 
 /// What a run observes, step by step.
 struct Watch {
-    /// The large granule (from 0) whose arrival ends the run.
-    target: usize,
     /// The time, velocities and accelerations at the end of the last accepted step.
     t: f64,
     v: Vec<f64>,
     a: Vec<f64>,
     peaks: Vec<f64>,
     arrivals: Vec<Option<f64>>,
+    arrival_velocities: Vec<Option<f64>>,
 }
 
 impl Watch {
     /// Takes the accepted step from `self.t` to `t` (end velocities `v`, accelerations `a`)
-    /// into account; true once the target's arrival is known.
-    fn step(&mut self, t: f64, v: &[f64], a: &[f64]) -> bool {
+    /// into account.
+    fn step(&mut self, t: f64, v: &[f64], a: &[f64]) {
         let h = t - self.t;
         let tol = time_tolerance(t) / h.max(f64::MIN_POSITIVE);
         for k in 0..self.v.len() {
@@ -98,13 +99,15 @@ impl Watch {
                     (self.a[k] - self.a[k - 1]) * h,
                     (a[k] - a[k - 1]) * h,
                 );
-                self.arrivals[k] = first_arrival(&g, &cubic, tol).map(|s| self.t + s * h);
+                if let Some(s) = first_arrival(&g, &cubic, tol) {
+                    self.arrivals[k] = Some(self.t + s * h);
+                    self.arrival_velocities[k] = Some(cubic.at(s));
+                }
             }
         }
         self.t = t;
         self.v.copy_from_slice(v);
         self.a.copy_from_slice(a);
-        self.arrivals[self.target].is_some()
     }
 }
 
@@ -139,7 +142,8 @@ impl ode_solvers::System<f64, DVector<f64>> for Constrained<'_> {
     fn solout(&mut self, t: f64, y: &DVector<f64>, dy: &DVector<f64>) -> bool {
         let n = self.chain.len();
         let (v, a) = (&y.as_slice()[n..], &dy.as_slice()[n..]);
-        self.watch.step(t, v, a)
+        self.watch.step(t, v, a);
+        false
     }
 }
 
@@ -209,22 +213,24 @@ fn first_arrival(g: &Hermite, v: &Hermite, tol: f64) -> Option<f64> {
 }
 
 /// Runs `chain` (velocity [`FullMassChain::paper`]'s initial velocity on the first large
-/// granule, the others at rest, all at x = 0) at tolerance `rtol` until the pulse reaches large
-/// granule `target` (counted from 1), with steps of at most `max_step` (normally [`MAX_STEP`]).
+/// granule, the others at rest, all at x = 0) at tolerance `rtol` from t = 0 to `t_end`, with
+/// steps of at most `max_step` (normally [`MAX_STEP`]).
 ///
 /// # Errors
-/// [`BeyondError::FullMassRun`] when the crate stops with an error, or when the pulse has not
-/// reached the target by [`HORIZON`]; [`BeyondError::Target`] for a target outside the chain.
+/// [`BeyondError::FullMassRun`] when the crate stops with an error or `t_end` is not finite and
+/// > 0.
 pub fn run_full_mass(
     chain: &FullMassChain,
-    target: usize,
+    t_end: f64,
     rtol: f64,
     max_step: f64,
 ) -> Result<FullMassRun, BeyondError> {
     let paper = chain.paper();
     let n = chain.len();
-    if !(2..=n).contains(&target) {
-        return Err(BeyondError::Target { target, large: n });
+    if !(t_end.is_finite() && t_end > 0.0) {
+        return Err(BeyondError::FullMassRun {
+            reason: format!("t_end = {t_end}, allowed: finite and > 0"),
+        });
     }
     let forces = System::new(vec![1.0; n], paper.stiffnesses().to_vec(), paper.exponent())
         .map_err(ChainClaimError::from)?;
@@ -233,12 +239,12 @@ pub fn run_full_mass(
     let mut dy0 = vec![0.0; 2 * n];
     derivatives(chain, &forces, &y0, &mut dy0);
     let mut watch = Watch {
-        target: target - 1,
         t: 0.0,
         v: y0[n..].to_vec(),
         a: dy0[n..].to_vec(),
         peaks: y0[n..].to_vec(),
         arrivals: vec![None; n],
+        arrival_velocities: vec![None; n],
     };
     let e0 = energy(chain, &forces, &y0);
     let rhs = Constrained {
@@ -249,7 +255,7 @@ pub fn run_full_mass(
     let mut solver = Dop853::from_param(
         rhs,
         0.0,
-        HORIZON,
+        t_end,
         0.0,
         DVector::from_vec(y0),
         rtol,
@@ -275,16 +281,12 @@ pub fn run_full_mass(
     };
     let energy_error = (energy(chain, &forces, y.as_slice()) - e0).abs() / e0;
     drop(solver);
-    if watch.arrivals[watch.target].is_none() {
-        return Err(BeyondError::FullMassRun {
-            reason: format!("the pulse has not reached large granule {target} by t = {t_stop}"),
-        });
-    }
     Ok(FullMassRun {
         rtol,
         max_step,
         peaks: watch.peaks,
         arrivals: watch.arrivals,
+        arrival_velocities: watch.arrival_velocities,
         t_stop,
         steps: u64::from(stats.accepted_steps),
         rhs_evals: u64::from(stats.num_eval),

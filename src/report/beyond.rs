@@ -4,6 +4,7 @@
 //! measurements.
 
 use super::heatmap::Heatmap;
+use super::plot::{Figure, Panel, Series, Style};
 use super::ReportError;
 use crate::beyond::families::{
     Closer, Family, FamilyKind, Member, ReductionKind, FAMILY_LARGE, FAMILY_TARGET, SWEEP_SMALLS,
@@ -25,6 +26,8 @@ pub struct BeyondSection {
     pub comparisons: Vec<Vec<Comparison>>,
     /// The validity maps over (r, M): row-sum and full-matrix reduction.
     pub maps: [Heatmap; 2],
+    /// The sweeps' measures and BCA arrival differences against r.
+    pub figure: Figure,
     /// Wall time of the families (s).
     pub wall_seconds: f64,
 }
@@ -73,6 +76,97 @@ fn map(families: &[Family], reduction: ReductionKind) -> Heatmap {
     }
 }
 
+/// The sweeps against r: the measure of both reductions (log scale, the 1% line at 0) and the
+/// BCA's arrival difference, one colour per M.
+fn sweep_figure(families: &[Family]) -> Figure {
+    let sweeps = || {
+        families.iter().filter_map(|f| match f.kind {
+            FamilyKind::Sweep { smalls } => Some((smalls, f)),
+            _ => None,
+        })
+    };
+    let radius = |m: &crate::beyond::MemberOutcome| match m.member {
+        Member::Uniform { r, .. } => r,
+        _ => f64::NAN,
+    };
+    let mut amplitude = Panel::new(
+        "average amplitude difference",
+        "r (small radius)",
+        "log10 average amplitude difference (%)",
+    );
+    let mut arrival = Panel::new(
+        "BCA arrival at granule 45",
+        "r (small radius)",
+        "100 |t_bca - t_exact| / t_exact (%)",
+    );
+    for (smalls, f) in sweeps() {
+        let colour = smalls - 1;
+        for (reduction, style, name) in [
+            (ReductionKind::RowSum, Style::Dashed, "row-sum"),
+            (ReductionKind::FullMatrix, Style::Points, "full-matrix"),
+        ] {
+            let measure = f.measure(reduction);
+            let points = f
+                .members
+                .iter()
+                .map(|m| (radius(m), measure.of(m).0.log10()))
+                .collect();
+            amplitude = amplitude.with(Series::new(
+                format!("M = {smalls}, {name}"),
+                style,
+                colour,
+                points,
+            ));
+        }
+        let points = f
+            .members
+            .iter()
+            .map(|m| (radius(m), m.arrival_percent))
+            .collect();
+        arrival = arrival.with(Series::new(
+            format!("M = {smalls}"),
+            Style::Points,
+            colour,
+            points,
+        ));
+    }
+    let rs: Vec<f64> = sweeps()
+        .flat_map(|(_, f)| f.members.iter().map(radius))
+        .collect();
+    let (lo, hi) = (
+        rs.iter().copied().fold(f64::INFINITY, f64::min),
+        rs.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+    );
+    amplitude = amplitude.with(Series::new(
+        "1% (beyond-validity)",
+        Style::Reference,
+        6,
+        vec![
+            (lo, BEYOND_VALIDITY.bound_percent.log10()),
+            (hi, BEYOND_VALIDITY.bound_percent.log10()),
+        ],
+    ));
+    arrival = arrival.with(Series::new(
+        "5% (beyond-arrival)",
+        Style::Reference,
+        6,
+        vec![
+            (lo, BEYOND_ARRIVAL.bound_percent),
+            (hi, BEYOND_ARRIVAL.bound_percent),
+        ],
+    ));
+    Figure {
+        label: "beyond-sweeps".into(),
+        printed: None,
+        caption: format!(
+            "M = 1, 2, 3 small granules per gap against r (N = {FAMILY_LARGE}, to the pulse's \
+             arrival at granule {FAMILY_TARGET}): both reductions against the exact dynamics, and \
+             the BCA's arrival time"
+        ),
+        panels: vec![amplitude, arrival],
+    }
+}
+
 /// Measures the families and compares them with their expectations.
 ///
 /// # Errors
@@ -89,11 +183,13 @@ pub fn beyond_section(quick: bool) -> Result<BeyondSection, ReportError> {
         map(&families, ReductionKind::RowSum),
         map(&families, ReductionKind::FullMatrix),
     ];
+    let figure = sweep_figure(&families);
     Ok(BeyondSection {
         quick,
         families,
         comparisons,
         maps,
+        figure,
         wall_seconds: start.elapsed().as_secs_f64(),
     })
 }
@@ -119,9 +215,18 @@ impl BeyondSection {
         let _ = writeln!(
             md,
             "Every chain: N = {FAMILY_LARGE} large granules of radius 1, n = 5/2, paper start \
-             (velocity 1 on the first large granule); every run stops at the end of the step in \
-             which the pulse reaches large granule {FAMILY_TARGET} (its own `arrival_time`), so the \
-             far end never enters. The measure is that of Fig. 9 over the large granules k = 1..{}: \
+             (velocity 1 on the first large granule). The exact run stops at the end of the step \
+             in which the pulse reaches large granule {FAMILY_TARGET} (its `arrival_time`, DESIGN.md \
+             section 3, t_45 exact below) and both effective runs end at that time, so the far end \
+             never enters. beyond.toml first said that each run stops at its own arrival; measured \
+             that way, some full-matrix runs stopped several granules before their pulse got \
+             there: its inverse mass matrix is full and moves the granules ahead of the pulse at \
+             once, and where the small masses are large that motion crosses the arrival's guard \
+             of 1e-6 (column \"own arrival\": the full-matrix run's own arrival at granule 45 \
+             and the granule's velocity there; a velocity of order 1e-6 instead of the pulse's \
+             0.5 marks these chains), so their measure counted the unfinished peaks of the last \
+             granules. The stop was changed after that first \
+             measurement, for both effective runs alike; the expectations were not. The measure is that of Fig. 9 over the large granules k = 1..{}: \
              the mean of 100 |vpeak_exact - vpeak_effective| / vpeak_exact. Exact and row-sum runs: \
              this project's integrator at rtol = atol = {RTOL:.0e} (the validity map's settings). \
              Full-matrix runs: M x'' = F(x) with one Thomas solve per right-hand side, integrated by \
@@ -159,12 +264,13 @@ impl BeyondSection {
             }
         );
         self.summary(&mut md);
-        for m in &self.maps {
-            let _ = writeln!(
-                md,
-                "![{}: {}](figures/{}.svg)\n",
-                m.label, m.caption, m.label
-            );
+        let figures = self
+            .maps
+            .iter()
+            .map(|m| (&m.label, &m.caption))
+            .chain([(&self.figure.label, &self.figure.caption)]);
+        for (label, caption) in figures {
+            let _ = writeln!(md, "![{label}: {caption}](figures/{label}.svg)\n");
         }
         for f in &self.families {
             Self::family_table(&mut md, f);
@@ -243,16 +349,16 @@ impl BeyondSection {
         let _ = writeln!(md, "Family `{}`:\n", f.id);
         let _ = writeln!(
             md,
-            "| chain | row-sum | ± | full-matrix | ± | closer | t_45 exact | t_45 BCA | arrival | residence T_k (mean) | t_45 row-sum run | t_45 full-matrix run | energy error (full) |"
+            "| chain | row-sum | ± | full-matrix | ± | closer | t_45 exact | t_45 BCA | arrival | residence T_k (mean) | full-matrix own arrival at 45 (v_45 there) | energy error (full) |"
         );
-        let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+        let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|");
         let verdict = |v: crate::prec::Verdict, stable: bool| {
             format!("{}{}", v.name(), if stable { "" } else { ", unstable" })
         };
         for m in &f.members {
             let _ = writeln!(
                 md,
-                "| {} | {:.4}% ({}) | {:.1e} | {:.4}% ({}) | {:.1e} | {} | {:.3} | {:.3} | {:.2}% ({}) | {:.2}% | {:.3} | {:.3} | {:.1e} |",
+                "| {} | {:.4}% ({}) | {:.1e} | {:.4}% ({}) | {:.1e} | {} | {:.3} | {:.3} | {:.2}% ({}) | {:.2}% | {} | {:.1e} |",
                 m.member.label(),
                 m.row_sum_percent,
                 verdict(m.validity_row_sum, m.row_sum_stable),
@@ -266,8 +372,10 @@ impl BeyondSection {
                 m.arrival_percent,
                 m.arrival.name(),
                 m.residence_percent,
-                m.arrival_row_sum,
-                m.arrival_full_matrix,
+                match (m.full_matrix_own_arrival, m.full_matrix_own_arrival_velocity) {
+                    (Some(t), Some(v)) => format!("{t:.3} ({v:.1e})"),
+                    _ => "after t_45 exact".into(),
+                },
                 m.full_matrix_energy_error
             );
         }

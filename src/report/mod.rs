@@ -117,9 +117,11 @@ pub struct Contents {
 impl Contents {
     /// Every data figure, the paper's and those beyond it.
     pub fn all_figures(&self) -> impl Iterator<Item = &plot::Figure> {
-        self.figures
-            .iter()
-            .chain([&self.integrator.work_precision, &self.integrator.energy])
+        self.figures.iter().chain([
+            &self.integrator.work_precision,
+            &self.integrator.energy,
+            &self.beyond.figure,
+        ])
     }
 }
 

@@ -188,10 +188,11 @@ pub struct MemberOutcome {
     pub arrival_percent: f64,
     /// Mean over k = 1..44 of 100 |T_k(BCA) - T_k(exact)| / T_k(exact).
     pub residence_percent: f64,
-    /// The full-matrix run's own arrival at the target (DESIGN.md section 3), if before the
-    /// exact one: where its motion ahead of the pulse first crosses the arrival's guard.
+    /// The full-matrix run's own arrival at the target (DESIGN.md section 3), when it comes
+    /// before the exact one.
     pub full_matrix_own_arrival: Option<f64>,
-    /// The target's velocity there.
+    /// The target's velocity there: of the order of the pulse's when its pulse has arrived,
+    /// of the order of the arrival's guard when the motion ahead of the pulse crossed it.
     pub full_matrix_own_arrival_velocity: Option<f64>,
     /// Relative energy error of the full-matrix run (1/2 x'^T M x' + V).
     pub full_matrix_energy_error: f64,
@@ -220,35 +221,27 @@ fn large_observed(
     count: usize,
     what: &str,
 ) -> Result<LargeObserved, BeyondError> {
-    let find = |k: usize| granules.iter().find(|g| g.large_index == Some(k));
-    let missing = |quantity: &'static str, k: usize| {
-        BeyondError::Chain(ChainClaimError::Missing {
-            scene: what.to_string(),
-            quantity,
-            k,
+    let column = |quantity: &'static str,
+                  ks: std::ops::RangeInclusive<usize>,
+                  field: fn(&Granule) -> Option<f64>| {
+        ks.map(|k| {
+            granules
+                .iter()
+                .find(|g| g.large_index == Some(k))
+                .and_then(field)
+                .ok_or_else(|| {
+                    BeyondError::Chain(ChainClaimError::Missing {
+                        scene: what.to_string(),
+                        quantity,
+                        k,
+                    })
+                })
         })
+        .collect::<Result<Vec<_>, _>>()
     };
-    let peaks = (1..=count)
-        .map(|k| {
-            find(k)
-                .map(|g| g.peak_velocity)
-                .ok_or(missing("peak_velocity", k))
-        })
-        .collect::<Result<Vec<_>, _>>()?;
-    let residences = (1..=count)
-        .map(|k| {
-            find(k)
-                .and_then(|g| g.residence_time)
-                .ok_or(missing("residence_time", k))
-        })
-        .collect::<Result<Vec<_>, _>>()?;
-    let arrivals = (2..=count + 1)
-        .map(|k| {
-            find(k)
-                .and_then(|g| g.arrival_time)
-                .ok_or(missing("arrival_time", k))
-        })
-        .collect::<Result<Vec<_>, _>>()?;
+    let peaks = column("peak_velocity", 1..=count, |g| Some(g.peak_velocity))?;
+    let residences = column("residence_time", 1..=count, |g| g.residence_time)?;
+    let arrivals = column("arrival_time", 2..=count + 1, |g| g.arrival_time)?;
     Ok(LargeObserved {
         peaks,
         residences,

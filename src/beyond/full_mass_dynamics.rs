@@ -22,7 +22,7 @@
 //! They follow DESIGN.md section 3, evaluated on the cubic Hermite interpolant of each accepted
 //! step's end values and slopes ($v$, and $a$ from the right-hand side):
 //! - the peak velocity of a large granule is the maximum of the interpolant over the run
-//!   (interior maxima at the roots of its derivative, a quadratic), first time reached;
+//!   (interior maxima at the roots of its derivative, a quadratic);
 //! - the arrival time at large granule $k \ge 2$ is the first crossing of $v_k - v_{k-1}$ from
 //!   $\le 0$ to $> 0$ with $v_k >$ [`ARRIVAL_GUARD`], bracketed on eight samples per step and
 //!   refined by [`sign_change`] as the project's own arrivals are, with the granule's velocity
@@ -45,8 +45,10 @@ use ode_solvers::{DVector, Dop853, OutputType};
 /// The largest step of a run. The observables are read on the cubic Hermite interpolant of each
 /// step, whose error is of order $h^4 |v^{(4)}|/384$; a pulse takes a few time units to pass a
 /// granule ($|v^{(4)}| \lesssim 10^2$), so steps of at most 0.01 keep it near $10^{-9}$, below
-/// what the tolerance itself moves. Without a cap the crate takes steps of 0.3 and more, and the
-/// interpolant's error (about $10^{-3}$ relative at the peaks) dominates.
+/// what the tolerance itself moves. Without a cap the crate takes steps of about 0.3 and the
+/// interpolant's error dominates: measured on M = 1, r = 0.3, the measure of Fig. 9 moved by
+/// 4e-3 percentage points from rtol 1e-10 to 1e-11 uncapped, by 7e-9 with the cap (and half of
+/// it at the tighter tolerance).
 pub const MAX_STEP: f64 = 0.01;
 
 /// The measured observables of one full-matrix run.

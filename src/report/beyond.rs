@@ -100,10 +100,12 @@ fn sweep_figure(families: &[Family]) -> Figure {
         "100 |t_bca - t_exact| / t_exact (%)",
     );
     for (smalls, f) in sweeps() {
+        // Measured sweeps, one marker per radius: the reductions told apart by colour (0-2 the
+        // row-sum, 3-5 the full-matrix reduction, by M).
         let colour = smalls - 1;
-        for (reduction, style, name) in [
-            (ReductionKind::RowSum, Style::Dashed, "row-sum"),
-            (ReductionKind::FullMatrix, Style::Points, "full-matrix"),
+        for (reduction, offset, name) in [
+            (ReductionKind::RowSum, 0, "row-sum"),
+            (ReductionKind::FullMatrix, SWEEP_SMALLS.len(), "full-matrix"),
         ] {
             let measure = f.measure(reduction);
             let points = f
@@ -113,8 +115,8 @@ fn sweep_figure(families: &[Family]) -> Figure {
                 .collect();
             amplitude = amplitude.with(Series::new(
                 format!("M = {smalls}, {name}"),
-                style,
-                colour,
+                Style::Points,
+                colour + offset,
                 points,
             ));
         }

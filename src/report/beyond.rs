@@ -12,6 +12,7 @@ use crate::beyond::families::{
 use crate::beyond::full_mass_dynamics::MAX_STEP;
 use crate::beyond::{families, Comparison, Expectations};
 use crate::claims::chain::RTOL;
+use crate::observe::ARRIVAL_GUARD;
 use crate::prec::{BEYOND_ARRIVAL, BEYOND_CLOSER_FACTOR, BEYOND_VALIDITY};
 use std::fmt::Write as _;
 use std::time::Instant;
@@ -224,17 +225,18 @@ impl BeyondSection {
              that way, some full-matrix runs stopped several granules before their pulse got \
              there: its inverse mass matrix is full and moves the granules ahead of the pulse at \
              once, and where the small masses are large that motion crosses the arrival's guard \
-             of 1e-6 (column \"own arrival\": the full-matrix run's own arrival at granule 45 \
-             and the granule's velocity there; a velocity of order 1e-6 instead of the pulse's \
-             0.5 marks these chains), so their measure counted the unfinished peaks of the last \
-             granules. The stop was changed after that first \
+             of {ARRIVAL_GUARD:e} (column \"own arrival\": the full-matrix run's own arrival at \
+             granule {FAMILY_TARGET} and the granule's velocity there; a velocity near the guard \
+             instead of near the pulse amplitude marks these chains), so their measure counted the \
+             unfinished peaks of the last granules. The stop was changed after that first \
              measurement, for both effective runs alike; the expectations were not. The measure is that of Fig. 9 over the large granules k = 1..{}: \
              the mean of 100 |vpeak_exact - vpeak_effective| / vpeak_exact. Exact and row-sum runs: \
              this project's integrator at rtol = atol = {RTOL:.0e} (the validity map's settings). \
              Full-matrix runs: M x'' = F(x) with one Thomas solve per right-hand side, integrated by \
              the `ode_solvers` crate's Dop853 at the same tolerance with steps capped at {MAX_STEP} \
              (this project's integrator assumes a diagonal mass; the peaks and arrivals are read on \
-             the cubic Hermite interpolant of each step, whose error the cap keeps near 1e-9); each \
+             the cubic Hermite interpolant of each step, whose error the cap keeps below the \
+             tolerance's own); each \
              full-matrix run is repeated at rtol / 10 with half the cap, and the move of its \
              measure is its numerical uncertainty (column ±, in percentage points); the exact and \
              row-sum runs are repeated at rtol / 10 for the row-sum measure's. A verdict whose \

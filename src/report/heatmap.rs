@@ -137,15 +137,26 @@ impl Heatmap {
                 .y_label_area_size(64)
                 .build_cartesian_2d(xe[0]..xe[xe.len() - 1], ye[0]..ye[ye.len() - 1])
                 .map_err(|e| err(&e))?;
-            chart
-                .configure_mesh()
-                .disable_mesh()
+            // Rows at whole numbers (counts, such as small granules per gap) are labelled at
+            // whole numbers only.
+            let whole_rows = self.y.iter().all(|y| y.fract() == 0.0);
+            let whole = |v: &f64| {
+                if (v - v.round()).abs() < 1e-9 {
+                    format!("{}", v.round())
+                } else {
+                    String::new()
+                }
+            };
+            let mut mesh = chart.configure_mesh();
+            mesh.disable_mesh()
                 .x_desc(&self.x_label)
                 .y_desc(&self.y_label)
                 .axis_desc_style(("sans-serif", 17))
-                .label_style(("sans-serif", 14))
-                .draw()
-                .map_err(|e| err(&e))?;
+                .label_style(("sans-serif", 14));
+            if whole_rows {
+                mesh.y_label_formatter(&whole);
+            }
+            mesh.draw().map_err(|e| err(&e))?;
             let cells = self.z.iter().enumerate().flat_map(|(j, row)| {
                 let (xe, ye) = (&xe, &ye);
                 row.iter().enumerate().map(move |(i, &z)| {

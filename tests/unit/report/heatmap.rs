@@ -44,3 +44,29 @@ fn renders_and_writes_its_grid() {
     ragged.z[1].pop();
     assert!(ragged.svg().is_err());
 }
+
+/// Rows at whole numbers (a count such as small granules per gap) get labels at whole numbers
+/// only; rows at fractions keep the axis's own labels.
+#[test]
+fn whole_number_rows_are_labelled_at_whole_numbers_only() {
+    let labels = |m: &Heatmap| -> Vec<String> {
+        let svg = m.svg().unwrap();
+        let lines: Vec<&str> = svg.lines().collect();
+        // An axis label is the line after a `text-anchor="end"` text element (the y axis).
+        lines
+            .windows(2)
+            .filter(|w| w[0].contains("text-anchor=\"end\"") && w[0].starts_with("<text"))
+            .map(|w| w[1].trim().to_string())
+            .collect()
+    };
+    let whole = labels(&map());
+    assert!(
+        whole.iter().any(|l| l == "1") && whole.iter().any(|l| l == "2"),
+        "{whole:?}"
+    );
+    assert!(!whole.iter().any(|l| l.contains('.')), "{whole:?}");
+    let mut fractional = map();
+    fractional.y = vec![1.5, 2.5];
+    let kept = labels(&fractional);
+    assert!(kept.iter().any(|l| l.contains('.')), "{kept:?}");
+}

@@ -3,7 +3,8 @@
 //! the stepper's own right-hand side at the canonical state at t = 50 against its floor (each
 //! active contact force computed once and summed into the accelerations), one stage
 //! combination and the stage combinations of one step attempt there,
-//! adaptive steps, and the canonical scene (decorated, N = 50, r = 0.3, n = 5/2, to t = 100) at
+//! adaptive steps, the steps of a three-grain cluster (the size of a long chain's wake
+//! clusters), and the canonical scene (decorated, N = 50, r = 0.3, n = 5/2, to t = 100) at
 //! rtol 1e-10.
 //!
 //! "One step": [`Stepper::step`] from a stepper that has already taken 64 attempts from the
@@ -176,6 +177,27 @@ fn adaptive_steps(c: &mut Criterion) {
     group.finish();
 }
 
+/// The steps of a cluster of the size the wake's are (a large, a small and a large granule,
+/// r = 0.3, the first large one hitting at velocity 1), to the last contact's release at rtol
+/// 1e-10: what one sub-run of a long chain's clusters costs per attempt, setup included.
+fn small_cluster(c: &mut Criterion) {
+    let chain = Chain::three_grain(0.3, 2.5).expect("three-grain chain");
+    let system = System::of_chain(&chain).expect("three-grain system");
+    let state = State::impact(system.len(), 1.0);
+    let settings = Settings::dop853(1e-10, Until::LastContactOpened);
+    let attempts = integrate(&system, &state, &settings, &mut ())
+        .expect("three-grain run")
+        .counters
+        .attempts();
+    let mut group = c.benchmark_group("small cluster");
+    group.throughput(Throughput::Elements(attempts));
+    group.bench_function(
+        "three grains (L S L, r = 0.3) to the last release, rtol 1e-10 (per attempt)",
+        |b| b.iter(|| integrate(&system, black_box(&state), &settings, &mut ()).expect("run")),
+    );
+    group.finish();
+}
+
 fn one_step(c: &mut Criterion) {
     let (system, state) = canonical();
     let mid = mid_pulse(&system, &state);
@@ -202,6 +224,7 @@ criterion_group!(
     right_hand_side,
     stepper_rhs_and_stage_combination,
     adaptive_steps,
+    small_cluster,
     canonical_scene
 );
 criterion_main!(benches);

@@ -284,15 +284,13 @@ pub struct Stepper<'a> {
     /// The contacts the event search visits, with the event each would be, in chain order
     /// ([`Stepper::refresh_searched`]), as they were at `searched_shape`.
     searched: Vec<(usize, EventKind)>,
-    /// The `shape` at which `searched` was built.
+    /// The `shape` at which `searched` and `end_signs` were built.
     searched_shape: u64,
     /// Contacts whose crossing the step's ends do not rule out (see `events::ends_rule_out`).
     suspects: Vec<usize>,
-    /// Of `rule_out_by_ends`: each contact's sign ([`direction`], kept while the shape stays)
-    /// and verdict (scratch), by slot.
+    /// Of `rule_out_by_ends`: each contact's sign ([`direction`]), built with `searched`, and
+    /// verdict (scratch), by slot.
     end_signs: Vec<f64>,
-    /// The `shape` at which `end_signs` was built.
-    end_signs_shape: Option<u64>,
     ruled_out: Vec<bool>,
     /// Scratch of `rule_out_by_ends`: the accelerations at the step's start and end, by slot,
     /// in a step whose variable is not time.
@@ -414,7 +412,6 @@ impl<'a> Stepper<'a> {
             searched_shape: u64::MAX,
             suspects: emptied(b.suspects, n),
             end_signs: emptied(b.end_signs, n),
-            end_signs_shape: None,
             ruled_out: emptied(b.ruled_out, n),
             end_acc: emptied(b.end_acc, 2 * n),
             events: emptied(b.events, 4),
@@ -1039,9 +1036,10 @@ impl<'a> Stepper<'a> {
         }
     }
 
-    /// Rebuilds the list of [`Stepper::searched_contacts`] if the window, the integrated set or
-    /// a contact's state changed since it was built (they change only at events and window
-    /// updates, so most steps reuse it).
+    /// Rebuilds the list of [`Stepper::searched_contacts`] and the ends test's directions
+    /// ([`Stepper::end_signs_now`]) if the window, the integrated set or a contact's state
+    /// changed since they were built (they change only at events and window updates, so most
+    /// steps reuse them).
     fn refresh_searched(&mut self) {
         if self.searched_shape == self.shape {
             return;
@@ -1062,6 +1060,8 @@ impl<'a> Stepper<'a> {
             }
         }
         self.searched = list;
+        let signs = std::mem::take(&mut self.end_signs);
+        self.end_signs = self.end_signs_now(signs);
         self.searched_shape = self.shape;
     }
 
@@ -1125,7 +1125,7 @@ impl<'a> Stepper<'a> {
             }
             self.end_acc = acc;
         }
-        self.refresh_end_signs();
+        self.refresh_searched();
         let signs = std::mem::take(&mut self.end_signs);
         let mut out = std::mem::take(&mut self.ruled_out);
         out.clear();
@@ -1146,15 +1146,10 @@ impl<'a> Stepper<'a> {
         self.ruled_out = out;
     }
 
-    /// Rebuilds, if the shape changed since it was built ([`Stepper::refresh_searched`]), the
-    /// direction ([`direction`]) in which the ends test screens each contact between slots `s`
-    /// and `s + 1`: contacts between two grains of the window next to each other in the
-    /// integration, zero elsewhere.
-    fn refresh_end_signs(&mut self) {
-        if self.end_signs_shape == Some(self.shape) {
-            return;
-        }
-        let mut signs = std::mem::take(&mut self.end_signs);
+    /// The direction ([`direction`]) in which the ends test screens each contact between slots
+    /// `s` and `s + 1`, into `signs`: contacts between two grains of the window next to each
+    /// other in the integration, zero elsewhere.
+    fn end_signs_now(&self, mut signs: Vec<f64>) -> Vec<f64> {
         signs.clear();
         signs.extend(self.act.windows(2).map(|w| {
             let j = w[0];
@@ -1165,8 +1160,7 @@ impl<'a> Stepper<'a> {
                 _ => 0.0,
             }
         }));
-        self.end_signs = signs;
-        self.end_signs_shape = Some(self.shape);
+        signs
     }
 
     /// Appends the accelerations of every integrated grain, in slot order, at the start

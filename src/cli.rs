@@ -508,10 +508,17 @@ fn one_line(e: &clap::Error) -> String {
     match (e.kind(), invalid, value) {
         (ErrorKind::InvalidValue | ErrorKind::ValueValidation, Some(arg), Some(value)) => {
             let flag = flag_name(&arg);
+            // A flag given without its value comes with an empty value and an empty list of
+            // valid values.
             let allowed = context(e, ContextKind::ValidValue)
+                .filter(|v| !v.is_empty())
                 .or_else(|| allowed_of(&flag))
                 .unwrap_or_else(|| "see decochain run --help".to_string());
-            format!("{flag}: invalid value '{value}', allowed: {allowed}")
+            if value.is_empty() {
+                format!("{flag}: a value is required, allowed: {allowed}")
+            } else {
+                format!("{flag}: invalid value '{value}', allowed: {allowed}")
+            }
         }
         (ErrorKind::MissingRequiredArgument, Some(args), _) => {
             let flags: Vec<String> = args.split(", ").map(flag_name).collect();

@@ -30,8 +30,12 @@ pub(crate) fn rejects(args: &[&str], field: &str) {
         line.contains(field),
         "{args:?}: '{line}' does not name {field}"
     );
+    let range = line
+        .split_once("allowed")
+        .or_else(|| line.split_once("expected"))
+        .map(|(_, rest)| rest.trim_start_matches(':').trim());
     assert!(
-        line.contains("allowed") || line.contains("expected"),
+        range.is_some_and(|r| !r.is_empty()),
         "{args:?}: '{line}' gives no allowed range"
     );
     assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
@@ -363,4 +367,30 @@ fn decoration_out_of_range() {
         &[],
         "pattern",
     );
+}
+
+/// A flag given last without its value says that a value is required and what it may be.
+#[test]
+fn flag_without_value() {
+    for (flag, message) in [
+        ("--rtol", "rtol: a value is required, allowed: 0 < rtol < 1"),
+        (
+            "--chain",
+            "chain: a value is required, allowed: monodisperse, three-grain",
+        ),
+        (
+            "--json",
+            "json: a value is required, allowed: see decochain run --help",
+        ),
+    ] {
+        let out = Command::new(env!("CARGO_BIN_EXE_decochain"))
+            .args(["run", flag])
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{flag}");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(stderr.lines().count(), 1, "{flag}: {stderr}");
+        assert!(stderr.contains(message), "{flag}: {stderr}");
+        assert!(out.stdout.is_empty(), "{flag}: wrote to stdout");
+    }
 }

@@ -255,11 +255,11 @@ fn chain_length_ahead_of_the_pulse_costs_nothing() {
     // right-hand sides or grain-stage updates this run needs shows here (update the numbers
     // deliberately, with the reason in the commit message).
     assert_eq!(s.steps, 3862, "steps (pinned)");
-    assert_eq!(s.rejected_steps, 158, "rejected steps (pinned)");
+    assert_eq!(s.rejected_steps, 157, "rejected steps (pinned)");
     assert_eq!(s.retakes, 13, "retakes (pinned)");
-    assert_eq!(s.rhs_evals, 61749, "RHS evaluations (pinned)");
+    assert_eq!(s.rhs_evals, 61737, "RHS evaluations (pinned)");
     assert_eq!(
-        s.grain_stage_updates, 2_531_969,
+        s.grain_stage_updates, 2_531_297,
         "grain-stage updates (pinned)"
     );
 }

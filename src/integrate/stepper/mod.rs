@@ -688,7 +688,7 @@ impl<'a> Stepper<'a> {
                 return Outcome::Rejected(Rejection::Error);
             }
             let proposed = self.h;
-            self.shrink(err);
+            self.shrink(err, hs);
             // The attempt failed, but its dense output still predicts the events it
             // crossed: handle them now instead of discovering them step by step. Its error
             // then measures the kink at the event (and, with the active window, forces that
@@ -844,10 +844,15 @@ impl<'a> Stepper<'a> {
         }
     }
 
-    fn shrink(&mut self, err: f64) {
+    /// After a rejected attempt of size `hs`: the next one is smaller than that attempt by the
+    /// controller's factor. Shrinking only the proposed size would repeat the same attempt
+    /// where it was cut shorter than the proposal (to a limit in time, or the whole way to the
+    /// target of a change of variable) while the shrunk proposal still exceeds the cut.
+    fn shrink(&mut self, err: f64, hs: f64) {
         let fac = controller::factor(err).min(1.0);
         match self.mode {
-            Mode::Time => self.h *= fac,
+            Mode::Time => self.h = self.h.min(hs) * fac,
+            _ if hs.abs() < self.hs_special.abs() => self.hs_special = hs * fac,
             _ => self.hs_special *= fac,
         }
     }
@@ -1643,5 +1648,48 @@ fn nan_or_max(ratios: impl Iterator<Item = f64>) -> f64 {
         f64::NAN
     } else {
         worst
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::integrate::Until;
+
+    /// A rejected attempt cut shorter than the proposed size (here: the whole way to the
+    /// target of a step in the overlap) is followed by a smaller one, not by the same attempt
+    /// again, however large the proposal was.
+    #[test]
+    fn a_rejected_attempt_is_followed_by_a_smaller_one() {
+        let system = match System::new(vec![1.0, 0.5], vec![1.0], 2.5) {
+            Ok(s) => s,
+            Err(e) => panic!("{e}"),
+        };
+        let initial = State {
+            t: 0.0,
+            x: vec![0.0, 2.5],
+            v: vec![1.0, 0.0],
+        };
+        let settings = Settings::dop853(1e-10, Until::Time(10.0));
+        let mut stepper = match Stepper::new(&system, &initial, &settings) {
+            Ok(s) => s,
+            Err(e) => panic!("{e}"),
+        };
+        let s0 = -1e-4;
+        stepper.mode = Mode::Gap(0);
+        stepper.hs_special = 3e-4;
+        for _ in 0..3 {
+            let hs = stepper.next_step_size(s0, 10.0).unwrap_or(f64::NAN);
+            stepper.shrink(1.1, hs);
+            let next = stepper.next_step_size(s0, 10.0).unwrap_or(f64::NAN);
+            assert!(next < hs, "attempt {hs} followed by {next}");
+        }
+        stepper.mode = Mode::Time;
+        stepper.h = 0.5;
+        let hs = stepper.next_step_size(0.0, 0.1).unwrap_or(f64::NAN);
+        assert_eq!(hs, 0.1, "the step is cut to the limit");
+        stepper.shrink(1.1, hs);
+        let next = stepper.next_step_size(0.0, 0.1).unwrap_or(f64::NAN);
+        assert!(next < hs, "attempt {hs} followed by {next}");
     }
 }

@@ -122,6 +122,51 @@ fn last_contact_opened_ends_a_run_with_clusters() {
     );
 }
 
+/// Where no gap closes, nothing needs integrating: a run with clusters coasts in one step to
+/// the first closing (or the end), not one synchronisation interval at a time. A single
+/// granule flies to t = 10^7 in one step; a decorated chain run far past the last collision of
+/// its wake takes about as many steps to t = 10^6 as to t = 10^4, and ends with the velocities
+/// of the run without clusters.
+#[test]
+fn free_flight_is_coasted_in_one_step() {
+    let chain = Chain::monodisperse(1, 2.5).unwrap();
+    let sys = System::of_chain(&chain).unwrap();
+    let one = State {
+        t: 0.0,
+        x: vec![0.0],
+        v: vec![1.0],
+    };
+    let settings = with_clusters(true, Settings::dop853(1e-10, Until::Time(1e7)));
+    let run = integrate(&sys, &one, &settings, &mut ()).unwrap();
+    assert_eq!(run.stop, StopReason::TimeReached);
+    assert_eq!(run.counters.steps, 1, "{:?}", run.counters);
+    assert_eq!(run.state.x[0], 1e7);
+    let (_, sys, init) = decorated(10, 0.3, 2.5);
+    let to = |t: f64, c: bool| {
+        let settings = with_clusters(c, Settings::dop853(1e-10, Until::Time(t)));
+        integrate(&sys, &init, &settings, &mut ()).unwrap()
+    };
+    let (near, far, plain) = (to(1e4, true), to(1e6, true), to(1e6, false));
+    println!(
+        "decorated N = 10: {} steps to t = 1e4, {} to t = 1e6, {} events; without clusters {} \
+         steps, {} events",
+        near.counters.steps,
+        far.counters.steps,
+        far.counters.events,
+        plain.counters.steps,
+        plain.counters.events
+    );
+    assert!(
+        far.counters.steps <= near.counters.steps + 1000,
+        "{} steps to 1e6 against {} to 1e4",
+        far.counters.steps,
+        near.counters.steps
+    );
+    assert_eq!(far.counters.events, plain.counters.events);
+    let dv = max_abs_diff(&far.state.v, &plain.state.v);
+    assert!(dv <= 1e-9, "final velocities differ by {dv:e}");
+}
+
 /// The large granules' peak velocities and arrival times, and the stop time, of two runs.
 fn large_differences(a: &[Granule], b: &[Granule], ta: f64, tb: f64) -> [(&'static str, f64); 3] {
     let large = |g: &[Granule]| -> Vec<Granule> {

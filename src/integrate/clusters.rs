@@ -7,7 +7,9 @@
 //! can be integrated alone, by the adaptive stepper of [`super::stepper`] on its own sub-chain
 //! (free ends), with its own steps, events and onset treatment.
 //!
-//! The run advances in synchronisation intervals `[T, T + SYNC]`:
+//! The run advances in synchronisation intervals `[T, T + SYNC]` (where no grain touches
+//! another and no gap closes within one, the interval runs on to half an interval before the
+//! first gap closes: free flight is coasted in one step):
 //! 1. At `T` the grains are partitioned into clusters (runs of closed contacts, and of open
 //!    contacts that their grains' present velocities would close within the interval: joined
 //!    now, they need no merge and second integration later). Grains outside
@@ -485,6 +487,14 @@ impl<'a> Driver<'a> {
             self.rest = self.resting_from();
             let mut clusters = std::mem::take(&mut self.scratch.clusters);
             self.partition(observer.coupled_from(), t_end, &mut clusters);
+            if clusters.is_empty() {
+                // Every grain is in free flight or at rest, and no gap closes within the
+                // interval: nothing interacts before the first gap closes, so the interval
+                // runs to half an interval before that (one coasting step, not one per
+                // interval; the next partition then finds the closing well inside).
+                let quiet = self.first_free_closing() - 0.5 * SYNC;
+                t_end = t_end.max(quiet.min(self.t_stop()));
+            }
             if let Err(stop) = self.settle(&mut clusters, t_end) {
                 return stop;
             }
@@ -742,6 +752,18 @@ impl<'a> Driver<'a> {
                 out.push(j);
             }
         }
+    }
+
+    /// The earliest time at which a gap between two grains in free flight (or at rest)
+    /// closes, each moving on at its present velocity; infinite when none closes.
+    fn first_free_closing(&self) -> f64 {
+        (0..self.n.saturating_sub(1))
+            .filter(|&j| self.v[j] > self.v[j + 1])
+            .map(|j| {
+                let gap = self.position(j + 1, self.t) - self.position(j, self.t);
+                self.t + gap.max(0.0) / (self.v[j] - self.v[j + 1])
+            })
+            .fold(f64::INFINITY, f64::min)
     }
 
     /// Whether two grains in free flight close their gap by `t_end`.

@@ -25,7 +25,8 @@
 //!   (interior maxima at the roots of its derivative, a quadratic);
 //! - the arrival time at large granule $k \ge 2$ is the first crossing of $v_k - v_{k-1}$ from
 //!   $\le 0$ to $> 0$ with $v_k >$ [`ARRIVAL_GUARD`], bracketed on eight samples per step and
-//!   refined by [`sign_change`] as the project's own arrivals are, with the granule's velocity
+//!   refined by [`crate::numerics::sign_change`] as the project's own arrivals are (the same
+//!   search, `observe::first_guarded_rise`), with the granule's velocity
 //!   there ([`FullMassRun::arrival_velocities`]).
 //!
 //! The arrival of this dynamics need not be the pulse's: $\mathsf M^{-1}$ is a full matrix (its
@@ -38,8 +39,8 @@ use super::BeyondError;
 use crate::claims::chain::ChainClaimError;
 use crate::effective::FullMassChain;
 use crate::integrate::System;
-use crate::numerics::{sign_change, time_tolerance};
-use crate::observe::{ARRIVAL_GUARD, SAMPLES_PER_STEP};
+use crate::numerics::time_tolerance;
+use crate::observe::{first_guarded_rise, ARRIVAL_GUARD};
 use ode_solvers::{DVector, Dop853, OutputType};
 
 /// The largest step of a run. The observables are read on the cubic Hermite interpolant of each
@@ -196,22 +197,10 @@ impl Hermite {
     }
 }
 
-/// The first $s$ in $(0, 1]$ where `g` crosses from $\le 0$ to $> 0$ with `v` above the guard
-/// (samples at $j/8$, each bracket refined to `tol`), as [`crate::observe`]'s arrivals.
+/// The first $s$ in $(0, 1]$ where `g` crosses from $\le 0$ to $> 0$ with `v` above the guard,
+/// as [`crate::observe`]'s arrivals find it.
 fn first_arrival(g: &Hermite, v: &Hermite, tol: f64) -> Option<f64> {
-    let theta = |j: usize| j as f64 / SAMPLES_PER_STEP as f64;
-    let mut before = g.at(0.0);
-    for j in 1..=SAMPLES_PER_STEP {
-        let after = g.at(theta(j));
-        if before <= 0.0 && after > 0.0 {
-            let b = sign_change(|s| g.at(s), (theta(j - 1), before), (theta(j), after), tol);
-            if v.at(b.after) > ARRIVAL_GUARD {
-                return Some(b.after);
-            }
-        }
-        before = after;
-    }
-    None
+    first_guarded_rise(|s| g.at(s), g.at(0.0), tol, |s| v.at(s) > ARRIVAL_GUARD)
 }
 
 /// Runs `chain` (velocity [`FullMassChain::paper`]'s initial velocity on the first large

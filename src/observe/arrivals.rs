@@ -21,6 +21,35 @@ use super::{ARRIVAL_GUARD, SAMPLES_PER_STEP};
 use crate::integrate::Segment;
 use crate::numerics::sign_change;
 
+/// The first theta in `(0, 1]` at which `g` (with `g(0) = g0`) crosses from `<= 0` to `> 0`
+/// and `passes` holds: `g` sampled at theta = j/8, a sample pair with `g <= 0` then `g > 0`
+/// refined by [`sign_change`] to `tol`, the final bracket's `after` end tested (a crossing
+/// that fails the test is skipped and the search goes on). None without such a crossing.
+pub(crate) fn first_guarded_rise(
+    g: impl Fn(f64) -> f64,
+    g0: f64,
+    tol: f64,
+    passes: impl Fn(f64) -> bool,
+) -> Option<f64> {
+    let mut g_prev = g0;
+    for j in 1..=SAMPLES_PER_STEP {
+        let gj = g(sample_theta(j));
+        if g_prev <= 0.0 && gj > 0.0 {
+            let b = sign_change(
+                &g,
+                (sample_theta(j - 1), g_prev),
+                (sample_theta(j), gj),
+                tol,
+            );
+            if passes(b.after) {
+                return Some(b.after);
+            }
+        }
+        g_prev = gj;
+    }
+    None
+}
+
 /// The arrival of one large granule.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Arrival {
@@ -77,23 +106,15 @@ impl Arrival {
             return;
         }
         if self.may_cross(segment, g0) {
-            let mut g_prev = g0;
-            for j in 1..=SAMPLES_PER_STEP {
-                let g = self.g(segment, sample_theta(j));
-                if g_prev <= 0.0 && g > 0.0 {
-                    let (lo, hi) = (sample_theta(j - 1), sample_theta(j));
-                    let b = sign_change(
-                        |th| self.g(segment, th),
-                        (lo, g_prev),
-                        (hi, g),
-                        segment.theta_tolerance(),
-                    );
-                    if self.guard_passed(segment, b.after) {
-                        self.time = Some(segment.time(b.after));
-                        return;
-                    }
-                }
-                g_prev = g;
+            let crossing = first_guarded_rise(
+                |th| self.g(segment, th),
+                g0,
+                segment.theta_tolerance(),
+                |th| self.guard_passed(segment, th),
+            );
+            if let Some(th) = crossing {
+                self.time = Some(segment.time(th));
+                return;
             }
         }
         self.last_g = self.g(segment, 1.0);

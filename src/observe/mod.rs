@@ -21,6 +21,7 @@
 //! observers add at most [`time_tolerance`] to that.
 
 mod arrivals;
+pub(crate) use arrivals::first_guarded_rise;
 mod fit;
 mod frequency;
 mod minimum;

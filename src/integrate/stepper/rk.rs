@@ -257,9 +257,19 @@ pub(super) fn rhs(c: Ctx<'_>, s: f64, y: &[f64], dy: &mut [f64]) -> bool {
             c.sys.contact_force(j, d)
         }
     };
+    let rel = |j: usize| y[m + c.slot[j] as usize] - y[m + c.slot[j + 1] as usize];
+    let w = match c.mode {
+        Mode::Time => 1.0,
+        Mode::Gap(j) => 1.0 / rel(j),
+        Mode::Root { contact, .. } => 2.0 * s / rel(contact),
+    };
     let (x, v) = y[..2 * m].split_at(m);
     let (dx, a) = dy[..2 * m].split_at_mut(m);
-    dx.copy_from_slice(v);
+    // `v w` also where w = 1 (exactly `v` then): a loop of products, not a call of memcpy,
+    // which costs more than the copy for the few grains of a small cluster.
+    for (d, &vs) in dx.iter_mut().zip(v) {
+        *d = vs * w;
+    }
     // The force kernel over every integrated grain at once: a contact with a grain outside the
     // integration carries no force on either side (its stiffness in `pairs` is zero). That
     // grain is in free flight (the contact is open: a closing gap is an event that ends the
@@ -281,14 +291,8 @@ pub(super) fn rhs(c: Ctx<'_>, s: f64, y: &[f64], dy: &mut [f64]) -> bool {
             dormant_force |= force(g, xs - c.x_ref[g + 1]) != 0.0;
         }
     }
-    let rel = |j: usize| y[m + c.slot[j] as usize] - y[m + c.slot[j + 1] as usize];
-    let w = match c.mode {
-        Mode::Time => 1.0,
-        Mode::Gap(j) => 1.0 / rel(j),
-        Mode::Root { contact, .. } => 2.0 * s / rel(contact),
-    };
     if w != 1.0 {
-        for d in dy[..2 * m].iter_mut() {
+        for d in dy[m..2 * m].iter_mut() {
             *d *= w;
         }
     }

@@ -285,8 +285,9 @@ pub(super) fn rhs(c: Ctx<'_>, s: f64, y: &[f64], dy: &mut [f64]) -> bool {
         .row_accelerations(pairs.contacts(m), pairs.inverse_masses(m), x, a, patch);
     // The ends of runs of integrated grains at or past the front, before a dormant contact.
     let mut dormant_force = false;
-    for (s, (&g, &xs)) in c.act.iter().zip(x).enumerate().skip(c.past_front) {
-        let run_end = c.act.get(s + 1) != Some(&(g + 1));
+    let front = c.past_front;
+    for (k, (&g, &xs)) in c.act[front..].iter().zip(&x[front..]).enumerate() {
+        let run_end = c.act.get(front + k + 1) != Some(&(g + 1));
         if run_end && g + 1 < n {
             dormant_force |= force(g, xs - c.x_ref[g + 1]) != 0.0;
         }

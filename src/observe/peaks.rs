@@ -24,6 +24,14 @@
 //! and the acceleration is not sampled. A step whose velocity bound (the same screen) does not
 //! exceed the running peak is skipped: none of its candidates could replace the peak.
 //!
+//! A step in which the grain's velocity bound stays at or below 1e-6 ([`ARRIVAL_GUARD`], as for
+//! arrivals) has its end as its only candidate besides its start: below that the velocities
+//! ahead of the pulse are the interpolant's noise, not motion its maxima could resolve. A
+//! granule whose peak exceeds 1e-6 has the same peak and peak time as with every interior
+//! maximum located (its steps above the floor are read in full, and a running peak at or
+//! below 1e-6 decides nothing above it); one that never exceeds 1e-6 reports its largest
+//! velocity at a step's start or end.
+//!
 //! A grain's velocity rises at most as fast as its left contact can push it, and no contact
 //! can push harder than the force at which its potential would hold the whole energy
 //! ([`rise_bounds`]). So after a step whose bound `b` lies below the running peak `P`, the
@@ -32,9 +40,16 @@
 //! over so that the interpolant's departure from it (at the integrator's tolerance) and the
 //! energy error cannot reach it.
 
-use super::SAMPLES_PER_STEP;
+use super::{ARRIVAL_GUARD, SAMPLES_PER_STEP};
 use crate::integrate::{Screen, Segment, State, System};
 use crate::numerics::sign_change;
+
+/// The velocity at or below which a step's interior maxima are not located (its ends are the
+/// candidates): the arrival's guard, the same floor for the same reason. Ahead of the pulse the
+/// velocities are far below what the dense output resolves: on the canonical scene a grain's
+/// velocity goes from 4.9e-80 to 1.6e-44 over a step while the interpolant swings through
+/// +-1e-42 inside it, and locating those swings took a fifth of `run canonical`'s time.
+const RESOLVED_VELOCITY: f64 = ARRIVAL_GUARD;
 
 /// The sample points theta = j / 8, j = 0..=8.
 pub(crate) fn sample_theta(j: usize) -> f64 {
@@ -174,6 +189,10 @@ impl Peak {
             Screen::Falling => return,
             Screen::Below(_) | Screen::Mixed => {}
         }
+        if segment.velocity_bound(i) <= RESOLVED_VELOCITY {
+            // Below what the dense output resolves: the step's end is the only candidate.
+            return self.offer(segment.t1(), segment.velocity(i, 1.0));
+        }
         let mut a_prev = positions.acceleration(segment, 0, i);
         for j in 1..=SAMPLES_PER_STEP {
             let a = positions.acceleration(segment, j, i);
@@ -276,6 +295,27 @@ mod tests {
             worst > 0.05 && worst < 1.0,
             "largest share of its bound: {worst}"
         );
+    }
+
+    /// Below the resolved velocity the interior maximum is not located: the same motion scaled
+    /// down to velocities of 1e-7 peaks at a step's end, and at the largest end velocity.
+    #[test]
+    fn an_unresolved_velocity_peaks_at_a_step_end() {
+        let tiny = |i: usize, t: f64| linear_three(i, t).map(|c| 1e-7 * c);
+        let motion = Analytic::new(linear_system(3), &tiny);
+        let steps = grid(0.0, 2.5, 1e-3, &[]);
+        let mut obs = EveryPeak::new(3);
+        motion.feed(&mut obs, &steps, &[]);
+        let p = obs.peaks[1];
+        let ends = steps.iter().map(|&t| (tiny(1, t)[1], t));
+        let (v, t) = ends.fold(
+            (f64::NEG_INFINITY, f64::NAN),
+            |a, b| if b.0 > a.0 { b } else { a },
+        );
+        assert_eq!(p.velocity, v, "{p:?}");
+        assert_eq!(p.time, Some(t), "{p:?}");
+        let t_star = std::f64::consts::PI / 3f64.sqrt();
+        assert!((t - t_star).abs() < 1e-3 && p.velocity < 1e-7 * 2.0 / 3.0);
     }
 
     #[test]

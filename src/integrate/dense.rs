@@ -139,8 +139,9 @@ pub(crate) enum Screen {
     Rising,
     /// Strictly decreasing: its maximum over the step is at the start.
     Falling,
-    /// Neither shown: a maximum may lie inside.
-    Mixed,
+    /// Neither shown: a maximum may lie inside. It holds the upper bound of the velocity over
+    /// the step (that of [`Segment::velocity_range`]), above the maximum.
+    Mixed(f64),
 }
 
 /// How many times the distance between the quintic and the cubic Hermite interpolants of a
@@ -491,13 +492,13 @@ impl<'a> Segment<'a> {
     ///   the derivative's coefficients (up to the degree), so when they all exceed the widening
     ///   of [`Segment::velocity_range`] the interpolant is strictly increasing, and when they
     ///   all fall below its negative, strictly decreasing;
-    /// - [`Screen::Mixed`] otherwise, for a grain in free flight above `v` (its velocity is
-    ///   constant) and for the cubic Hermite interpolant.
+    /// - [`Screen::Mixed`] (with the upper bound) otherwise, for a grain in free flight above `v`
+    ///   (its velocity is constant) and for the cubic Hermite interpolant.
     pub(crate) fn velocity_screen(&self, i: usize, v: f64) -> Screen {
         let s = self.slot[i];
         let above = |bound: f64| {
             if bound > v {
-                Screen::Mixed
+                Screen::Mixed(bound)
             } else {
                 Screen::Below(bound)
             }
@@ -525,7 +526,7 @@ impl<'a> Segment<'a> {
         match (rises, falls) {
             (true, _) => Screen::Rising,
             (_, true) => Screen::Falling,
-            _ => Screen::Mixed,
+            _ => Screen::Mixed(hull),
         }
     }
 
@@ -708,7 +709,10 @@ mod tests {
         let bump = [0.0, 2.0, 0.0, 0.0, 0.0, 0.0, 0.0];
         two_grain_check(rising, bump, |seg| {
             assert_eq!(seg.velocity_screen(0, f64::NEG_INFINITY), Screen::Rising);
-            assert_eq!(seg.velocity_screen(1, f64::NEG_INFINITY), Screen::Mixed);
+            assert!(matches!(
+                seg.velocity_screen(1, f64::NEG_INFINITY),
+                Screen::Mixed(_)
+            ));
             let (lo, hi) = seg.velocity_difference_range(0, 1);
             for k in 0..=100 {
                 let th = k as f64 / 100.0;

@@ -187,11 +187,11 @@ impl Peak {
             // start it falls from: those decide alone.
             Screen::Rising => return self.offer(segment.t1(), segment.velocity(i, 1.0)),
             Screen::Falling => return,
-            Screen::Below(_) | Screen::Mixed => {}
-        }
-        if segment.velocity_bound(i) <= RESOLVED_VELOCITY {
             // Below what the dense output resolves: the step's end is the only candidate.
-            return self.offer(segment.t1(), segment.velocity(i, 1.0));
+            Screen::Mixed(bound) if bound <= RESOLVED_VELOCITY => {
+                return self.offer(segment.t1(), segment.velocity(i, 1.0))
+            }
+            Screen::Below(_) | Screen::Mixed(_) => {}
         }
         let mut a_prev = positions.acceleration(segment, 0, i);
         for j in 1..=SAMPLES_PER_STEP {

@@ -1119,7 +1119,8 @@ impl<'a> Stepper<'a> {
     /// the integration (nearly all the contacts searched), in one pass: `ruled_out[s]` for the
     /// contact between slots `s` and `s + 1`, false where that is not such a contact. In a step
     /// whose variable is not time, it first gathers the accelerations at the ends
-    /// ([`Stepper::push_end_accelerations`]).
+    /// ([`Stepper::push_end_accelerations`]); the searched list and the directions are
+    /// refreshed first ([`Stepper::refresh_searched`]).
     fn rule_out_by_ends(&mut self, h: f64) {
         let m = self.act.len();
         if self.mode != Mode::Time {
@@ -1215,10 +1216,10 @@ impl<'a> Stepper<'a> {
         }
         let h = t1 - self.t;
         let special = self.mode.special_contact();
+        // The searched list is refreshed with the ends test's directions there.
         self.rule_out_by_ends(h);
         let mut suspects = std::mem::take(&mut self.suspects);
         suspects.clear();
-        self.refresh_searched();
         self.searched_contacts(pending, |j, kind| {
             let s = self.slot[j] as usize;
             if self.ruled_out.get(s).copied().unwrap_or(false) {

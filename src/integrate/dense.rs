@@ -481,6 +481,12 @@ impl<'a> Segment<'a> {
         self.velocity_range(i).1
     }
 
+    /// Whether [`Segment::velocity_bound`] exceeds `v`, decided by the cheap bound of
+    /// [`Segment::velocity_screen`] where that suffices (a NaN bound exceeds nothing).
+    pub(crate) fn velocity_may_exceed(&self, i: usize, v: f64) -> bool {
+        !matches!(self.velocity_screen(i, v, v), Screen::Below(_))
+    }
+
     /// Grain `i`'s velocity during the step against `v`, each coefficient computed once:
     ///
     /// - [`Screen::Below`] (with the bound that decided) exactly when the upper bound of [`Segment::velocity_range`] does
@@ -493,8 +499,12 @@ impl<'a> Segment<'a> {
     ///   of [`Segment::velocity_range`] the interpolant is strictly increasing, and when they
     ///   all fall below its negative, strictly decreasing;
     /// - [`Screen::Mixed`] (with the upper bound) otherwise, for a grain in free flight above `v`
-    ///   (its velocity is constant) and for the cubic Hermite interpolant.
-    pub(crate) fn velocity_screen(&self, i: usize, v: f64) -> Screen {
+    ///   (its velocity is constant) and for the cubic Hermite interpolant;
+    /// - [`Screen::Mixed`] with the cheap bound (the value plus the coefficients' sizes, at least
+    ///   that of [`Segment::velocity_range`]) where that bound exceeds `v` but not `resolved`:
+    ///   below `resolved` the caller takes no interest in the trend, so the hull is not
+    ///   computed.
+    pub(crate) fn velocity_screen(&self, i: usize, v: f64, resolved: f64) -> Screen {
         let s = self.slot[i];
         let above = |bound: f64| {
             if bound > v {
@@ -515,6 +525,9 @@ impl<'a> Segment<'a> {
         let cheap = v0 + size + widen;
         if !exceeds(cheap) {
             return Screen::Below(cheap);
+        }
+        if cheap <= resolved {
+            return Screen::Mixed(cheap);
         }
         let c = bernstein(&f);
         let hull = v0 + coefficient_hull(&c).1 + widen;
@@ -708,9 +721,12 @@ mod tests {
         let falling = rising.map(|c| -c);
         let bump = [0.0, 2.0, 0.0, 0.0, 0.0, 0.0, 0.0];
         two_grain_check(rising, bump, |seg| {
-            assert_eq!(seg.velocity_screen(0, f64::NEG_INFINITY), Screen::Rising);
+            assert_eq!(
+                seg.velocity_screen(0, f64::NEG_INFINITY, f64::NEG_INFINITY),
+                Screen::Rising
+            );
             assert!(matches!(
-                seg.velocity_screen(1, f64::NEG_INFINITY),
+                seg.velocity_screen(1, f64::NEG_INFINITY, f64::NEG_INFINITY),
                 Screen::Mixed(_)
             ));
             let (lo, hi) = seg.velocity_difference_range(0, 1);
@@ -726,7 +742,10 @@ mod tests {
             );
         });
         two_grain_check(falling, rising, |seg| {
-            assert_eq!(seg.velocity_screen(0, f64::NEG_INFINITY), Screen::Falling);
+            assert_eq!(
+                seg.velocity_screen(0, f64::NEG_INFINITY, f64::NEG_INFINITY),
+                Screen::Falling
+            );
         });
     }
 

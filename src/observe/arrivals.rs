@@ -91,8 +91,12 @@ impl Arrival {
         if !(segment.is_integrated(self.grain) || segment.is_integrated(self.previous)) {
             return false;
         }
+        // The guard first: ahead of the pulse it decides alone, from the cheaper bound.
+        if !segment.velocity_may_exceed(self.grain, ARRIVAL_GUARD) {
+            return false;
+        }
         let (lo, hi) = segment.velocity_difference_range(self.grain, self.previous);
-        hi > 0.0 && !(g0 > 0.0 && lo > 0.0) && segment.velocity_bound(self.grain) > ARRIVAL_GUARD
+        hi > 0.0 && !(g0 > 0.0 && lo > 0.0)
     }
 
     /// Takes one step into account (nothing once the arrival is known).

@@ -172,7 +172,7 @@ impl Peak {
         if i >= segment.len() || segment.t1() <= self.quiet_until {
             return;
         }
-        let screen = segment.velocity_screen(i, self.velocity);
+        let screen = segment.velocity_screen(i, self.velocity, RESOLVED_VELOCITY);
         if let Screen::Below(bound) = screen {
             // A NaN (a NaN bound, or no margin over a rate of zero) skips nothing.
             self.quiet_until = segment.t1() + (self.velocity - bound) / self.rise;

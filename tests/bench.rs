@@ -234,6 +234,7 @@ fn json_rows_have_exactly_the_contract_fields() {
             event_rate: vec![],
             peak_rss_bytes: Some(4 << 20),
             phases: None,
+            rounds: 0,
         },
         "ours",
     );
@@ -315,6 +316,7 @@ fn fake_measured() -> Measured {
             replay: 0.05,
             total: 0.5,
         }),
+        rounds: 0,
     };
     let points = vec![
         point(OURS, 100, None),
@@ -652,6 +654,7 @@ fn the_per_event_goal_counts_stopped_runs_and_says_so() {
         event_rate: vec![],
         peak_rss_bytes: Some(8 << 20),
         phases: None,
+        rounds: 0,
     };
     let budget = Some("stopped (wall-time budget)");
     m.scaling.points = vec![
@@ -692,14 +695,15 @@ fn the_per_event_goal_counts_stopped_runs_and_says_so() {
 /// The goals at N = 10^3 compare ours with GSL rkf45 at the looser tolerance and with
 /// ode_solvers Dop853 by median wall time; a peer stopped by its budget gives a lower bound of
 /// the ratio, and ours stopped measures nothing.
-#[test]
-fn the_long_chain_goals_compare_median_wall_times_at_n_1000() {
-    let point = |method: &str, wall: f64, stopped: Option<&str>| ScalePoint {
+/// A point at N = 10^3 of `method` with walls `wall` from `rounds` interleaved rounds (0: one
+/// child's repetitions).
+fn goal_point(method: &str, wall: Vec<f64>, stopped: Option<&str>, rounds: usize) -> ScalePoint {
+    ScalePoint {
         method: method.into(),
         rtol: SCALING_RTOL,
         large: 1000,
         grains: 1999,
-        wall_seconds: vec![wall],
+        wall_seconds: wall,
         t_reached: 2000.0,
         steps: 100,
         rhs_evals: 1200,
@@ -712,7 +716,13 @@ fn the_long_chain_goals_compare_median_wall_times_at_n_1000() {
         event_rate: vec![],
         peak_rss_bytes: None,
         phases: None,
-    };
+        rounds,
+    }
+}
+
+#[test]
+fn the_long_chain_goals_compare_median_wall_times_at_n_1000() {
+    let point = |method: &str, wall: f64, stopped| goal_point(method, vec![wall], stopped, 0);
     let budget = Some("stopped (wall-time budget)");
     let mut s = ScalingResult {
         rows: vec![],
@@ -740,6 +750,33 @@ fn the_long_chain_goals_compare_median_wall_times_at_n_1000() {
     assert_eq!(
         text.matches("NOT measured (ours stopped").count(),
         2,
+        "{text}"
+    );
+}
+
+/// Where ours and a peer ran in the same interleaved rounds, the goal's ratio is the median of
+/// the rounds' ratios (here 1.0), not the ratio of the medians (1.5); runs not paired round by
+/// round fall back to the medians.
+#[test]
+fn the_long_chain_goals_pair_interleaved_rounds() {
+    let point = |method: &str, wall: Vec<f64>, rounds| goal_point(method, wall, None, rounds);
+    let mut s = ScalingResult {
+        rows: vec![],
+        points: vec![
+            point(OURS, vec![1.0, 2.0, 4.0], 3),
+            point(LOOSE_GSL_KEY, vec![3.0, 2.0, 4.0], 3),
+        ],
+        budgets: (1.0, 1.0, 1.0),
+    };
+    let text = markdown::scaling_goal(&s);
+    assert!(
+        text.contains("ours 2.000 s vs 3.000 s (completed), ratio 1.00, median of 3 interleaved rounds: NOT met"),
+        "{text}"
+    );
+    s.points[1].rounds = 0;
+    let text = markdown::scaling_goal(&s);
+    assert!(
+        text.contains("ours 2.000 s vs 3.000 s (completed), ratio 1.50: NOT met"),
         "{text}"
     );
 }
@@ -840,6 +877,7 @@ fn a_point_round_trips_through_its_json_line() {
         event_rate: vec![(0.5, 1.0)],
         peak_rss_bytes: Some(1 << 20),
         phases: None,
+        rounds: 0,
     };
     let line = serde_json::to_string(&p).unwrap();
     let back: ScalePoint = serde_json::from_str(&line).unwrap();

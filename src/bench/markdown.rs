@@ -10,8 +10,8 @@ use super::precision::{
     RUN_CANONICAL_KEY, RUN_CANONICAL_NAME, RUN_CANONICAL_ONE_STEP_KEY, RUN_CANONICAL_ONE_STEP_NAME,
 };
 use super::scaling::{
-    PhaseSeconds, ScalePoint, ScalingResult, LOOSE_GSL_KEY, LOOSE_GSL_NAME, LOOSE_GSL_RTOL,
-    MEMORY_BUDGET, OURS, SCALING_RTOL, SCALING_SMALL_RADIUS,
+    PhaseSeconds, ScalePoint, ScalingResult, GOAL_LARGE, GOAL_ROUNDS, LONG_CHAIN_GOALS,
+    LOOSE_GSL_RTOL, MEMORY_BUDGET, OURS, SCALING_RTOL, SCALING_SMALL_RADIUS,
 };
 use super::{BenchOptions, Measured, Row, SectionTime, Timing};
 use crate::report::plot::{Figure, Panel, Series, Style};
@@ -569,24 +569,14 @@ fn per_event_goal(s: &ScalingResult) -> String {
     )
 }
 
-/// The goals at N = 10^3 (ours at the scaling tolerance to the last release): peer key, its
-/// name, and how many times faster ours should be.
-const LONG_CHAIN_GOALS: [(&str, &str, f64); 2] = [
-    (LOOSE_GSL_KEY, LOOSE_GSL_NAME, 2.0),
-    (
-        "ode_solvers-dop853",
-        "ode_solvers Dop853 (same tolerance)",
-        4.0,
-    ),
-];
-
-/// One goal line at N = 10^3: ours against `peer`, by median wall time.
+/// One goal line at N = 10^3: ours against `peer`, by the median of the interleaved rounds'
+/// ratios where both ran in the same rounds, else by median wall times.
 fn long_chain_goal(s: &ScalingResult, peer: &str, label: &str, factor: f64) -> String {
-    let goal = format!("Goal, N = 1000: ours >= {factor}x faster than {label}");
+    let goal = format!("Goal, N = {GOAL_LARGE}: ours >= {factor}x faster than {label}");
     let at = |method: &str| {
         s.points
             .iter()
-            .find(|p| p.method == method && p.large == 1000)
+            .find(|p| p.method == method && p.large == GOAL_LARGE)
     };
     let (Some(o), Some(p)) = (at(OURS), at(peer)) else {
         return format!("{goal}: NOT measured (no such run in this bench)\n");
@@ -597,10 +587,22 @@ fn long_chain_goal(s: &ScalingResult, peer: &str, label: &str, factor: f64) -> S
     let (Some(to), Some(tp)) = (median(&o.wall_seconds), median(&p.wall_seconds)) else {
         return format!("{goal}: NOT measured (no wall time)\n");
     };
-    let ratio = tp / to;
+    let paired = o.rounds >= 2
+        && p.rounds == o.rounds
+        && o.wall_seconds.len() == o.rounds
+        && p.wall_seconds.len() == o.rounds;
+    let (ratio, how) = if paired {
+        let ratios: Vec<f64> = (p.wall_seconds.iter().zip(&o.wall_seconds))
+            .map(|(tp, to)| tp / to)
+            .collect();
+        let how = format!(", median of {} interleaved rounds", o.rounds);
+        (crate::numerics::median(&ratios), how)
+    } else {
+        (tp / to, String::new())
+    };
     let bound = if p.stopped.is_some() { ">= " } else { "" };
     format!(
-        "{goal}: ours {} vs {} ({}), ratio {bound}{ratio:.2}: {} {VOLATILE}\n",
+        "{goal}: ours {} vs {} ({}), ratio {bound}{ratio:.2}{how}: {} {VOLATILE}\n",
         secs(Some(to)),
         secs(Some(tp)),
         p.stopped.as_deref().unwrap_or("completed"),
@@ -840,6 +842,8 @@ pub fn render(
         ("scaling_r", SCALING_SMALL_RADIUS.to_string()),
         ("scaling_rtol", format!("{SCALING_RTOL:e}")),
         ("loose_gsl_rtol", format!("{LOOSE_GSL_RTOL:e}")),
+        ("goal_large", GOAL_LARGE.to_string()),
+        ("goal_rounds", GOAL_ROUNDS.to_string()),
         ("sync", crate::integrate::clusters::SYNC.to_string()),
         ("ours_budget", s.budgets.0.to_string()),
         ("peer_budget", s.budgets.1.to_string()),

@@ -40,6 +40,23 @@ pub const QUICK_BUDGET_SECONDS: f64 = 1.5;
 pub const MEMORY_BUDGET: u64 = 4 << 30;
 /// Bins of the events-per-unit-time curve.
 const RATE_BINS: usize = 60;
+/// The chain length of the long-chain goals.
+pub const GOAL_LARGE: usize = 1_000;
+/// The goals at [`GOAL_LARGE`] (ours at the scaling tolerance to the last release): peer key,
+/// its name, and how many times faster ours should be.
+pub const LONG_CHAIN_GOALS: [(&str, &str, f64); 2] = [
+    (LOOSE_GSL_KEY, LOOSE_GSL_NAME, 2.0),
+    (
+        "ode_solvers-dop853",
+        "ode_solvers Dop853 (same tolerance)",
+        4.0,
+    ),
+];
+/// At [`GOAL_LARGE`], ours and the peers of [`LONG_CHAIN_GOALS`] run in this many interleaved
+/// rounds, one run of each per round (`--quick` aside): a goal's ratio is the median of the
+/// rounds' ratios, so that a drift of this machine's speed slower than one round cancels (run
+/// one after the other, the same two programs gave ratios 0.48 and 0.59 on two days).
+pub const GOAL_ROUNDS: usize = 3;
 
 /// The method key of ours in the scaling table: DOP853 with clusters that advance with their
 /// own step sizes ([`crate::integrate::clusters`]), which is what long chains need (with one
@@ -82,6 +99,10 @@ pub struct ScalePoint {
     pub peak_rss_bytes: Option<u64>,
     /// Where ours spent its last repetition's wall time.
     pub phases: Option<PhaseSeconds>,
+    /// The interleaved rounds `wall_seconds` comes from, one run per round in order (see
+    /// [`GOAL_ROUNDS`]); 0 where it holds one child's repetitions.
+    #[serde(default)]
+    pub rounds: usize,
 }
 
 /// Arguments of the hidden child command.
@@ -239,6 +260,7 @@ pub fn child(args: &ChildArgs) -> Result<String, BenchError> {
             event_rate: bins.map_or_else(Vec::new, |b| rate_curve(&b)),
             peak_rss_bytes: None,
             phases,
+            rounds: 0,
         })
     };
     // A stopped run takes its whole limit, longer than the repetition time: it is not repeated.
@@ -313,6 +335,43 @@ pub fn row_of(p: &ScalePoint, name: &str) -> Row {
     row
 }
 
+/// Runs ours (already run once, as `ours`, with `ours_args`) and the peers of `runs` that a
+/// long-chain goal names in `rounds` interleaved rounds: in each, one run of ours and then one
+/// of each such peer. Their points gather the rounds' walls, in order, and say how many.
+fn interleave(
+    ours: &mut ScalePoint,
+    ours_args: &ChildArgs,
+    runs: &mut [(&str, &str, ChildArgs, Option<ScalePoint>)],
+    rounds: usize,
+) -> Result<(), BenchError> {
+    let once = |a: &ChildArgs| ChildArgs {
+        repetitions: 1,
+        ..a.clone()
+    };
+    let named = |key: &str| LONG_CHAIN_GOALS.iter().any(|g| g.0 == key);
+    ours.wall_seconds.truncate(1);
+    for round in 0..rounds {
+        if round > 0 {
+            ours.wall_seconds
+                .extend(spawn(&once(ours_args))?.wall_seconds);
+        }
+        for (_, _, a, done) in runs.iter_mut().filter(|r| named(r.0)) {
+            let p = spawn(&once(a))?;
+            match done {
+                Some(q) => q.wall_seconds.extend(p.wall_seconds),
+                None => *done = Some(p),
+            }
+        }
+    }
+    ours.rounds = rounds;
+    for (_, _, _, done) in runs.iter_mut() {
+        if let Some(p) = done {
+            p.rounds = rounds;
+        }
+    }
+    Ok(())
+}
+
 /// Measures every point, each in its own process.
 ///
 /// # Errors
@@ -339,8 +398,28 @@ pub fn measure(options: &BenchOptions) -> Result<ScalingResult, BenchError> {
             budget_seconds: if short { budget } else { budgets.2 },
             repeat_seconds: options.repeat_seconds(),
         };
-        let ours = spawn(&args(OURS, None, budgets.0))?;
+        let mut ours = spawn(&args(OURS, None, budgets.0))?;
         let t_end = Some(ours.t_reached);
+        // The peers in the table's order (the loose GSL rkf45 last), with their arguments.
+        let loose = Peer::from_key(GSL_RKF45_KEY)
+            .filter(|_| short)
+            .map(|gsl| ChildArgs {
+                rtol: LOOSE_GSL_RTOL,
+                ..args(gsl.key(), t_end, budgets.1)
+            });
+        let mut runs: Vec<(&str, &str, ChildArgs, Option<ScalePoint>)> = Peer::ALL
+            .iter()
+            .map(|p| (p.key(), p.name(), args(p.key(), t_end, budgets.1), None))
+            .chain(loose.map(|a| (LOOSE_GSL_KEY, LOOSE_GSL_NAME, a, None)))
+            .collect();
+        let rounds = if large == GOAL_LARGE && !options.quick {
+            GOAL_ROUNDS
+        } else {
+            1
+        };
+        if rounds > 1 {
+            interleave(&mut ours, &args(OURS, None, budgets.0), &mut runs, rounds)?;
+        }
         let mut point = |p: ScalePoint, name: &str| {
             eprintln!(
                 "  N = {large} {}: t = {:.1}, {:?} s {}",
@@ -353,19 +432,13 @@ pub fn measure(options: &BenchOptions) -> Result<ScalingResult, BenchError> {
             points.push(p);
         };
         point(ours, "ours (DOP853, clusters)");
-        for peer in Peer::ALL {
-            point(spawn(&args(peer.key(), t_end, budgets.1))?, peer.name());
-        }
-        if let (Some(gsl), true) = (Peer::from_key(GSL_RKF45_KEY), short) {
-            let loose = ChildArgs {
-                rtol: LOOSE_GSL_RTOL,
-                ..args(gsl.key(), t_end, budgets.1)
+        for (key, name, a, done) in runs {
+            let p = match done {
+                Some(p) => p,
+                None => spawn(&a)?,
             };
-            let p = ScalePoint {
-                method: LOOSE_GSL_KEY.to_string(),
-                ..spawn(&loose)?
-            };
-            point(p, LOOSE_GSL_NAME);
+            let method = key.to_string();
+            point(ScalePoint { method, ..p }, name);
         }
     }
     Ok(ScalingResult {

@@ -340,6 +340,10 @@ struct Cluster {
     /// Whether it is integrated over the interval (its tape then holds its steps and its state
     /// at the end).
     integrated: bool,
+    /// Whether its contacts with its neighbours were checked over its present integration
+    /// (none could close, or it would have been merged): a contact between two such clusters,
+    /// or between one and a grain in free flight, would be checked again to the same verdict.
+    checked: bool,
     /// The step size its stepper proposed next.
     h: f64,
 }
@@ -351,6 +355,7 @@ impl Cluster {
             hi,
             tape: Tape::default(),
             integrated: false,
+            checked: false,
             h: f64::NAN,
         }
     }
@@ -615,6 +620,9 @@ impl<'a> Driver<'a> {
             integrated?;
             let mut conflicts = std::mem::take(&mut self.scratch.conflicts);
             self.conflicts(clusters, t_end, &mut conflicts);
+            // The clusters a merge keeps keep their integration, and their contacts with one
+            // another their verdict.
+            clusters.iter_mut().for_each(|c| c.checked = true);
             let settled = conflicts.is_empty();
             if !settled {
                 self.merge(clusters, &conflicts);
@@ -630,7 +638,10 @@ impl<'a> Driver<'a> {
     /// Integrates every cluster of the interval again, from its start to `t_end` (a stop inside
     /// it), and settles them as [`Self::settle`] does.
     fn settle_again(&mut self, clusters: &mut Vec<Cluster>, t_end: f64) -> Result<(), StopReason> {
-        clusters.iter_mut().for_each(|c| c.integrated = false);
+        clusters.iter_mut().for_each(|c| {
+            c.integrated = false;
+            c.checked = false;
+        });
         self.settle(clusters, t_end)
     }
 
@@ -737,6 +748,10 @@ impl<'a> Driver<'a> {
         for j in first.saturating_sub(1)..last.min(self.n - 1) {
             let (oa, ob) = (owner_of(j, &mut c), owner_of(j + 1, &mut c));
             if oa.is_some() && oa == ob {
+                continue;
+            }
+            let checked = |o: Option<usize>| o.is_none_or(|o| clusters[o].checked);
+            if (oa.is_some() || ob.is_some()) && checked(oa) && checked(ob) {
                 continue;
             }
             let touch = match (oa, ob) {

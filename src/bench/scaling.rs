@@ -412,7 +412,8 @@ pub fn measure(options: &BenchOptions) -> Result<ScalingResult, BenchError> {
             .map(|p| (p.key(), p.name(), args(p.key(), t_end, budgets.1), None))
             .chain(loose.map(|a| (LOOSE_GSL_KEY, LOOSE_GSL_NAME, a, None)))
             .collect();
-        let rounds = if large == GOAL_LARGE && !options.quick {
+        // A run of ours stopped by its limit measures no goal: it is not repeated.
+        let rounds = if large == GOAL_LARGE && !options.quick && ours.stopped.is_none() {
             GOAL_ROUNDS
         } else {
             1

@@ -770,7 +770,10 @@ fn the_long_chain_goals_pair_interleaved_rounds() {
     };
     let text = markdown::scaling_goal(&s);
     assert!(
-        text.contains("ours 2.000 s vs 3.000 s (completed), ratio 1.00, median of 3 interleaved rounds: NOT met"),
+        text.contains(
+            "ours 2.000 s vs 3.000 s (completed), ratio 1.00, median of 3 interleaved rounds, \
+             range 1.00 to 3.00: NOT met"
+        ),
         "{text}"
     );
     s.points[1].rounds = 0;
@@ -922,12 +925,13 @@ fn a_goal_takes_its_ratio_from_the_interleaved_pairs() {
         ours_seconds: 0.004,
         peer_seconds: 0.024,
         ratio: 6.0,
+        ratio_range: (5.25, 6.5),
     });
     let text = markdown::goals(&s);
     assert!(
         text.contains(
             "ours 4.000 ms vs 24.000 ms (rtol=1e-10), ratio 6.00 (median of 7 interleaved \
-             pairs): met"
+             pairs, range 5.25 to 6.50): met"
         ),
         "{text}"
     );

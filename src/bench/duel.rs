@@ -41,6 +41,8 @@ pub struct Duel {
     pub peer_seconds: f64,
     /// Median over the pairs of the peer's time over ours.
     pub ratio: f64,
+    /// The smallest and the largest of the pairs' ratios: how far one pair strays.
+    pub ratio_range: (f64, f64),
 }
 
 impl Duel {
@@ -91,6 +93,7 @@ pub fn canonical(
             ours_seconds: median(&ta),
             peer_seconds: median(&tb),
             ratio: median(&ratios),
+            ratio_range: range(&ratios),
         };
         eprintln!(
             "  duel {} {} vs {} {}: ratio {:.2}",
@@ -99,6 +102,15 @@ pub fn canonical(
         duels.push(duel);
     }
     Ok(duels)
+}
+
+/// The smallest and the largest of `values` (infinite for none).
+pub fn range(values: &[f64]) -> (f64, f64) {
+    values
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+            (lo.min(v), hi.max(v))
+        })
 }
 
 fn seconds(run: &mut impl FnMut()) -> f64 {

@@ -82,6 +82,11 @@ fn median(p: &[f64]) -> Option<f64> {
     Timing::of(p).map(|t| t.median)
 }
 
+/// The spread of a goal's ratios over its interleaved pairs or rounds, in words.
+fn spread((lo, hi): (f64, f64)) -> String {
+    format!("range {lo:.2} to {hi:.2}")
+}
+
 /// `met` or `NOT met`.
 pub fn met(ok: bool) -> &'static str {
     if ok {
@@ -329,7 +334,11 @@ impl SpeedGoal {
                 d.ours_seconds,
                 d.peer_seconds,
                 d.ratio,
-                format!("median of {} interleaved pairs", d.pairs),
+                format!(
+                    "median of {} interleaved pairs, {}",
+                    d.pairs,
+                    spread(d.ratio_range)
+                ),
             ),
             None => {
                 let (to, tp) = (
@@ -595,7 +604,11 @@ fn long_chain_goal(s: &ScalingResult, peer: &str, label: &str, factor: f64) -> S
         let ratios: Vec<f64> = (p.wall_seconds.iter().zip(&o.wall_seconds))
             .map(|(tp, to)| tp / to)
             .collect();
-        let how = format!(", median of {} interleaved rounds", o.rounds);
+        let how = format!(
+            ", median of {} interleaved rounds, {}",
+            o.rounds,
+            spread(super::duel::range(&ratios))
+        );
         (crate::numerics::median(&ratios), how)
     } else {
         (tp / to, String::new())

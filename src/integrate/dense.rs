@@ -139,8 +139,9 @@ pub(crate) enum Screen {
     Rising,
     /// Strictly decreasing: its maximum over the step is at the start.
     Falling,
-    /// Neither shown: a maximum may lie inside. It holds the upper bound of the velocity over
-    /// the step (that of [`Segment::velocity_range`]), above the maximum.
+    /// Neither shown: a maximum may lie inside. It holds an upper bound of the velocity over
+    /// the step, above the maximum: that of [`Segment::velocity_range`], or the cheaper one
+    /// where [`Segment::velocity_screen`] was told the trend below it does not matter.
     Mixed(f64),
 }
 

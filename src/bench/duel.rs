@@ -13,7 +13,7 @@ use super::precision::{
     cheapest_at, peer_budget, run_canonical, variant_key, RUN_CANONICAL_KEY,
     RUN_CANONICAL_ONE_STEP_KEY,
 };
-use super::{pick, BenchError, BenchOptions, Row};
+use super::{pick, range, BenchError, BenchOptions, Row};
 use crate::integrate::{integrate, State, System};
 use crate::numerics::median;
 use crate::work_precision::{Variant, CANONICAL_T_END};
@@ -102,15 +102,6 @@ pub fn canonical(
         duels.push(duel);
     }
     Ok(duels)
-}
-
-/// The smallest and the largest of `values` (infinite for none).
-pub fn range(values: &[f64]) -> (f64, f64) {
-    values
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
-            (lo.min(v), hi.max(v))
-        })
 }
 
 fn seconds(run: &mut impl FnMut()) -> f64 {

@@ -607,7 +607,7 @@ fn long_chain_goal(s: &ScalingResult, peer: &str, label: &str, factor: f64) -> S
         let how = format!(
             ", median of {} interleaved rounds, {}",
             o.rounds,
-            spread(super::duel::range(&ratios))
+            spread(super::range(&ratios))
         );
         (crate::numerics::median(&ratios), how)
     } else {

@@ -117,13 +117,23 @@ impl Timing {
         if samples.is_empty() || samples.iter().any(|s| !s.is_finite()) {
             return None;
         }
+        let (min, max) = range(samples);
         Some(Timing {
             median: crate::numerics::median(samples),
-            min: samples.iter().copied().fold(f64::INFINITY, f64::min),
-            max: samples.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            min,
+            max,
             repetitions: samples.len(),
         })
     }
+}
+
+/// The smallest and the largest of `values` (infinite for none).
+pub fn range(values: &[f64]) -> (f64, f64) {
+    values
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+            (lo.min(v), hi.max(v))
+        })
 }
 
 /// Runs `f` at most [`BenchOptions::repetitions`] times (at least once), timing each run,

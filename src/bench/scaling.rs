@@ -359,16 +359,11 @@ fn interleave(
             let p = spawn(&once(a))?;
             match done {
                 Some(q) => q.wall_seconds.extend(p.wall_seconds),
-                None => *done = Some(p),
+                None => *done = Some(ScalePoint { rounds, ..p }),
             }
         }
     }
     ours.rounds = rounds;
-    for (_, _, _, done) in runs.iter_mut() {
-        if let Some(p) = done {
-            p.rounds = rounds;
-        }
-    }
     Ok(())
 }
 

@@ -120,13 +120,17 @@ const LANES: usize = 4;
 /// keep the adder busy while each waits for its previous sum.
 const GROUP: usize = 8;
 
-/// `G` blocks of [`row_sum`] from component `c` on: `out = base + sum_t w_t k[at_t + ..]`.
+/// `G` blocks of [`row_sum`] from component `c` on: `out = base + sum_t (hs a_t) k_t[..]`, stage
+/// `j` of the row at `j * stride` in `k`. Each term's weight and offset are formed where the
+/// term is added: a small cluster's pass is one call of this, and filling arrays of them first
+/// cost it more than its sums (3% of a wake's run).
 #[inline(always)]
 fn blocks<const G: usize>(
     base: Option<&[f64]>,
-    w: &[f64],
-    at: &[usize],
+    hs: f64,
+    row: &[(usize, f64)],
     k: &[f64],
+    stride: usize,
     c: usize,
     out: &mut [f64],
 ) {
@@ -137,8 +141,9 @@ fn blocks<const G: usize>(
             a.copy_from_slice(&b[c + g * LANES..c + (g + 1) * LANES]);
         }
     }
-    for (&wt, &a) in w.iter().zip(at) {
-        let kb = &k[a + span.start..a + span.end];
+    for &(j, a) in row {
+        let (wt, at) = (hs * a, j * stride);
+        let kb = &k[at + span.start..at + span.end];
         for (g, acc) in acc.iter_mut().enumerate() {
             for l in 0..LANES {
                 acc[l] += wt * kb[g * LANES + l];
@@ -149,9 +154,6 @@ fn blocks<const G: usize>(
         o.copy_from_slice(a);
     }
 }
-
-/// The most terms a row of the tableau has.
-const MAX_TERMS: usize = 16;
 
 /// `out = base + hs sum_j a_j k_j` over the sparse row `row` of stages `k` (stage `j` starts at
 /// `j * stride`; `out.len()` components each), `base` zero where it is `None`. Each component
@@ -169,39 +171,28 @@ pub(super) fn row_sum(
     stride: usize,
     out: &mut [f64],
 ) {
-    assert!(
-        row.len() <= MAX_TERMS,
-        "a tableau row has at most {MAX_TERMS} terms"
-    );
     let len = out.len();
-    let mut w = [0.0; MAX_TERMS];
-    let mut at = [0usize; MAX_TERMS];
-    for (t, &(j, a)) in row.iter().enumerate() {
-        w[t] = hs * a;
-        at[t] = j * stride;
-    }
-    let (w, at) = (&w[..row.len()], &at[..row.len()]);
     let whole = len / LANES * LANES;
     let mut c = 0;
     while c + GROUP * LANES <= whole {
-        blocks::<GROUP>(base, w, at, k, c, out);
+        blocks::<GROUP>(base, hs, row, k, stride, c, out);
         c += GROUP * LANES;
     }
     // The blocks left over, all in one pass as well.
     match (whole - c) / LANES {
-        7 => blocks::<7>(base, w, at, k, c, out),
-        6 => blocks::<6>(base, w, at, k, c, out),
-        5 => blocks::<5>(base, w, at, k, c, out),
-        4 => blocks::<4>(base, w, at, k, c, out),
-        3 => blocks::<3>(base, w, at, k, c, out),
-        2 => blocks::<2>(base, w, at, k, c, out),
-        1 => blocks::<1>(base, w, at, k, c, out),
+        7 => blocks::<7>(base, hs, row, k, stride, c, out),
+        6 => blocks::<6>(base, hs, row, k, stride, c, out),
+        5 => blocks::<5>(base, hs, row, k, stride, c, out),
+        4 => blocks::<4>(base, hs, row, k, stride, c, out),
+        3 => blocks::<3>(base, hs, row, k, stride, c, out),
+        2 => blocks::<2>(base, hs, row, k, stride, c, out),
+        1 => blocks::<1>(base, hs, row, k, stride, c, out),
         _ => {}
     }
     for i in whole..len {
         let mut v = base.map_or(0.0, |b| b[i]);
-        for (&wt, &a) in w.iter().zip(at) {
-            v += wt * k[a + i];
+        for &(j, a) in row {
+            v += hs * a * k[j * stride + i];
         }
         out[i] = v;
     }

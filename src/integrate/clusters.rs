@@ -133,9 +133,11 @@ impl Observer for Tape {
         }));
         let free = self.free.len();
         let f = seg.free;
-        for g in 0..=self.hi - self.lo {
-            self.free
-                .extend_from_slice(&[f.x_ref[g], f.v[g], f.t_ref[g]]);
+        // Grown once per step, then filled: a growth check per grain cost more than the copy.
+        let grains = self.hi - self.lo + 1;
+        self.free.resize(free + 3 * grains, 0.0);
+        for (g, triple) in self.free[free..].chunks_exact_mut(3).enumerate() {
+            triple.copy_from_slice(&[f.x_ref[g], f.v[g], f.t_ref[g]]);
         }
         self.records.push(Record {
             t0: seg.t0,

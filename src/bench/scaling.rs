@@ -139,6 +139,11 @@ pub struct PhaseSeconds {
 }
 
 impl Observer for Watch {
+    /// Only the events of each segment are read, and the budget.
+    fn reads_interior(&mut self, _: &Segment<'_>) -> bool {
+        false
+    }
+
     fn observe(&mut self, segment: &Segment<'_>) -> Flow {
         for e in segment.events() {
             let b = e.t.max(0.0) as usize;

@@ -19,16 +19,26 @@
 //!    ([`Observer::coupled_from`]): the [`crate::observe::Recorder`] does so for the large
 //!    granules whose arrival is still unknown, so that both grains of an arrival are always
 //!    in one segment.
-//! 2. Each cluster is integrated to the end of the interval; its steps are recorded.
+//! 2. Each cluster is integrated to the end of the interval; its steps are recorded. A step's
+//!    continuous extension is recorded whole only where the stepper built it anyway (for its
+//!    event search) and at the front; elsewhere only its ends are (the three stages of its
+//!    interior are not evaluated), and the step is bounded by the cluster's energy instead:
+//!    while a cluster touches nothing outside it, its energy about its centre of mass is
+//!    conserved and bounds each grain's velocity about the centre's.
 //! 3. Every open contact between two clusters, or between a cluster and a grain in free
 //!    flight, or between two grains in free flight, is checked over the interval on the
 //!    recorded trajectories: if its overlap may have become positive, the two are merged and
 //!    the merged cluster is integrated again from `T` (a rollback: nothing was committed). The
 //!    check is conservative (a bound, never a sample alone), so no onset between clusters is
-//!    missed; a false alarm only costs a merge.
+//!    missed; a false alarm only costs a merge. Where a step recorded without its interior
+//!    meets the other track's bounds, the check cannot sample it and takes the contact to
+//!    close.
 //! 4. When no contact between clusters can close, the recorded steps are handed to the
 //!    observer in order of their end times (each grain's in time order), and the state at
-//!    the interval's end is committed.
+//!    the interval's end is committed. A step recorded without its interior is offered as
+//!    its ends, with the energy's bound of its velocities ([`Observer::reads_interior`]);
+//!    where the observer reads the interior, the cluster is integrated again from `T`, the
+//!    same steps, now recording every interior.
 //!
 //! The stops fall where they fall with one step for the whole chain: when the tapes of an
 //! interval hold the last contact's release or the event after which the chain is
@@ -50,7 +60,7 @@ use super::dense::{
 use super::dop853::DENSE_ROWS;
 use super::stepper::{Buffers, Resume, Stepper};
 use super::{Counters, EventKind, Flow, Observer, Run, Segment, Settings};
-use super::{State, StopReason, System, Until};
+use super::{Halt, Method, State, StopReason, System, Until};
 use std::time::{Duration, Instant};
 
 /// Length of one synchronisation interval, in rescaled time. Measured on decorated N = 300,
@@ -95,6 +105,10 @@ struct Record {
     events: (usize, usize),
     /// Offset of the free-flight triples (x_ref, v, t_ref) of grains `lo..=hi` in `Tape::free`.
     free: usize,
+    /// Whether the step's continuous extension is recorded whole; otherwise its rows 3-6 are
+    /// zero (the cubic Hermite interpolant of the step's ends, see
+    /// [`Observer::reads_interior`]) and the step is bounded by [`Tape::diamond`].
+    interior: bool,
 }
 
 /// The recorded steps of one cluster over one interval.
@@ -114,9 +128,25 @@ struct Tape {
     /// grain has a resting neighbour beyond it): the tape stops its sub-run as soon as a step
     /// integrates that grain, since the cluster must then be widened.
     stop_at_last: bool,
+    /// Whether every step's interior is recorded (else only where the stepper built it for
+    /// its own event search).
+    full: bool,
+    /// The velocity of the cluster's centre of mass, and for each of its grains the most its
+    /// velocity can differ from it (`room`): while the cluster touches nothing outside it, a
+    /// grain's kinetic energy about the centre is at most the cluster's energy about the
+    /// centre (kinetic plus the potential of its contacts), which is conserved.
+    drift: f64,
+    room: Vec<f64>,
+    /// The stepper's tolerances (rtol, atol): how far the continuous extension of a step may
+    /// stray from the motion through the step's ends.
+    tol: (f64, f64),
 }
 
 impl Observer for Tape {
+    fn reads_interior(&mut self, _: &Segment<'_>) -> bool {
+        self.full
+    }
+
     fn observe(&mut self, seg: &Segment<'_>) -> Flow {
         let Interpolant::Rk { y0, coeffs, ncomp } = seg.interp else {
             unreachable!("clusters run DOP853 only");
@@ -148,6 +178,7 @@ impl Observer for Tape {
             act: (act, self.act.len()),
             events: (events, self.events.len()),
             free,
+            interior: seg.interior,
         });
         let last = self.hi - self.lo;
         if self.stop_at_last && seg.integrated.last() == Some(&last) {
@@ -222,6 +253,10 @@ impl Tape {
             let (a, b) = (x + v * (r.t0 - tr), x + v * (r.t1 - tr));
             return ((a.min(b), a.max(b)), v.abs());
         };
+        if !r.interior {
+            let x0 = self.comps[r.comps + s];
+            return self.diamond(r, g, x0, x0 + self.comps[r.comps + r.ncomp + s]);
+        }
         let hull = |k: usize| {
             let y0 = self.comps[r.comps + k];
             let row = |i: usize| self.comps[r.comps + r.ncomp * (1 + i) + k];
@@ -232,6 +267,31 @@ impl Tape {
         };
         let (v_lo, v_hi) = hull(r.ncomp / 2 + s);
         (hull(s), v_lo.abs().max(v_hi.abs()))
+    }
+
+    /// Bounds over record `r` (recorded without its interior) of grain `g`'s position, which is
+    /// `x0` and `x1` at the step's ends, and of the size of its velocity: with its velocity
+    /// within `drift ± room`, the grain lies between the lines of those slopes through both
+    /// ends; widened by ten times the step's error tolerance, since the continuous extension
+    /// the observers and the checks read differs from the motion by up to its local error.
+    fn diamond(&self, r: &Record, g: usize, x0: f64, x1: f64) -> ((f64, f64), f64) {
+        let h = r.t1 - r.t0;
+        let w = self.room[g - self.lo];
+        let (slow, fast) = (self.drift - w, self.drift + w);
+        let above = |tau: f64| (x0 + fast * tau).min(x1 - slow * (h - tau));
+        let below = |tau: f64| (x0 + slow * tau).max(x1 - fast * (h - tau));
+        // Each bound is extreme at an end of the step or where its two lines cross.
+        let crossing = |at: f64| (at / (fast - slow)).clamp(0.0, h);
+        let (up, down) = (crossing(x1 - x0 - slow * h), crossing(x0 - x1 + fast * h));
+        let mut hi = above(0.0).max(above(h));
+        let mut lo = below(0.0).min(below(h));
+        if fast > slow {
+            hi = hi.max(above(up));
+            lo = lo.min(below(down));
+        }
+        let (rtol, atol) = self.tol;
+        let pad = 10.0 * (atol + rtol * x0.abs().max(x1.abs())) + 1e-13 * (x0.abs() + x1.abs());
+        ((lo - pad, hi + pad), slow.abs().max(fast.abs()))
     }
 }
 
@@ -248,6 +308,9 @@ struct Piece {
     t1: f64,
     x: (f64, f64),
     speed: f64,
+    /// Whether the track's position is known inside the piece (free flight, or a step
+    /// recorded with its interior), so that it can be sampled.
+    exact: bool,
 }
 
 impl Track<'_> {
@@ -270,6 +333,7 @@ impl Track<'_> {
                     t1,
                     x: (a.min(b), a.max(b)),
                     speed: v.abs(),
+                    exact: true,
                 }
             }
             Track::Tape(tape, g) => {
@@ -280,6 +344,7 @@ impl Track<'_> {
                     t1: r.t1,
                     x,
                     speed,
+                    exact: r.interior,
                 }
             }
         }
@@ -296,6 +361,11 @@ impl Track<'_> {
 /// Whether the overlap `x_a - x_b` of two tracks may become positive on `[t0, t1]`: on each
 /// common span of their pieces, the hulls are compared first; where they meet, the overlap is
 /// sampled and bounded between samples by the sum of the speed bounds (a Lipschitz bound).
+/// Where one of the two pieces is a step recorded without its interior, which cannot be
+/// sampled, hulls that meet are taken to touch: the clusters merge, and the merged cluster is
+/// integrated again. Measured on the wake (decorated N = 300 to t = 400, rtol 1e-10), that
+/// costs less than integrating the two clusters again with their interiors to sample them:
+/// most such hulls meet where the contact does close.
 fn may_touch(a: Track<'_>, b: Track<'_>, t0: f64, t1: f64) -> bool {
     let (na, nb) = (a.len(), b.len());
     if na == 0 || nb == 0 {
@@ -306,6 +376,9 @@ fn may_touch(a: Track<'_>, b: Track<'_>, t0: f64, t1: f64) -> bool {
     loop {
         let (s, e) = (pa.t0.max(pb.t0), pa.t1.min(pb.t1));
         if e >= s && pa.x.1 - pb.x.0 >= 0.0 {
+            if !(pa.exact && pb.exact) {
+                return true;
+            }
             let slack = 0.5 * (pa.speed + pb.speed) * (e - s) / CHECK_SAMPLES as f64;
             let worst = (0..=CHECK_SAMPLES)
                 .map(|k| {
@@ -348,6 +421,14 @@ struct Cluster {
     checked: bool,
     /// The step size its stepper proposed next.
     h: f64,
+    /// Whether its tape records every step's interior: for the front cluster, and once the
+    /// observer read an interior it had not recorded.
+    full: bool,
+    /// Whether it is to be integrated again only to record every step's interior: from
+    /// `start`, the same steps again.
+    refill: bool,
+    /// Where its stepper started from in its present integration.
+    start: Resume,
 }
 
 impl Cluster {
@@ -359,6 +440,9 @@ impl Cluster {
             integrated: false,
             checked: false,
             h: f64::NAN,
+            full: false,
+            refill: false,
+            start: Resume::default(),
         }
     }
 }
@@ -515,8 +599,12 @@ impl<'a> Driver<'a> {
                 Self::end_with(&mut clusters, event);
             }
             let replay = Instant::now();
-            let known = self.replay(&clusters, t_end, observer);
+            let known = self.replay(&mut clusters, t_end, observer);
             self.phases.replay += replay.elapsed();
+            let known = match known {
+                Ok(known) => known,
+                Err(stop) => return stop,
+            };
             if let Some(t_known) = known.filter(|&t| t < t_end) {
                 // The observer knows what it needs at the end of a step inside the interval:
                 // the run ends there, as it does without clusters at the end of that step.
@@ -616,7 +704,7 @@ impl<'a> Driver<'a> {
             let integrated = clusters
                 .iter_mut()
                 .filter(|c| !c.integrated)
-                .try_for_each(|c| self.integrate(c, t_end));
+                .try_for_each(|c| self.integrate_or_refill(c, t_end));
             let checks = Instant::now();
             self.phases.sub_runs += checks - sub_runs;
             integrated?;
@@ -647,9 +735,30 @@ impl<'a> Driver<'a> {
         self.settle(clusters, t_end)
     }
 
-    /// Integrates one cluster over the interval; the front cluster is widened and integrated
-    /// again while the pulse reaches its last grain.
-    fn integrate(&mut self, c: &mut Cluster, t_end: f64) -> Result<(), StopReason> {
+    /// Integrates `c` over the interval ([`Self::integrate`]), or, where it is to be refilled,
+    /// again from where its present integration started, with the same steps, now recording
+    /// every step's interior. A refill leaves what the next sub-run starts from as it was, and
+    /// neither halts nor runs out of steps: it repeats a sub-run that completed.
+    fn integrate_or_refill(&mut self, c: &mut Cluster, t_end: f64) -> Result<(), StopReason> {
+        if !c.refill {
+            return self.integrate(c, t_end, None);
+        }
+        c.refill = false;
+        let carried = self.carried;
+        let done = self.integrate(c, t_end, Some(c.start));
+        self.carried = carried;
+        done
+    }
+
+    /// Integrates one cluster over the interval, from `from` where it is given (else from what
+    /// the last sub-run learned); the front cluster is widened and integrated again while the
+    /// pulse reaches its last grain.
+    fn integrate(
+        &mut self,
+        c: &mut Cluster,
+        t_end: f64,
+        from: Option<Resume>,
+    ) -> Result<(), StopReason> {
         loop {
             let (lo, hi) = (c.lo, c.hi);
             self.sys.sub_chain_into(lo, hi, &mut self.sub);
@@ -664,6 +773,7 @@ impl<'a> Driver<'a> {
             // The cluster of the last grain stops at the last contact's release when the run
             // does: the interval then ends there, and no time after it is integrated.
             let last_opens = hi + 1 == self.n && self.settings.until == Until::LastContactOpened;
+            let repeat = from.is_some();
             let settings = Settings {
                 until: if last_opens {
                     Until::LastContactOpened
@@ -672,7 +782,16 @@ impl<'a> Driver<'a> {
                 },
                 t_max: t_end,
                 clusters: false,
-                max_steps: self.settings.max_steps.saturating_sub(used).max(1),
+                max_steps: if repeat {
+                    u64::MAX
+                } else {
+                    self.settings.max_steps.saturating_sub(used).max(1)
+                },
+                halt: if repeat {
+                    Halt::default()
+                } else {
+                    self.settings.halt.clone()
+                },
                 ..self.settings.clone()
             };
             if c.tape.comps.capacity() == 0 {
@@ -683,14 +802,19 @@ impl<'a> Driver<'a> {
             c.tape.clear(lo, hi);
             let widens = hi + 1 < self.n && hi >= self.rest;
             c.tape.stop_at_last = widens;
+            // The front cluster touches the resting chain beyond it: no energy bound holds
+            // for its grains.
+            c.full |= hi >= self.rest;
+            self.speed_room(c);
             // The first step: the smallest step size the grains' clusters proposed last.
             let h0 = self.h_last[lo..=hi]
                 .iter()
                 .copied()
                 .fold(f64::NAN, f64::min);
+            c.start = from.unwrap_or(self.carried.with_step(h0));
             let buffers = std::mem::take(&mut self.buffers);
-            let mut stepper = Stepper::new_in(&self.sub, &self.start, &settings, buffers)
-                .resume(self.carried.with_step(h0));
+            let mut stepper =
+                Stepper::new_in(&self.sub, &self.start, &settings, buffers).resume(c.start);
             let stop = stepper.run_in_place(&mut c.tape);
             let counters = stepper.counters();
             self.carried = stepper.resume_point();
@@ -717,6 +841,36 @@ impl<'a> Driver<'a> {
             c.h = self.carried.step();
             return Ok(());
         }
+    }
+
+    /// The tape's record of what bounds `c`'s grains where a step's interior is not recorded
+    /// (see [`Tape::diamond`]), from the start state of its sub-run.
+    fn speed_room(&self, c: &mut Cluster) {
+        let (sub, start) = (&self.sub, &self.start);
+        let masses = sub.masses();
+        let mass: f64 = masses.iter().sum();
+        let momentum: f64 = masses.iter().zip(&start.v).map(|(m, v)| m * v).sum();
+        let drift = momentum / mass;
+        let kinetic: f64 = masses
+            .iter()
+            .zip(&start.v)
+            .map(|(m, v)| 0.5 * m * (v - drift) * (v - drift))
+            .sum();
+        let energy = kinetic + sub.potential(&start.x);
+        let tape = &mut c.tape;
+        tape.full = c.full;
+        tape.drift = drift;
+        tape.room.clear();
+        // Widened for the round-off of the sums and the integrator's energy error.
+        tape.room.extend(
+            masses
+                .iter()
+                .map(|m| (2.0 * energy / m).sqrt() * (1.0 + 1e-6)),
+        );
+        tape.tol = match self.settings.method {
+            Method::Dop853 { rtol, atol } => (rtol, atol),
+            Method::Verlet { .. } => unreachable!("clusters run DOP853 only"),
+        };
     }
 
     /// The track of grain `g` over the interval.
@@ -909,13 +1063,16 @@ impl<'a> Driver<'a> {
 
     /// Hands the recorded steps to the observer, in order of their end times, until it says
     /// [`Flow::Stop`]; returns the end of the step at which it did. Each grain's steps come in
-    /// time order, and when the observer stops, every step it has seen ends by that time.
+    /// time order, and when the observer stops, every step it has seen ends by that time. A
+    /// step recorded without its interior is first offered as its ends
+    /// ([`Observer::reads_interior`]); where the observer reads the interior, the cluster's
+    /// steps are integrated again with theirs ([`Self::integrate_or_refill`]).
     fn replay(
         &mut self,
-        clusters: &[Cluster],
+        clusters: &mut [Cluster],
         t_end: f64,
         observer: &mut dyn Observer,
-    ) -> Option<f64> {
+    ) -> Result<Option<f64>, StopReason> {
         let mut order = std::mem::take(&mut self.scratch.order);
         order.clear();
         order.extend(
@@ -928,62 +1085,79 @@ impl<'a> Driver<'a> {
         // Unique keys (a cluster's records differ): the unstable sort orders as a stable one
         // would, without its scratch buffer.
         order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
-        for c in clusters {
+        for c in clusters.iter() {
             self.clustered[c.lo..=c.hi].fill(true);
         }
         let mut stop = None;
         if clusters.is_empty() && self.coast(t_end, observer) == Flow::Stop {
             stop = Some(t_end);
         }
+        let mut refilled = Ok(());
         for &(_, c, r) in &order {
             let (tape, rec) = (&clusters[c].tape, &clusters[c].tape.records[r]);
             for g in tape.lo..=tape.hi {
                 (self.fx[g], self.fv[g], self.ft[g]) = tape.free_triple(rec, g);
             }
-            let act = tape.act(rec);
-            for (s, &g) in act.iter().enumerate() {
+            for (s, &g) in tape.act(rec).iter().enumerate() {
                 self.slot[g] = s as u32;
             }
-            let comps = &tape.comps[rec.comps..rec.comps + (1 + DENSE_ROWS) * rec.ncomp];
-            let segment = Segment {
-                system: self.sys,
-                t0: rec.t0,
-                t1: rec.t1,
-                time_linear: rec.time_linear,
-                interp: Interpolant::Rk {
-                    y0: &comps[..rec.ncomp],
-                    coeffs: &comps[rec.ncomp..],
-                    ncomp: rec.ncomp,
-                },
-                slot: &self.slot,
-                integrated: act,
-                free: FreeFlight {
-                    x_ref: &self.fx,
-                    v: &self.fv,
-                    t_ref: &self.ft,
-                },
-                events: &tape.events[rec.events.0..rec.events.1],
-                cover: Cover::Cluster {
-                    lo: tape.lo,
-                    hi: tape.hi,
-                    clustered: &self.clustered,
-                },
-                interior: true,
-            };
-            let flow = observer.observe(&segment);
-            for &g in act {
+            if !rec.interior && observer.reads_interior(&self.recorded(&clusters[c].tape, r)) {
+                let cluster = &mut clusters[c];
+                cluster.refill = true;
+                cluster.full = true;
+                refilled = self.integrate_or_refill(cluster, t_end);
+                if refilled.is_err() {
+                    break;
+                }
+            }
+            let tape = &clusters[c].tape;
+            let flow = observer.observe(&self.recorded(tape, r));
+            for &g in tape.act(&tape.records[r]) {
                 self.slot[g] = NO_SLOT;
             }
             if flow == Flow::Stop {
-                stop = Some(rec.t1);
+                stop = Some(tape.records[r].t1);
                 break;
             }
         }
-        for c in clusters {
+        for c in clusters.iter() {
             self.clustered[c.lo..=c.hi].fill(false);
         }
         self.scratch.order = order;
-        stop
+        refilled.map(|()| stop)
+    }
+
+    /// The segment of record `r` of `tape` (its free grains' triples and slots set).
+    fn recorded<'t>(&'t self, tape: &'t Tape, r: usize) -> Segment<'t> {
+        let rec = &tape.records[r];
+        let comps = &tape.comps[rec.comps..rec.comps + (1 + DENSE_ROWS) * rec.ncomp];
+        Segment {
+            system: self.sys,
+            t0: rec.t0,
+            t1: rec.t1,
+            time_linear: rec.time_linear,
+            interp: Interpolant::Rk {
+                y0: &comps[..rec.ncomp],
+                coeffs: &comps[rec.ncomp..],
+                ncomp: rec.ncomp,
+            },
+            slot: &self.slot,
+            integrated: tape.act(rec),
+            free: FreeFlight {
+                x_ref: &self.fx,
+                v: &self.fv,
+                t_ref: &self.ft,
+            },
+            events: &tape.events[rec.events.0..rec.events.1],
+            cover: Cover::Cluster {
+                lo: tape.lo,
+                hi: tape.hi,
+                clustered: &self.clustered,
+                drift: tape.drift,
+                room: &tape.room,
+            },
+            interior: rec.interior,
+        }
     }
 
     /// No cluster: every grain is in free flight or at rest over the interval.
@@ -1109,6 +1283,7 @@ mod tests {
             act: (0, 1),
             events: (0, 0),
             free: 0,
+            interior: true,
         });
         let track = Track::Tape(&tape, 0);
         assert_eq!(tape.position(&tape.records[0], 0, 0.25), -0.25);
@@ -1117,5 +1292,92 @@ mod tests {
         // A resting grain at 0.6 is reached at t = 1.1: not within [0, 1]; one at 0.4 is.
         assert!(!may_touch(track, free(0.6, 0.0), 0.0, 1.0));
         assert!(may_touch(track, free(0.4, 0.0), 0.0, 1.0));
+    }
+
+    /// A step recorded without its interior: a grain at -0.5 and -0.3 at its ends, with its
+    /// velocity within 0 ± 1 (the cluster's energy), lies between -0.9 and 0.1 (the lines of
+    /// slopes ±1 through both ends cross there), widened by the tolerance's pad; a check whose
+    /// other track enters those bounds takes the contact to close, one that stays out does not.
+    #[test]
+    fn a_step_without_its_interior_is_bounded_by_the_clusters_energy() {
+        let mut tape = Tape::default();
+        tape.clear(0, 0);
+        (tape.drift, tape.tol) = (0.0, (1e-10, 1e-10));
+        tape.room.push(1.0);
+        tape.comps.extend_from_slice(&[-0.5, 0.1, 0.0]);
+        let mut rows = vec![0.0; DENSE_ROWS * 3];
+        rows[0] = 0.2;
+        tape.comps.extend_from_slice(&rows);
+        tape.act.push(0);
+        tape.free.extend_from_slice(&[0.0, 0.0, 0.0]);
+        tape.records.push(Record {
+            t0: 0.0,
+            t1: 1.0,
+            time_linear: true,
+            ncomp: 3,
+            comps: 0,
+            act: (0, 1),
+            events: (0, 0),
+            free: 0,
+            interior: false,
+        });
+        let ((lo, hi), speed) = tape.bounds(&tape.records[0], 0);
+        assert!((lo + 0.9).abs() < 1e-8 && lo <= -0.9, "lower bound {lo}");
+        assert!((hi - 0.1).abs() < 1e-8 && hi >= 0.1, "upper bound {hi}");
+        assert_eq!(speed, 1.0);
+        let track = Track::Tape(&tape, 0);
+        assert!(!may_touch(track, free(0.15, 0.0), 0.0, 1.0));
+        // Within the bounds, though far from the ends: still taken to close.
+        assert!(may_touch(track, free(0.05, 0.0), 0.0, 1.0));
+    }
+
+    /// Records every observed segment's interior flag; reads the interior or not.
+    struct Interiors {
+        reads: bool,
+        seen: Vec<bool>,
+    }
+
+    impl Observer for Interiors {
+        fn reads_interior(&mut self, _: &Segment<'_>) -> bool {
+            self.reads
+        }
+
+        fn observe(&mut self, segment: &Segment<'_>) -> Flow {
+            self.seen.push(segment.interior);
+            Flow::Continue
+        }
+
+        fn coupled_from(&self) -> usize {
+            usize::MAX
+        }
+    }
+
+    /// The wake of a decorated chain: an observer that reads no interior gets steps without
+    /// theirs; one that reads every interior gets each step whole, the clusters integrated
+    /// again for it with the same steps, so that both runs end in the same state, bit for bit.
+    #[test]
+    fn an_observer_that_reads_interiors_gets_every_step_whole() {
+        let chain = crate::chain::Chain::decorated(12, 0.3, 2.5).expect("chain");
+        let sys = System::of_chain(&chain).expect("system");
+        let initial = State::impact(sys.len(), 1.0);
+        let settings = Settings {
+            clusters: true,
+            ..Settings::dop853(1e-10, Until::Time(60.0))
+        };
+        let mut runs = [true, false].map(|reads| {
+            let mut observer = Interiors {
+                reads,
+                seen: Vec::new(),
+            };
+            let run =
+                crate::integrate::integrate(&sys, &initial, &settings, &mut observer).expect("run");
+            (run, observer.seen)
+        });
+        let [(whole, whole_seen), (ends, ends_seen)] = &mut runs;
+        assert!(whole_seen.iter().all(|&interior| interior));
+        assert!(ends_seen.iter().any(|&interior| !interior));
+        assert_eq!(whole_seen.len(), ends_seen.len());
+        assert_eq!(whole.state, ends.state);
+        assert!(whole.counters.rhs_evals > ends.counters.rhs_evals);
     }
 }

@@ -97,6 +97,11 @@ pub(crate) enum Cover<'a> {
         lo: usize,
         hi: usize,
         clustered: &'a [bool],
+        /// The velocity of the cluster's centre of mass and, for each of its grains from `lo`,
+        /// the most the grain's velocity differs from it over the interval (conserved energy
+        /// bounds it): what bounds the velocities of a step offered without its interior.
+        drift: f64,
+        room: &'a [f64],
     },
 }
 
@@ -369,6 +374,12 @@ impl<'a> Segment<'a> {
         self.interior
     }
 
+    /// Whether the segment is a cluster's step offered without its interior, with a bound of
+    /// its grains' velocities ([`Cover::Cluster`]) that [`Segment::velocity_screen`] gives.
+    pub(crate) fn bounds_velocities(&self) -> bool {
+        !self.interior && matches!(self.cover, Cover::Cluster { .. })
+    }
+
     /// Whether grain `i` was integrated in this step (false: free flight or at rest).
     pub fn is_integrated(&self, i: usize) -> bool {
         self.slot[i] != NO_SLOT
@@ -386,7 +397,9 @@ impl<'a> Segment<'a> {
     pub fn covers(&self, i: usize) -> bool {
         match self.cover {
             Cover::All => true,
-            Cover::Cluster { lo, hi, clustered } => (lo..=hi).contains(&i) || !clustered[i],
+            Cover::Cluster {
+                lo, hi, clustered, ..
+            } => (lo..=hi).contains(&i) || !clustered[i],
         }
     }
 
@@ -501,6 +514,8 @@ impl<'a> Segment<'a> {
     ///   all fall below its negative, strictly decreasing;
     /// - [`Screen::Mixed`] (with the upper bound) otherwise, for a grain in free flight above `v`
     ///   (its velocity is constant) and for the cubic Hermite interpolant;
+    /// - for a step of a cluster offered without its interior, [`Screen::Below`] or
+    ///   [`Screen::Mixed`] with the bound that the cluster's energy gives (`Cover::Cluster`);
     /// - [`Screen::Mixed`] with the cheap bound (the value plus the coefficients' sizes, at least
     ///   that of [`Segment::velocity_range`]) where that bound exceeds `v` but not `resolved`:
     ///   below `resolved` the caller takes no interest in the trend, so the hull is not
@@ -519,6 +534,16 @@ impl<'a> Segment<'a> {
         };
         if s == NO_SLOT {
             return above(self.free.v[i]);
+        }
+        if let (
+            false,
+            Cover::Cluster {
+                lo, drift, room, ..
+            },
+        ) = (self.interior, self.cover)
+        {
+            // Only the ends are offered: the cluster's energy bounds the interior.
+            return above(drift + room[i - lo]);
         }
         let (v0, f, size, widen) = velocity_terms(y0, coeffs, ncomp, s as usize);
         // A bound that is NaN does not exceed `v` either.

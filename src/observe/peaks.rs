@@ -163,6 +163,19 @@ impl Peak {
         }
     }
 
+    /// Whether [`Peak::update`] would read the interior of `segment`'s continuous extension:
+    /// not where the step is quiet or its velocity bound does not exceed the running peak.
+    pub fn reads_interior(&self, segment: &Segment<'_>) -> bool {
+        let i = self.grain;
+        i < segment.len()
+            && segment.is_integrated(i)
+            && segment.t1() > self.quiet_until
+            && !matches!(
+                segment.velocity_screen(i, self.velocity, RESOLVED_VELOCITY),
+                Screen::Below(_)
+            )
+    }
+
     /// Takes one step into account; `positions` must have been started for this step
     /// ([`StepPositions::next_step`]).
     pub fn update(&mut self, segment: &Segment<'_>, positions: &mut StepPositions) {

@@ -271,11 +271,38 @@ fn select(kinds: &[Kind], selection: &Selection) -> Result<Vec<usize>, ObserveEr
     }
 }
 
+impl Recorder {
+    /// Whether an arrival that large granule `g` takes part in is still unknown, with both of
+    /// its granules in `segment` (the entries [`Observer::observe`] updates).
+    fn arrival_pending(&self, segment: &Segment<'_>, g: usize) -> bool {
+        let (Some(arrivals), Some(k)) = (&self.arrivals, self.large_index[g]) else {
+            return false;
+        };
+        arrivals[k.saturating_sub(2)..k.min(arrivals.len())]
+            .iter()
+            .any(|a| a.time.is_none() && segment.covers(a.previous) && segment.covers(a.grain))
+    }
+}
+
 impl Observer for Recorder {
     /// Peaks and arrivals are located inside steps; the final velocity needs no step's
-    /// interior (it is read from the state the run reaches).
-    fn reads_interior(&mut self, _: &Segment<'_>) -> bool {
-        self.peaks.is_some() || self.arrivals.is_some()
+    /// interior (it is read from the state the run reaches). Where a step is offered with a
+    /// bound of its velocities (a cluster's step recorded without its interior), only a peak
+    /// that the bound may exceed, or an arrival still to be found, reads its interior.
+    fn reads_interior(&mut self, segment: &Segment<'_>) -> bool {
+        if self.peaks.is_none() && self.arrivals.is_none() {
+            return false;
+        }
+        if !segment.bounds_velocities() {
+            return true;
+        }
+        segment.integrated().iter().any(|&g| {
+            let peak = self
+                .peaks
+                .as_ref()
+                .and_then(|p| p.get(self.peak_of[g] as usize));
+            peak.is_some_and(|p| p.reads_interior(segment)) || self.arrival_pending(segment, g)
+        })
     }
 
     /// Updates peaks and arrivals from one step. A segment of a chain of another size than the

@@ -314,7 +314,7 @@ impl Observer for Recorder {
             self.kinds.len(),
             "recorder built for another chain"
         );
-        if segment.len() != self.kinds.len() || !self.reads_interior(segment) {
+        if segment.len() != self.kinds.len() || (self.peaks.is_none() && self.arrivals.is_none()) {
             // Nothing is located inside steps (only final velocities are recorded).
             return Flow::Continue;
         }

@@ -87,11 +87,8 @@ fn no_allocation_per_step_after_warm_up() {
 /// decorated chain of 30 large granules to t = 400, which the pulse leaves while its wake
 /// keeps colliding: the observer reads the count at two replayed steps far apart (of about
 /// 6100). Warm-up lasts until the buffers have grown to the largest cluster and the most
-/// clusters and conflicts at once: measured, 626 allocations between replayed steps 2000 and
-/// 6000 before the boundary checks and the replay's sort stopped allocating, 2 after, none from
-/// 2500 on; since a check that meets a step recorded without its interior merges the two
-/// clusters, the most conflicts at once come later: the last growth (of the partition's, the
-/// checks' and the merge's buffers) at replayed step 2593, none from 3000 on.
+/// clusters at once: measured, 626 allocations between replayed steps 2000 and 6000 before the
+/// boundary checks and the replay's sort stopped allocating, 2 after, none from 2500 on.
 #[test]
 fn no_allocation_per_interval_with_clusters_after_warm_up() {
     let chain = decochain::chain::Chain::decorated(30, 0.3, 2.5).unwrap();
@@ -101,7 +98,7 @@ fn no_allocation_per_interval_with_clusters_after_warm_up() {
         clusters: true,
         ..Settings::dop853(1e-10, Until::Time(400.0))
     };
-    let (from, to) = (3_000, 6_000);
+    let (from, to) = (2_500, 6_000);
     let mut w = Window::between(from, to);
     let run = integrate(&sys, &init, &settings, &mut w).unwrap();
     assert_eq!(run.stop, StopReason::TimeReached);

@@ -31,8 +31,11 @@
 //!    the merged cluster is integrated again from `T` (a rollback: nothing was committed). The
 //!    check is conservative (a bound, never a sample alone), so no onset between clusters is
 //!    missed; a false alarm only costs a merge. Where a step recorded without its interior
-//!    meets the other track's bounds, the check cannot sample it and takes the contact to
-//!    close.
+//!    meets the other track's bounds, the overlap is positive for sure if an end of one step
+//!    lies beyond the other's bounds (clusters integrated apart pass through each other once
+//!    their gap closes); otherwise the clusters are integrated again from `T`, the same
+//!    steps, now recording every interior, and checked again before any merge, so that the
+//!    merges are those that checks on every step's interior make.
 //! 4. When no contact between clusters can close, the recorded steps are handed to the
 //!    observer in order of their end times (each grain's in time order), and the state at
 //!    the interval's end is committed. A step recorded without its interior is offered as
@@ -107,7 +110,7 @@ struct Record {
     free: usize,
     /// Whether the step's continuous extension is recorded whole; otherwise its rows 3-6 are
     /// zero (the cubic Hermite interpolant of the step's ends, see
-    /// [`Observer::reads_interior`]) and the step is bounded by [`Tape::diamond`].
+    /// [`Observer::reads_interior`]) and the step is bounded by [`Tape::envelope`].
     interior: bool,
 }
 
@@ -137,6 +140,9 @@ struct Tape {
     /// centre (kinetic plus the potential of its contacts), which is conserved.
     drift: f64,
     room: Vec<f64>,
+    /// For each grain, the most its acceleration can be: its contacts' forces at the most
+    /// overlap the cluster's energy allows (a contact's potential is at most that energy).
+    accel: Vec<f64>,
     /// The stepper's tolerances (rtol, atol): how far the continuous extension of a step may
     /// stray from the motion through the step's ends.
     tol: (f64, f64),
@@ -243,6 +249,20 @@ impl Tape {
         }
     }
 
+    /// Grain `g`'s positions at the ends of record `r`, as the stepper reached them.
+    fn ends(&self, r: &Record, g: usize) -> (f64, f64) {
+        match self.slot(r, g) {
+            Some(s) => {
+                let x0 = self.comps[r.comps + s];
+                (x0, x0 + self.comps[r.comps + r.ncomp + s])
+            }
+            None => {
+                let (x, v, tr) = self.free_triple(r, g);
+                (x + v * (r.t0 - tr), x + v * (r.t1 - tr))
+            }
+        }
+    }
+
     /// Bounds over the whole record of grain `g`'s position and of the size of its velocity.
     /// DOP853's continuous extension is `y0 + theta (F0 + (1 - theta) (F1 + ...))`, with every
     /// nested factor in [0, 1] and `theta (1 - theta) <= 1/4`: the position stays within the
@@ -254,8 +274,7 @@ impl Tape {
             return ((a.min(b), a.max(b)), v.abs());
         };
         if !r.interior {
-            let x0 = self.comps[r.comps + s];
-            return self.diamond(r, g, x0, x0 + self.comps[r.comps + r.ncomp + s]);
+            return self.envelope(r, g, s);
         }
         let hull = |k: usize| {
             let y0 = self.comps[r.comps + k];
@@ -269,18 +288,27 @@ impl Tape {
         (hull(s), v_lo.abs().max(v_hi.abs()))
     }
 
-    /// Bounds over record `r` (recorded without its interior) of grain `g`'s position, which is
-    /// `x0` and `x1` at the step's ends, and of the size of its velocity: with its velocity
-    /// within `drift ± room`, the grain lies between the lines of those slopes through both
-    /// ends; widened by ten times the step's error tolerance, since the continuous extension
-    /// the observers and the checks read differs from the motion by up to its local error.
-    fn diamond(&self, r: &Record, g: usize, x0: f64, x1: f64) -> ((f64, f64), f64) {
+    /// Bounds over record `r` (recorded without its interior) of grain `g`'s position (slot
+    /// `s`) and of the size of its velocity, from the step's exact ends (positions `x0`, `x1`,
+    /// velocities `v0`, `v1`) and what the cluster's energy allows: its velocity within
+    /// `drift ± room` puts it between the lines of those slopes through both ends, and its
+    /// acceleration of at most `accel` within `accel t^2 / 2` of its tangent at the nearer end
+    /// (over each half of the step, a convex bound, extreme at the half's ends). The tighter of
+    /// the two holds, widened by ten times the step's error tolerance, since the continuous
+    /// extension that the observers and the checks read differs from the motion by up to its
+    /// local error.
+    fn envelope(&self, r: &Record, g: usize, s: usize) -> ((f64, f64), f64) {
+        let y = |k: usize| self.comps[r.comps + k];
+        let row0 = |k: usize| self.comps[r.comps + r.ncomp + k];
+        let m = r.ncomp / 2;
+        let (x0, v0) = (y(s), y(m + s));
+        let (x1, v1) = (x0 + row0(s), v0 + row0(m + s));
         let h = r.t1 - r.t0;
         let w = self.room[g - self.lo];
         let (slow, fast) = (self.drift - w, self.drift + w);
         let above = |tau: f64| (x0 + fast * tau).min(x1 - slow * (h - tau));
         let below = |tau: f64| (x0 + slow * tau).max(x1 - fast * (h - tau));
-        // Each bound is extreme at an end of the step or where its two lines cross.
+        // Each line bound is extreme at an end of the step or where its two lines cross.
         let crossing = |at: f64| (at / (fast - slow)).clamp(0.0, h);
         let (up, down) = (crossing(x1 - x0 - slow * h), crossing(x0 - x1 + fast * h));
         let mut hi = above(0.0).max(above(h));
@@ -289,6 +317,10 @@ impl Tape {
             hi = hi.max(above(up));
             lo = lo.min(below(down));
         }
+        let bend = self.accel[g - self.lo] * h * h / 8.0;
+        let (mid0, mid1) = (x0 + 0.5 * h * v0, x1 - 0.5 * h * v1);
+        hi = hi.min(x0.max(x1).max(mid0.max(mid1) + bend));
+        lo = lo.max(x0.min(x1).min(mid0.min(mid1) - bend));
         let (rtol, atol) = self.tol;
         let pad = 10.0 * (atol + rtol * x0.abs().max(x1.abs())) + 1e-13 * (x0.abs() + x1.abs());
         ((lo - pad, hi + pad), slow.abs().max(fast.abs()))
@@ -311,6 +343,20 @@ struct Piece {
     /// Whether the track's position is known inside the piece (free flight, or a step
     /// recorded with its interior), so that it can be sampled.
     exact: bool,
+    /// The positions at `t0` and `t1`, exact (the step's ends).
+    ends: (f64, f64),
+}
+
+impl Piece {
+    /// Whether an end of one piece, where the other spans it, lies beyond the other's bounds:
+    /// the overlap `x_a - x_b` of the two is then positive there, whatever either does inside.
+    fn overlap_at_an_end(a: &Piece, b: &Piece) -> bool {
+        let within = |t: f64, p: &Piece| p.t0 <= t && t <= p.t1;
+        (within(a.t0, b) && a.ends.0 > b.x.1)
+            || (within(a.t1, b) && a.ends.1 > b.x.1)
+            || (within(b.t0, a) && b.ends.0 < a.x.0)
+            || (within(b.t1, a) && b.ends.1 < a.x.0)
+    }
 }
 
 impl Track<'_> {
@@ -334,6 +380,7 @@ impl Track<'_> {
                     x: (a.min(b), a.max(b)),
                     speed: v.abs(),
                     exact: true,
+                    ends: (a, b),
                 }
             }
             Track::Tape(tape, g) => {
@@ -345,7 +392,22 @@ impl Track<'_> {
                     x,
                     speed,
                     exact: r.interior,
+                    ends: tape.ends(r, g),
                 }
+            }
+        }
+    }
+
+    /// The end of the track (of its last piece, over `[t0, t1]`) and the position there.
+    fn end(&self, t1: f64) -> (f64, f64) {
+        match *self {
+            Track::Free { x_ref, v, t_ref } => (t1, x_ref + v * (t1 - t_ref)),
+            Track::Tape(tape, g) => {
+                let r = tape
+                    .records
+                    .last()
+                    .expect("a tape holds its cluster's steps");
+                (r.t1, tape.ends(r, g).1)
             }
         }
     }
@@ -358,52 +420,89 @@ impl Track<'_> {
     }
 }
 
+/// What a check of a contact between two tracks finds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Verdict {
+    /// The overlap stays negative.
+    Apart,
+    /// The overlap may become positive.
+    Touch,
+    /// The bounds of a step recorded without its interior meet the other track's: the step
+    /// must be recorded whole to be sampled.
+    Unresolved,
+}
+
 /// Whether the overlap `x_a - x_b` of two tracks may become positive on `[t0, t1]`: on each
 /// common span of their pieces, the hulls are compared first; where they meet, the overlap is
-/// sampled and bounded between samples by the sum of the speed bounds (a Lipschitz bound).
-/// Where one of the two pieces is a step recorded without its interior, which cannot be
-/// sampled, hulls that meet are taken to touch: the clusters merge, and the merged cluster is
-/// integrated again. Measured on the wake (decorated N = 300 to t = 400, rtol 1e-10), that
-/// costs less than integrating the two clusters again with their interiors to sample them:
-/// most such hulls meet where the contact does close.
-fn may_touch(a: Track<'_>, b: Track<'_>, t0: f64, t1: f64) -> bool {
+/// sampled and bounded between samples by the sum of the speed bounds (a Lipschitz bound),
+/// where both pieces can be sampled. Where one of them is a step recorded without its
+/// interior, the overlap is positive for sure where an end of one piece lies beyond the
+/// other's bounds (the two clusters, integrated apart, pass through each other once their gap
+/// closes, so most closings show so at a later step's end); otherwise the check cannot decide.
+fn may_touch(a: Track<'_>, b: Track<'_>, t0: f64, t1: f64) -> Verdict {
     let (na, nb) = (a.len(), b.len());
     if na == 0 || nb == 0 {
-        return false;
+        return Verdict::Apart;
     }
+    // Clusters integrated apart pass through each other once their gap closes: most closings
+    // show as an overlap where both tracks end, which the samples of the last span would find.
+    let ((ta, xa), (tb, xb)) = (a.end(t1), b.end(t1));
+    if ta == tb && xa - xb > 0.0 {
+        return Verdict::Touch;
+    }
+    let mut undecided = false;
     let (mut i, mut j) = (0, 0);
     let (mut pa, mut pb) = (a.piece(0, t0, t1), b.piece(0, t0, t1));
     loop {
         let (s, e) = (pa.t0.max(pb.t0), pa.t1.min(pb.t1));
         if e >= s && pa.x.1 - pb.x.0 >= 0.0 {
             if !(pa.exact && pb.exact) {
-                return true;
-            }
-            let slack = 0.5 * (pa.speed + pb.speed) * (e - s) / CHECK_SAMPLES as f64;
-            let worst = (0..=CHECK_SAMPLES)
-                .map(|k| {
-                    let t = s + (e - s) * k as f64 / CHECK_SAMPLES as f64;
-                    a.position(i, t) - b.position(j, t)
-                })
-                .fold(f64::NEG_INFINITY, f64::max);
-            if worst.is_nan() || worst + slack * (1.0 + 1e-12) + 1e-15 >= 0.0 {
-                return true;
+                if Piece::overlap_at_an_end(&pa, &pb) {
+                    return Verdict::Touch;
+                }
+                undecided = true;
+            } else if sampled_touch((a, &pa, i), (b, &pb, j), (s, e)) {
+                return Verdict::Touch;
             }
         }
-        if pa.t1 <= pb.t1 {
+        let last = if pa.t1 <= pb.t1 {
             i += 1;
-            if i == na {
-                return false;
-            }
-            pa = a.piece(i, t0, t1);
+            i == na
         } else {
             j += 1;
-            if j == nb {
-                return false;
-            }
+            j == nb
+        };
+        if last {
+            return if undecided {
+                Verdict::Unresolved
+            } else {
+                Verdict::Apart
+            };
+        }
+        if pa.t1 <= pb.t1 {
+            pa = a.piece(i, t0, t1);
+        } else {
             pb = b.piece(j, t0, t1);
         }
     }
+}
+
+/// Whether the overlap of pieces `pa` (piece `i` of track `a`) and `pb` (piece `j` of `b`)
+/// may become positive on their common span `(s, e)`: sampled, and bounded between samples by
+/// the sum of their speed bounds.
+fn sampled_touch(
+    (a, pa, i): (Track<'_>, &Piece, usize),
+    (b, pb, j): (Track<'_>, &Piece, usize),
+    (s, e): (f64, f64),
+) -> bool {
+    let slack = 0.5 * (pa.speed + pb.speed) * (e - s) / CHECK_SAMPLES as f64;
+    let worst = (0..=CHECK_SAMPLES)
+        .map(|k| {
+            let t = s + (e - s) * k as f64 / CHECK_SAMPLES as f64;
+            a.position(i, t) - b.position(j, t)
+        })
+        .fold(f64::NEG_INFINITY, f64::max);
+    worst.is_nan() || worst + slack * (1.0 + 1e-12) + 1e-15 >= 0.0
 }
 
 /// A cluster of one interval: the grains `lo..=hi`, and the outcome of integrating it.
@@ -421,8 +520,8 @@ struct Cluster {
     checked: bool,
     /// The step size its stepper proposed next.
     h: f64,
-    /// Whether its tape records every step's interior: for the front cluster, and once the
-    /// observer read an interior it had not recorded.
+    /// Whether its tape records every step's interior: for the front cluster, and once a check
+    /// or the observer needed an interior it had not recorded.
     full: bool,
     /// Whether it is to be integrated again only to record every step's interior: from
     /// `start`, the same steps again.
@@ -455,8 +554,12 @@ struct Scratch {
     clusters: Vec<Cluster>,
     /// The clusters before a merge.
     before: Vec<Cluster>,
-    /// The contacts in conflict (`conflicts`).
+    /// The contacts in conflict (`conflicts`), and those found before the clusters whose steps
+    /// a check could not decide were integrated again with their interiors.
     conflicts: Vec<usize>,
+    found: Vec<usize>,
+    /// The clusters to be integrated again with their interiors (`conflicts`).
+    refills: Vec<usize>,
     /// A merge's spans `(lo, hi, changed)`, before and after joining.
     spans: Vec<(usize, usize, bool)>,
     merged: Vec<(usize, usize, bool)>,
@@ -709,14 +812,37 @@ impl<'a> Driver<'a> {
             self.phases.sub_runs += checks - sub_runs;
             integrated?;
             let mut conflicts = std::mem::take(&mut self.scratch.conflicts);
-            self.conflicts(clusters, t_end, &mut conflicts);
+            let mut refills = std::mem::take(&mut self.scratch.refills);
+            // Grown with the clusters (it holds at most one entry each), not when the first
+            // refill comes, late in a run.
+            refills.clear();
+            refills.reserve(clusters.len());
+            self.conflicts(clusters, t_end, &mut conflicts, &mut refills);
             // The clusters a merge keeps keep their integration, and their contacts with one
             // another their verdict.
             clusters.iter_mut().for_each(|c| c.checked = true);
-            let settled = conflicts.is_empty();
-            if !settled {
-                self.merge(clusters, &conflicts);
+            self.scratch.found.append(&mut conflicts);
+            let refilled = !refills.is_empty();
+            for &i in &refills {
+                // Its steps again, with their interiors; then its contacts are checked again.
+                let c = &mut clusters[i];
+                (c.full, c.refill, c.integrated, c.checked) = (true, true, false, false);
             }
+            self.scratch.refills = refills;
+            // The merges wait for the verdicts on those interiors: they are then the merges
+            // that checks on every step's interior make, with the same clusters integrated in
+            // the same order (a refill leaves `carried` as it was).
+            let settled = !refilled && {
+                std::mem::swap(&mut conflicts, &mut self.scratch.found);
+                conflicts.sort_unstable();
+                conflicts.dedup();
+                let none = conflicts.is_empty();
+                if !none {
+                    self.merge(clusters, &conflicts);
+                }
+                conflicts.clear();
+                none
+            };
             self.scratch.conflicts = conflicts;
             self.phases.checks += checks.elapsed();
             if settled {
@@ -844,7 +970,7 @@ impl<'a> Driver<'a> {
     }
 
     /// The tape's record of what bounds `c`'s grains where a step's interior is not recorded
-    /// (see [`Tape::diamond`]), from the start state of its sub-run.
+    /// (see [`Tape::envelope`]), from the start state of its sub-run.
     fn speed_room(&self, c: &mut Cluster) {
         let (sub, start) = (&self.sub, &self.start);
         let masses = sub.masses();
@@ -867,6 +993,16 @@ impl<'a> Driver<'a> {
                 .iter()
                 .map(|m| (2.0 * energy / m).sqrt() * (1.0 + 1e-6)),
         );
+        let (c, n) = (sub.stiffnesses(), sub.exponent());
+        // The most force contact j can carry: c d^(n-1) at the overlap where its potential
+        // c d^n / n is the whole energy.
+        let force = |j: usize| c[j] * (n * energy / c[j]).powf((n - 1.0) / n);
+        tape.accel.clear();
+        tape.accel.extend(masses.iter().enumerate().map(|(i, m)| {
+            let left = if i > 0 { force(i - 1) } else { 0.0 };
+            let right = if i + 1 < masses.len() { force(i) } else { 0.0 };
+            (left + right) / m * (1.0 + 1e-6)
+        }));
         tape.tol = match self.settings.method {
             Method::Dop853 { rtol, atol } => (rtol, atol),
             Method::Verlet { .. } => unreachable!("clusters run DOP853 only"),
@@ -886,9 +1022,18 @@ impl<'a> Driver<'a> {
     }
 
     /// The contacts between different clusters (or grains outside the clusters) that may
-    /// close in the interval.
-    fn conflicts(&self, clusters: &[Cluster], t_end: f64, out: &mut Vec<usize>) {
+    /// close in the interval, into `out`, and into `refills` the clusters whose steps must be
+    /// recorded with their interiors for a check to decide (a check that cannot decide between
+    /// clusters that record every interior, which does not happen, takes the contact to close).
+    fn conflicts(
+        &self,
+        clusters: &[Cluster],
+        t_end: f64,
+        out: &mut Vec<usize>,
+        refills: &mut Vec<usize>,
+    ) {
         out.clear();
+        refills.clear();
         let Some(first) = (0..self.n).find(|&g| self.v[g] != 0.0) else {
             return;
         };
@@ -910,8 +1055,9 @@ impl<'a> Driver<'a> {
             if (oa.is_some() || ob.is_some()) && checked(oa) && checked(ob) {
                 continue;
             }
-            let touch = match (oa, ob) {
-                (None, None) => self.free_closing(j, t_end),
+            let verdict = match (oa, ob) {
+                (None, None) if self.free_closing(j, t_end) => Verdict::Touch,
+                (None, None) => Verdict::Apart,
                 _ => may_touch(
                     self.track(clusters, oa, j),
                     self.track(clusters, ob, j + 1),
@@ -919,8 +1065,20 @@ impl<'a> Driver<'a> {
                     t_end,
                 ),
             };
-            if touch {
-                out.push(j);
+            let partial = [oa, ob]
+                .into_iter()
+                .flatten()
+                .filter(|&o| !clusters[o].full);
+            match verdict {
+                Verdict::Apart => {}
+                Verdict::Unresolved if partial.clone().next().is_some() => {
+                    for o in partial {
+                        if !refills.contains(&o) {
+                            refills.push(o);
+                        }
+                    }
+                }
+                Verdict::Touch | Verdict::Unresolved => out.push(j),
             }
         }
     }
@@ -1257,10 +1415,19 @@ mod tests {
     #[test]
     fn free_tracks_touch_exactly_when_their_gap_closes_in_the_interval() {
         // Overlap x_a - x_b = -0.7 + t: it reaches 0 at t = 0.7.
-        assert!(may_touch(free(-0.7, 1.0), free(0.0, 0.0), 0.0, 1.0));
-        assert!(!may_touch(free(-1.3, 1.0), free(0.0, 0.0), 0.0, 1.0));
+        assert_eq!(
+            may_touch(free(-0.7, 1.0), free(0.0, 0.0), 0.0, 1.0),
+            Verdict::Touch
+        );
+        assert_eq!(
+            may_touch(free(-1.3, 1.0), free(0.0, 0.0), 0.0, 1.0),
+            Verdict::Apart
+        );
         // Separating grains never touch.
-        assert!(!may_touch(free(-0.1, -1.0), free(0.0, 0.0), 0.0, 1.0));
+        assert_eq!(
+            may_touch(free(-0.1, -1.0), free(0.0, 0.0), 0.0, 1.0),
+            Verdict::Apart
+        );
     }
 
     #[test]
@@ -1290,20 +1457,22 @@ mod tests {
         let ((lo, hi), speed) = tape.bounds(&tape.records[0], 0);
         assert!(lo <= -0.5 && hi >= 0.5 && speed >= 1.0);
         // A resting grain at 0.6 is reached at t = 1.1: not within [0, 1]; one at 0.4 is.
-        assert!(!may_touch(track, free(0.6, 0.0), 0.0, 1.0));
-        assert!(may_touch(track, free(0.4, 0.0), 0.0, 1.0));
+        assert_eq!(may_touch(track, free(0.6, 0.0), 0.0, 1.0), Verdict::Apart);
+        assert_eq!(may_touch(track, free(0.4, 0.0), 0.0, 1.0), Verdict::Touch);
     }
 
     /// A step recorded without its interior: a grain at -0.5 and -0.3 at its ends, with its
     /// velocity within 0 ± 1 (the cluster's energy), lies between -0.9 and 0.1 (the lines of
     /// slopes ±1 through both ends cross there), widened by the tolerance's pad; a check whose
-    /// other track enters those bounds takes the contact to close, one that stays out does not.
+    /// other track enters those bounds cannot decide, one that stays out finds them apart.
     #[test]
     fn a_step_without_its_interior_is_bounded_by_the_clusters_energy() {
         let mut tape = Tape::default();
         tape.clear(0, 0);
         (tape.drift, tape.tol) = (0.0, (1e-10, 1e-10));
         tape.room.push(1.0);
+        // So large an acceleration that the tangents bound nothing here.
+        tape.accel.push(1e3);
         tape.comps.extend_from_slice(&[-0.5, 0.1, 0.0]);
         let mut rows = vec![0.0; DENSE_ROWS * 3];
         rows[0] = 0.2;
@@ -1326,9 +1495,49 @@ mod tests {
         assert!((hi - 0.1).abs() < 1e-8 && hi >= 0.1, "upper bound {hi}");
         assert_eq!(speed, 1.0);
         let track = Track::Tape(&tape, 0);
-        assert!(!may_touch(track, free(0.15, 0.0), 0.0, 1.0));
-        // Within the bounds, though far from the ends: still taken to close.
-        assert!(may_touch(track, free(0.05, 0.0), 0.0, 1.0));
+        assert_eq!(may_touch(track, free(0.15, 0.0), 0.0, 1.0), Verdict::Apart);
+        // Within the bounds, though far from the ends: the step must be recorded whole.
+        assert_eq!(
+            may_touch(track, free(0.05, 0.0), 0.0, 1.0),
+            Verdict::Unresolved
+        );
+    }
+
+    /// The same step with the velocity 0.1 at its start and 0.3 at its end (rows: x, v, t) and
+    /// an acceleration of at most 0.5: within 0.5 t^2 / 2 of the tangent at the nearer end
+    /// (both tangents reach -0.45 half-way, bent by at most 0.5 / 8 there), the grain stays
+    /// within [-0.5125, -0.3] over the step (widened by the pad), well inside the lines of
+    /// slopes ±1, which allow [-0.9, 0.1].
+    #[test]
+    fn a_bounded_acceleration_keeps_a_step_near_its_tangents() {
+        let mut tape = Tape::default();
+        tape.clear(0, 0);
+        (tape.drift, tape.tol) = (0.0, (1e-10, 1e-10));
+        tape.room.push(1.0);
+        tape.accel.push(0.5);
+        tape.comps.extend_from_slice(&[-0.5, 0.1, 0.0]);
+        let mut rows = vec![0.0; DENSE_ROWS * 3];
+        (rows[0], rows[1], rows[2]) = (0.2, 0.2, 1.0);
+        tape.comps.extend_from_slice(&rows);
+        tape.act.push(0);
+        tape.free.extend_from_slice(&[0.0, 0.0, 0.0]);
+        tape.records.push(Record {
+            t0: 0.0,
+            t1: 1.0,
+            time_linear: true,
+            ncomp: 3,
+            comps: 0,
+            act: (0, 1),
+            events: (0, 0),
+            free: 0,
+            interior: false,
+        });
+        let ((lo, hi), _) = tape.bounds(&tape.records[0], 0);
+        assert!(
+            (lo + 0.5125).abs() < 1e-8 && lo <= -0.5125,
+            "lower bound {lo}"
+        );
+        assert!((hi + 0.3).abs() < 1e-8 && hi >= -0.3, "upper bound {hi}");
     }
 
     /// Records every observed segment's interior flag; reads the interior or not.

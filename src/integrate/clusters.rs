@@ -34,8 +34,10 @@
 //!    meets the other track's bounds, the overlap is positive for sure if an end of one step
 //!    lies beyond the other's bounds (clusters integrated apart pass through each other once
 //!    their gap closes); otherwise the clusters are integrated again from `T`, the same
-//!    steps, now recording every interior, and checked again before any merge, so that the
-//!    merges are those that checks on every step's interior make.
+//!    steps, now recording every interior, and checked again before any merge. The merges are
+//!    then those that checks on every step's interior make, but where those raise a false
+//!    alarm that the energy's bounds rule out (the bounds of a step's interpolant are wider
+//!    there): those clusters stay apart, which changes the run's results by round-off.
 //! 4. When no contact between clusters can close, the recorded steps are handed to the
 //!    observer in order of their end times (each grain's in time order), and the state at
 //!    the interval's end is committed. A step recorded without its interior is offered as
@@ -829,9 +831,9 @@ impl<'a> Driver<'a> {
                 (c.full, c.refill, c.integrated, c.checked) = (true, true, false, false);
             }
             self.scratch.refills = refills;
-            // The merges wait for the verdicts on those interiors: they are then the merges
-            // that checks on every step's interior make, with the same clusters integrated in
-            // the same order (a refill leaves `carried` as it was).
+            // The merges wait for the verdicts on those interiors, so that the clusters merged
+            // and the order of their integrations are those of checks on every interior (a
+            // refill leaves `carried` as it was).
             let settled = !refilled && {
                 std::mem::swap(&mut conflicts, &mut self.scratch.found);
                 conflicts.sort_unstable();

@@ -1565,7 +1565,8 @@ mod tests {
 
     /// The wake of a decorated chain: an observer that reads no interior gets steps without
     /// theirs; one that reads every interior gets each step whole, the clusters integrated
-    /// again for it with the same steps, so that both runs end in the same state, bit for bit.
+    /// again for it with the same steps, so that both runs end in the same state, bit for bit,
+    /// and see as many steps.
     #[test]
     fn an_observer_that_reads_interiors_gets_every_step_whole() {
         let chain = crate::chain::Chain::decorated(12, 0.3, 2.5).expect("chain");
@@ -1590,5 +1591,12 @@ mod tests {
         assert_eq!(whole_seen.len(), ends_seen.len());
         assert_eq!(whole.state, ends.state);
         assert!(whole.counters.rhs_evals > ends.counters.rhs_evals);
+        // The work without the interiors nobody reads (deterministic; pinned, so that a change
+        // of it is seen): 2973 steps and 46923 right-hand sides with every interior read.
+        assert_eq!(
+            (ends.counters.steps, ends.counters.rhs_evals),
+            (1971, 30262),
+            "work (pinned)"
+        );
     }
 }

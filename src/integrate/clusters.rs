@@ -1432,14 +1432,16 @@ mod tests {
         );
     }
 
-    #[test]
-    fn a_recorded_track_is_bounded_by_its_hull_and_samples() {
-        // One record of a grain moving as x = -0.5 + t (components x, v, t; time linear).
+    /// A tape of one grain (components x, v, t) with one time-linear record over [0, 1]: its
+    /// start `y0`, its first row `row0` (the change over the step), and whether its interior
+    /// is recorded (the other rows are zero), at rtol = atol = 1e-10, with no velocity room.
+    fn one_step(y0: [f64; 3], row0: [f64; 3], interior: bool) -> Tape {
         let mut tape = Tape::default();
         tape.clear(0, 0);
-        tape.comps.extend_from_slice(&[-0.5, 1.0, 0.0]);
+        tape.tol = (1e-10, 1e-10);
+        tape.comps.extend_from_slice(&y0);
         let mut rows = vec![0.0; DENSE_ROWS * 3];
-        rows[0] = 1.0; // F0 of x: x(1) - x(0)
+        rows[..3].copy_from_slice(&row0);
         tape.comps.extend_from_slice(&rows);
         tape.act.push(0);
         tape.free.extend_from_slice(&[0.0, 0.0, 0.0]);
@@ -1452,8 +1454,15 @@ mod tests {
             act: (0, 1),
             events: (0, 0),
             free: 0,
-            interior: true,
+            interior,
         });
+        tape
+    }
+
+    #[test]
+    fn a_recorded_track_is_bounded_by_its_hull_and_samples() {
+        // One record of a grain moving as x = -0.5 + t (F0 of x: x(1) - x(0) = 1).
+        let tape = one_step([-0.5, 1.0, 0.0], [1.0, 0.0, 0.0], true);
         let track = Track::Tape(&tape, 0);
         assert_eq!(tape.position(&tape.records[0], 0, 0.25), -0.25);
         let ((lo, hi), speed) = tape.bounds(&tape.records[0], 0);
@@ -1469,29 +1478,10 @@ mod tests {
     /// other track enters those bounds cannot decide, one that stays out finds them apart.
     #[test]
     fn a_step_without_its_interior_is_bounded_by_the_clusters_energy() {
-        let mut tape = Tape::default();
-        tape.clear(0, 0);
-        (tape.drift, tape.tol) = (0.0, (1e-10, 1e-10));
+        let mut tape = one_step([-0.5, 0.1, 0.0], [0.2, 0.0, 0.0], false);
         tape.room.push(1.0);
         // So large an acceleration that the tangents bound nothing here.
         tape.accel.push(1e3);
-        tape.comps.extend_from_slice(&[-0.5, 0.1, 0.0]);
-        let mut rows = vec![0.0; DENSE_ROWS * 3];
-        rows[0] = 0.2;
-        tape.comps.extend_from_slice(&rows);
-        tape.act.push(0);
-        tape.free.extend_from_slice(&[0.0, 0.0, 0.0]);
-        tape.records.push(Record {
-            t0: 0.0,
-            t1: 1.0,
-            time_linear: true,
-            ncomp: 3,
-            comps: 0,
-            act: (0, 1),
-            events: (0, 0),
-            free: 0,
-            interior: false,
-        });
         let ((lo, hi), speed) = tape.bounds(&tape.records[0], 0);
         assert!((lo + 0.9).abs() < 1e-8 && lo <= -0.9, "lower bound {lo}");
         assert!((hi - 0.1).abs() < 1e-8 && hi >= 0.1, "upper bound {hi}");
@@ -1512,28 +1502,9 @@ mod tests {
     /// slopes ±1, which allow [-0.9, 0.1].
     #[test]
     fn a_bounded_acceleration_keeps_a_step_near_its_tangents() {
-        let mut tape = Tape::default();
-        tape.clear(0, 0);
-        (tape.drift, tape.tol) = (0.0, (1e-10, 1e-10));
+        let mut tape = one_step([-0.5, 0.1, 0.0], [0.2, 0.2, 1.0], false);
         tape.room.push(1.0);
         tape.accel.push(0.5);
-        tape.comps.extend_from_slice(&[-0.5, 0.1, 0.0]);
-        let mut rows = vec![0.0; DENSE_ROWS * 3];
-        (rows[0], rows[1], rows[2]) = (0.2, 0.2, 1.0);
-        tape.comps.extend_from_slice(&rows);
-        tape.act.push(0);
-        tape.free.extend_from_slice(&[0.0, 0.0, 0.0]);
-        tape.records.push(Record {
-            t0: 0.0,
-            t1: 1.0,
-            time_linear: true,
-            ncomp: 3,
-            comps: 0,
-            act: (0, 1),
-            events: (0, 0),
-            free: 0,
-            interior: false,
-        });
         let ((lo, hi), _) = tape.bounds(&tape.records[0], 0);
         assert!(
             (lo + 0.5125).abs() < 1e-8 && lo <= -0.5125,

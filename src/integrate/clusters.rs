@@ -930,8 +930,8 @@ impl<'a> Driver<'a> {
             c.tape.clear(lo, hi);
             let widens = hi + 1 < self.n && hi >= self.rest;
             c.tape.stop_at_last = widens;
-            // The front cluster touches the resting chain beyond it: no energy bound holds
-            // for its grains.
+            // At the front the arrivals still to be found read every step's interior: recorded
+            // from the start, they need no second integration.
             c.full |= hi >= self.rest;
             self.speed_room(c);
             // The first step: the smallest step size the grains' clusters proposed last.

@@ -514,8 +514,9 @@ impl<'a> Segment<'a> {
     ///   all fall below its negative, strictly decreasing;
     /// - [`Screen::Mixed`] (with the upper bound) otherwise, for a grain in free flight above `v`
     ///   (its velocity is constant) and for the cubic Hermite interpolant;
-    /// - for a step of a cluster offered without its interior, [`Screen::Below`] or
-    ///   [`Screen::Mixed`] with the bound that the cluster's energy gives (`Cover::Cluster`);
+    /// - for a step of a cluster, first the bound that the cluster's energy gives
+    ///   (`Cover::Cluster`): [`Screen::Below`] with it where it does not exceed `v`, and where
+    ///   only the step's ends are offered, [`Screen::Mixed`] with it otherwise;
     /// - [`Screen::Mixed`] with the cheap bound (the value plus the coefficients' sizes, at least
     ///   that of [`Segment::velocity_range`]) where that bound exceeds `v` but not `resolved`:
     ///   below `resolved` the caller takes no interest in the trend, so the hull is not
@@ -535,15 +536,16 @@ impl<'a> Segment<'a> {
         if s == NO_SLOT {
             return above(self.free.v[i]);
         }
-        if let (
-            false,
-            Cover::Cluster {
-                lo, drift, room, ..
-            },
-        ) = (self.interior, self.cover)
+        if let Cover::Cluster {
+            lo, drift, room, ..
+        } = self.cover
         {
-            // Only the ends are offered: the cluster's energy bounds the interior.
-            return above(drift + room[i - lo]);
+            // The cluster's energy bounds the velocity: all there is where only the ends are
+            // offered, and a cheap first screen where the interior is.
+            let bound = drift + room[i - lo];
+            if !self.interior || bound <= v {
+                return above(bound);
+            }
         }
         let (v0, f, size, widen) = velocity_terms(y0, coeffs, ncomp, s as usize);
         // A bound that is NaN does not exceed `v` either.

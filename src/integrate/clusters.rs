@@ -400,17 +400,12 @@ impl Track<'_> {
         }
     }
 
-    /// The end of the track (of its last piece, over `[t0, t1]`) and the position there.
-    fn end(&self, t1: f64) -> (f64, f64) {
+    /// The end of the track (of its last piece, over `[t0, t1]`) and the position there; none
+    /// for a tape without steps.
+    fn end(&self, t1: f64) -> Option<(f64, f64)> {
         match *self {
-            Track::Free { x_ref, v, t_ref } => (t1, x_ref + v * (t1 - t_ref)),
-            Track::Tape(tape, g) => {
-                let r = tape
-                    .records
-                    .last()
-                    .expect("a tape holds its cluster's steps");
-                (r.t1, tape.ends(r, g).1)
-            }
+            Track::Free { x_ref, v, t_ref } => Some((t1, x_ref + v * (t1 - t_ref))),
+            Track::Tape(tape, g) => tape.records.last().map(|r| (r.t1, tape.ends(r, g).1)),
         }
     }
 
@@ -448,9 +443,10 @@ fn may_touch(a: Track<'_>, b: Track<'_>, t0: f64, t1: f64) -> Verdict {
     }
     // Clusters integrated apart pass through each other once their gap closes: most closings
     // show as an overlap where both tracks end, which the samples of the last span would find.
-    let ((ta, xa), (tb, xb)) = (a.end(t1), b.end(t1));
-    if ta == tb && xa - xb > 0.0 {
-        return Verdict::Touch;
+    if let (Some((ta, xa)), Some((tb, xb))) = (a.end(t1), b.end(t1)) {
+        if ta == tb && xa - xb > 0.0 {
+            return Verdict::Touch;
+        }
     }
     let mut undecided = false;
     let (mut i, mut j) = (0, 0);

@@ -254,29 +254,38 @@ impl Tape {
     /// Grain `g`'s positions at the ends of record `r`, as the stepper reached them.
     fn ends(&self, r: &Record, g: usize) -> (f64, f64) {
         match self.slot(r, g) {
-            Some(s) => {
-                let x0 = self.comps[r.comps + s];
-                (x0, x0 + self.comps[r.comps + r.ncomp + s])
-            }
-            None => {
-                let (x, v, tr) = self.free_triple(r, g);
-                (x + v * (r.t0 - tr), x + v * (r.t1 - tr))
-            }
+            Some(s) => self.component_ends(r, s),
+            None => self.free_ends(r, g),
         }
+    }
+
+    /// Component `k`'s values at the ends of record `r` (for `k` below the integrated grains'
+    /// count, the position of the grain in slot `k`: [`Tape::ends`]).
+    fn component_ends(&self, r: &Record, k: usize) -> (f64, f64) {
+        let y0 = self.comps[r.comps + k];
+        (y0, y0 + self.comps[r.comps + r.ncomp + k])
+    }
+
+    /// [`Tape::ends`] of grain `g` in free flight over record `r`.
+    fn free_ends(&self, r: &Record, g: usize) -> (f64, f64) {
+        let (x, v, tr) = self.free_triple(r, g);
+        (x + v * (r.t0 - tr), x + v * (r.t1 - tr))
     }
 
     /// Bounds over the whole record of grain `g`'s position and of the size of its velocity.
     /// DOP853's continuous extension is `y0 + theta (F0 + (1 - theta) (F1 + ...))`, with every
     /// nested factor in [0, 1] and `theta (1 - theta) <= 1/4`: the position stays within the
-    /// hull of its end values widened by a quarter of `sum_{r >= 1} |F_r|`.
-    fn bounds(&self, r: &Record, g: usize) -> ((f64, f64), f64) {
+    /// hull of its end values widened by a quarter of `sum_{r >= 1} |F_r|`. Also the
+    /// positions at the record's ends ([`Tape::ends`]).
+    fn bounds(&self, r: &Record, g: usize) -> ((f64, f64), f64, (f64, f64)) {
         let Some(s) = self.slot(r, g) else {
-            let (x, v, tr) = self.free_triple(r, g);
-            let (a, b) = (x + v * (r.t0 - tr), x + v * (r.t1 - tr));
-            return ((a.min(b), a.max(b)), v.abs());
+            let (a, b) = self.free_ends(r, g);
+            return ((a.min(b), a.max(b)), self.free_triple(r, g).1.abs(), (a, b));
         };
+        let ends = self.component_ends(r, s);
         if !r.interior {
-            return self.envelope(r, g, s);
+            let (x, speed) = self.envelope(r, g, s, ends);
+            return (x, speed, ends);
         }
         let hull = |k: usize| {
             let y0 = self.comps[r.comps + k];
@@ -287,11 +296,11 @@ impl Tape {
             (y0.min(y1) - pad, y0.max(y1) + pad)
         };
         let (v_lo, v_hi) = hull(r.ncomp / 2 + s);
-        (hull(s), v_lo.abs().max(v_hi.abs()))
+        (hull(s), v_lo.abs().max(v_hi.abs()), ends)
     }
 
     /// Bounds over record `r` (recorded without its interior) of grain `g`'s position (slot
-    /// `s`) and of the size of its velocity, from the step's exact ends (positions `x0`, `x1`,
+    /// `s`) and of the size of its velocity, from the step's exact ends (positions `(x0, x1)`,
     /// velocities `v0`, `v1`) and what the cluster's energy allows: its velocity within
     /// `drift ± room` puts it between the lines of those slopes through both ends, and its
     /// acceleration of at most `accel` within `accel t^2 / 2` of its tangent at the nearer end
@@ -299,12 +308,8 @@ impl Tape {
     /// the two holds, widened by ten times the step's error tolerance, since the continuous
     /// extension that the observers and the checks read differs from the motion by up to its
     /// local error.
-    fn envelope(&self, r: &Record, g: usize, s: usize) -> ((f64, f64), f64) {
-        let y = |k: usize| self.comps[r.comps + k];
-        let row0 = |k: usize| self.comps[r.comps + r.ncomp + k];
-        let m = r.ncomp / 2;
-        let (x0, v0) = (y(s), y(m + s));
-        let (x1, v1) = (x0 + row0(s), v0 + row0(m + s));
+    fn envelope(&self, r: &Record, g: usize, s: usize, (x0, x1): (f64, f64)) -> ((f64, f64), f64) {
+        let (v0, v1) = self.component_ends(r, r.ncomp / 2 + s);
         let h = r.t1 - r.t0;
         let w = self.room[g - self.lo];
         let (slow, fast) = (self.drift - w, self.drift + w);
@@ -387,14 +392,14 @@ impl Track<'_> {
             }
             Track::Tape(tape, g) => {
                 let r = &tape.records[k];
-                let (x, speed) = tape.bounds(r, g);
+                let (x, speed, ends) = tape.bounds(r, g);
                 Piece {
                     t0: r.t0,
                     t1: r.t1,
                     x,
                     speed,
                     exact: r.interior,
-                    ends: tape.ends(r, g),
+                    ends,
                 }
             }
         }
@@ -463,25 +468,29 @@ fn may_touch(a: Track<'_>, b: Track<'_>, t0: f64, t1: f64) -> Verdict {
                 return Verdict::Touch;
             }
         }
-        let last = if pa.t1 <= pb.t1 {
-            i += 1;
-            i == na
-        } else {
-            j += 1;
-            j == nb
-        };
-        if last {
-            return if undecided {
-                Verdict::Unresolved
-            } else {
-                Verdict::Apart
-            };
-        }
         if pa.t1 <= pb.t1 {
+            i += 1;
+            if i == na {
+                return undecided_or_apart(undecided);
+            }
             pa = a.piece(i, t0, t1);
         } else {
+            j += 1;
+            if j == nb {
+                return undecided_or_apart(undecided);
+            }
             pb = b.piece(j, t0, t1);
         }
+    }
+}
+
+/// The verdict of a check that found no closing: [`Verdict::Unresolved`] where it met a step
+/// it could not sample.
+fn undecided_or_apart(undecided: bool) -> Verdict {
+    if undecided {
+        Verdict::Unresolved
+    } else {
+        Verdict::Apart
     }
 }
 
@@ -521,8 +530,8 @@ struct Cluster {
     /// Whether its tape records every step's interior: for the front cluster, and once a check
     /// or the observer needed an interior it had not recorded.
     full: bool,
-    /// Whether it is to be integrated again only to record every step's interior: from
-    /// `start`, the same steps again.
+    /// Whether it is to be integrated again only to record every step's interior
+    /// ([`Driver::refill`]).
     refill: bool,
     /// Where its stepper started from in its present integration.
     start: Resume,
@@ -824,7 +833,7 @@ impl<'a> Driver<'a> {
             for &i in &refills {
                 // Its steps again, with their interiors; then its contacts are checked again.
                 let c = &mut clusters[i];
-                (c.full, c.refill, c.integrated, c.checked) = (true, true, false, false);
+                (c.refill, c.integrated, c.checked) = (true, false, false);
             }
             self.scratch.refills = refills;
             // The merges wait for the verdicts on those interiors, so that the clusters merged
@@ -859,15 +868,22 @@ impl<'a> Driver<'a> {
         self.settle(clusters, t_end)
     }
 
-    /// Integrates `c` over the interval ([`Self::integrate`]), or, where it is to be refilled,
-    /// again from where its present integration started, with the same steps, now recording
-    /// every step's interior. A refill leaves what the next sub-run starts from as it was, and
-    /// neither halts nor runs out of steps: it repeats a sub-run that completed.
+    /// Integrates `c` over the interval ([`Self::integrate`]), or refills it where it is to
+    /// be ([`Self::refill`]).
     fn integrate_or_refill(&mut self, c: &mut Cluster, t_end: f64) -> Result<(), StopReason> {
-        if !c.refill {
-            return self.integrate(c, t_end, None);
+        if c.refill {
+            self.refill(c, t_end)
+        } else {
+            self.integrate(c, t_end, None)
         }
-        c.refill = false;
+    }
+
+    /// Integrates `c` again from where its present integration started, with the same steps,
+    /// now recording every step's interior (from then on, too). A refill leaves what the next
+    /// sub-run starts from as it was, and neither halts nor runs out of steps: it repeats a
+    /// sub-run that completed.
+    fn refill(&mut self, c: &mut Cluster, t_end: f64) -> Result<(), StopReason> {
+        (c.full, c.refill) = (true, false);
         let carried = self.carried;
         let done = self.integrate(c, t_end, Some(c.start));
         self.carried = carried;
@@ -929,7 +945,8 @@ impl<'a> Driver<'a> {
             // At the front the arrivals still to be found read every step's interior: recorded
             // from the start, they need no second integration.
             c.full |= hi >= self.rest;
-            self.speed_room(c);
+            c.tape.full = c.full;
+            self.speed_room(&mut c.tape);
             // The first step: the smallest step size the grains' clusters proposed last.
             let h0 = self.h_last[lo..=hi]
                 .iter()
@@ -967,9 +984,9 @@ impl<'a> Driver<'a> {
         }
     }
 
-    /// The tape's record of what bounds `c`'s grains where a step's interior is not recorded
+    /// The tape's record of what bounds its cluster's grains where a step's interior is not recorded
     /// (see [`Tape::envelope`]), from the start state of its sub-run.
-    fn speed_room(&self, c: &mut Cluster) {
+    fn speed_room(&self, tape: &mut Tape) {
         let (sub, start) = (&self.sub, &self.start);
         let masses = sub.masses();
         let mass: f64 = masses.iter().sum();
@@ -981,8 +998,6 @@ impl<'a> Driver<'a> {
             .map(|(m, v)| 0.5 * m * (v - drift) * (v - drift))
             .sum();
         let energy = kinetic + sub.potential(&start.x);
-        let tape = &mut c.tape;
-        tape.full = c.full;
         tape.drift = drift;
         tape.room.clear();
         // Widened for the round-off of the sums and the integrator's energy error.
@@ -1222,7 +1237,7 @@ impl<'a> Driver<'a> {
     /// time order, and when the observer stops, every step it has seen ends by that time. A
     /// step recorded without its interior is first offered as its ends
     /// ([`Observer::reads_interior`]); where the observer reads the interior, the cluster's
-    /// steps are integrated again with theirs ([`Self::integrate_or_refill`]).
+    /// steps are integrated again with theirs ([`Self::refill`]).
     fn replay(
         &mut self,
         clusters: &mut [Cluster],
@@ -1258,10 +1273,7 @@ impl<'a> Driver<'a> {
                 self.slot[g] = s as u32;
             }
             if !rec.interior && observer.reads_interior(&self.recorded(&clusters[c].tape, r)) {
-                let cluster = &mut clusters[c];
-                cluster.refill = true;
-                cluster.full = true;
-                refilled = self.integrate_or_refill(cluster, t_end);
+                refilled = self.refill(&mut clusters[c], t_end);
                 if refilled.is_err() {
                     break;
                 }
@@ -1461,7 +1473,7 @@ mod tests {
         let tape = one_step([-0.5, 1.0, 0.0], [1.0, 0.0, 0.0], true);
         let track = Track::Tape(&tape, 0);
         assert_eq!(tape.position(&tape.records[0], 0, 0.25), -0.25);
-        let ((lo, hi), speed) = tape.bounds(&tape.records[0], 0);
+        let ((lo, hi), speed, _) = tape.bounds(&tape.records[0], 0);
         assert!(lo <= -0.5 && hi >= 0.5 && speed >= 1.0);
         // A resting grain at 0.6 is reached at t = 1.1: not within [0, 1]; one at 0.4 is.
         assert_eq!(may_touch(track, free(0.6, 0.0), 0.0, 1.0), Verdict::Apart);
@@ -1478,7 +1490,7 @@ mod tests {
         tape.room.push(1.0);
         // So large an acceleration that the tangents bound nothing here.
         tape.accel.push(1e3);
-        let ((lo, hi), speed) = tape.bounds(&tape.records[0], 0);
+        let ((lo, hi), speed, _) = tape.bounds(&tape.records[0], 0);
         assert!((lo + 0.9).abs() < 1e-8 && lo <= -0.9, "lower bound {lo}");
         assert!((hi - 0.1).abs() < 1e-8 && hi >= 0.1, "upper bound {hi}");
         assert_eq!(speed, 1.0);
@@ -1501,7 +1513,7 @@ mod tests {
         let mut tape = one_step([-0.5, 0.1, 0.0], [0.2, 0.2, 1.0], false);
         tape.room.push(1.0);
         tape.accel.push(0.5);
-        let ((lo, hi), _) = tape.bounds(&tape.records[0], 0);
+        let ((lo, hi), _, _) = tape.bounds(&tape.records[0], 0);
         assert!(
             (lo + 0.5125).abs() < 1e-8 && lo <= -0.5125,
             "lower bound {lo}"

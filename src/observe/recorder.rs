@@ -271,6 +271,12 @@ fn select(kinds: &[Kind], selection: &Selection) -> Result<Vec<usize>, ObserveEr
     }
 }
 
+/// The arrival entries that large granule `k` (from 1) takes part in, of `count`: `k - 2` and
+/// `k - 1`.
+fn arrival_entries(k: usize, count: usize) -> std::ops::Range<usize> {
+    k.saturating_sub(2)..k.min(count)
+}
+
 impl Recorder {
     /// Whether an arrival that large granule `g` takes part in is still unknown, with both of
     /// its granules in `segment` (the entries [`Observer::observe`] updates).
@@ -278,7 +284,7 @@ impl Recorder {
         let (Some(arrivals), Some(k)) = (&self.arrivals, self.large_index[g]) else {
             return false;
         };
-        arrivals[k.saturating_sub(2)..k.min(arrivals.len())]
+        arrivals[arrival_entries(k, arrivals.len())]
             .iter()
             .any(|a| a.time.is_none() && segment.covers(a.previous) && segment.covers(a.grain))
     }
@@ -335,7 +341,8 @@ impl Observer for Recorder {
             // grains are in chain order, so the entries come in increasing order.
             let mut next = 0;
             for k in self.touched.iter().filter_map(|&g| self.large_index[g]) {
-                for e in k.saturating_sub(2).max(next)..k.min(arrivals.len()) {
+                let from = next;
+                for e in arrival_entries(k, arrivals.len()).filter(|&e| e >= from) {
                     next = e + 1;
                     if !(segment.covers(arrivals[e].previous) && segment.covers(arrivals[e].grain))
                     {
